@@ -1,0 +1,144 @@
+"""Exact interconnection of named linear blocks, in state space and in frequency.
+
+``control.interconnect`` builds a linear interconnection by finite-difference
+linearisation of an I/O system and resolves algebraic loops by fixed-point
+iteration, which fails for loops with feedthrough (bi-proper Padé delays in a
+two-port). Here every block input is wired to the signal of the same name and
+the static loop is solved exactly:
+
+    u = M y + N w,   y = C x + D u   =>   y = (I - D M)^{-1} (C x + D N w).
+
+The same wiring is evaluated two ways: as a ``control.StateSpace`` with each
+:class:`~compressor_control.delay.Delay` replaced by its Padé realisation, and
+as a frequency response with the delays exact.
+"""
+
+from collections.abc import Sequence
+
+import control as ct
+import numpy as np
+from scipy.linalg import block_diag
+
+from .delay import Delay
+from .errors import ConvergenceError
+
+__all__ = ["frequency_response", "state_space"]
+
+
+def state_space(blocks: Sequence, inputs: Sequence[str], outputs: Sequence[str], *,
+                pade_order: int, name: str | None = None) -> ct.StateSpace:
+    """Interconnect ``blocks`` into one ``control.StateSpace``.
+
+    Parameters
+    ----------
+    blocks : sequence of control.StateSpace or Delay
+        Named blocks; a block input named like another block's output (or an
+        external input) is connected to it.
+    inputs, outputs : sequence of str
+        External inputs and the block outputs to expose, in order.
+    pade_order : int
+        Padé order used for every :class:`Delay` block.
+    name : str, optional
+        Name of the resulting system.
+
+    Returns
+    -------
+    control.StateSpace
+        States named ``<block>_<state>``.
+    """
+    systems = [b.pade(pade_order) if isinstance(b, Delay) else b for b in blocks]
+    M, N, out_index = _wiring(systems, inputs, outputs)
+    A = block_diag(*[s.A for s in systems])
+    B = block_diag(*[s.B for s in systems])
+    C = block_diag(*[s.C for s in systems])
+    D = block_diag(*[s.D for s in systems])
+    E = _loop_inverse(D @ M)
+    Cy = E @ C
+    Dy = E @ D @ N
+    Au = A + B @ M @ Cy
+    Bu = B @ (M @ Dy + N)
+    states = [f"{s.name}_{x}" for s in systems for x in s.state_labels]
+    kwargs = {"name": name} if name is not None else {}
+    return ct.ss(Au, Bu, Cy[out_index], Dy[out_index], 0, inputs=list(inputs),
+                 outputs=list(outputs), states=states, **kwargs)
+
+
+def frequency_response(blocks: Sequence, inputs: Sequence[str], outputs: Sequence[str],
+                       omega, *, name: str | None = None) -> ct.FrequencyResponseData:
+    """Frequency response of the interconnection, with every :class:`Delay` exact.
+
+    Parameters
+    ----------
+    blocks, inputs, outputs
+        As in :func:`state_space`.
+    omega : array_like
+        Angular frequencies in rad/s, >= 0, strictly increasing.
+
+    Returns
+    -------
+    control.FrequencyResponseData
+        Response of shape (len(outputs), len(inputs), len(omega)).
+    """
+    omega = np.asarray(omega, dtype=float)
+    s = 1j * omega
+    M, N, out_index = _wiring(blocks, inputs, outputs)
+    D = np.zeros((len(omega), M.shape[1], M.shape[0]), dtype=complex)
+    row = col = 0
+    for b in blocks:
+        if isinstance(b, Delay):
+            resp = b.response(s)[:, None, None]
+            p = m = 1
+        else:
+            p, m = b.noutputs, b.ninputs
+            resp = np.moveaxis(b(s, squeeze=False), -1, 0)
+        D[:, row:row + p, col:col + m] = resp
+        row, col = row + p, col + m
+    # y = (I - D M)^{-1} D N w, one solve per frequency.
+    eye = np.eye(M.shape[1])
+    try:
+        Y = np.linalg.solve(eye - D @ M, D @ N)
+    except np.linalg.LinAlgError as exc:
+        raise ConvergenceError("the interconnection's static loop is singular") from exc
+    response = np.moveaxis(Y[:, out_index, :], 0, -1)
+    kwargs = {"name": name} if name is not None else {}
+    return ct.frd(response, omega, inputs=list(inputs), outputs=list(outputs), **kwargs)
+
+
+def _signals(block):
+    """(input names, output names) of a block."""
+    if isinstance(block, Delay):
+        return [block.input], [block.output]
+    return list(block.input_labels), list(block.output_labels)
+
+
+def _wiring(blocks, inputs, outputs):
+    """Connection matrices M (block inputs <- block outputs), N (<- external inputs)."""
+    source = {}
+    for k, b in enumerate(blocks):
+        for label in _signals(b)[1]:
+            if label in source or label in inputs:
+                raise ValueError(f"signal {label!r} is driven twice (block {k})")
+            source[label] = len(source)
+    ext = {label: k for k, label in enumerate(inputs)}
+    block_inputs = [label for b in blocks for label in _signals(b)[0]]
+    M = np.zeros((len(block_inputs), len(source)))
+    N = np.zeros((len(block_inputs), len(ext)))
+    for row, label in enumerate(block_inputs):
+        if label in source:
+            M[row, source[label]] = 1.0
+        elif label in ext:
+            N[row, ext[label]] = 1.0
+        else:
+            raise ValueError(f"block input {label!r} is connected to nothing")
+    missing = [label for label in outputs if label not in source]
+    if missing:
+        raise ValueError(f"outputs {missing!r} are not block outputs")
+    return M, N, [source[label] for label in outputs]
+
+
+def _loop_inverse(DM):
+    """(I - D M)^{-1}, or a clear error when the static loop is singular."""
+    lhs = np.eye(DM.shape[0]) - DM
+    if np.linalg.cond(lhs) > 1e12:
+        raise ConvergenceError("the interconnection's static loop is singular")
+    return np.linalg.inv(lhs)

@@ -1,0 +1,173 @@
+"""Pure time delays e^{-τs}: well-conditioned Padé realisations and exact responses.
+
+All delay handling of the package lives here, so that a future true-delay
+object in python-control (``DelayLTI``, upstream PR #1148) changes one module.
+
+python-control's ``ct.ss(ct.tf(*ct.pade(tau, n)))`` gives a companion form
+whose entries reach ~1e13 at τ = 0.05 s (upstream #75). The Padé approximant
+of e^{-σ} (σ = τs) is the all-pass N(-σ)/N(σ); :func:`pade_ss` realises it as
+a cascade of first- and second-order all-pass sections built from the roots
+of N, so the entries of A scale as 1/τ with moderate constants.
+"""
+
+from dataclasses import dataclass
+from math import factorial
+
+import control as ct
+import numpy as np
+
+from . import _checks
+
+__all__ = ["Delay", "pade_poles", "pade_ss", "pade_tf"]
+
+
+def _pade_denominator(order: int) -> np.ndarray:
+    """Coefficients c_k, k = 0..n, of N(σ) = Σ c_k σ^k for the [n/n] Padé of e^{-σ}."""
+    n = order
+    return np.array(
+        [factorial(2 * n - k) * factorial(n) / (factorial(2 * n) * factorial(k) * factorial(n - k))
+         for k in range(n + 1)]
+    )
+
+
+def pade_poles(order: int) -> np.ndarray:
+    """Poles of the [n/n] Padé approximant of e^{-σ}, normalised to τ = 1 (σ = τs).
+
+    The zeros are their mirror images, -poles. Returned sorted by imaginary part.
+    """
+    order = _checks.integer("order", order, 1)
+    poles = np.roots(_pade_denominator(order)[::-1])
+    return poles[np.argsort(poles.imag, kind="stable")]
+
+
+def pade_tf(tau: float, order: int) -> ct.TransferFunction:
+    """[n/n] Padé approximant of e^{-τs} as a ``control.TransferFunction``.
+
+    Built from the poles p_k of :func:`pade_poles`: Π (-s - p_k/τ)/(s - p_k/τ).
+    It equals ``control.pade(tau, order)`` (tested) but is formed from
+    factors, not from the wide-ranging Taylor coefficients.
+
+    Parameters
+    ----------
+    tau : float
+        Delay in s, > 0.
+    order : int
+        Padé order n >= 1 (numerator and denominator degree).
+    """
+    tau = _checks.positive("tau", tau)
+    poles = pade_poles(order) / tau
+    gain = (-1.0) ** len(poles)
+    return ct.tf(ct.zpk(-poles, poles, gain))
+
+
+def pade_ss(tau: float, order: int, *, inputs="u", outputs="y", name=None,
+            states=None) -> ct.StateSpace:
+    """Well-conditioned state-space Padé approximant of e^{-τs}.
+
+    A cascade of all-pass sections, one per real pole and one per complex pair,
+    each in real modal form with the gain split evenly between B and C. Every
+    entry of A·τ is independent of τ and of the size of the normalised poles
+    (``|p_k|`` <= 21.4 at order 12): max|A|·τ is 343 at order 12, against ~1e13 for
+    the companion form at τ = 0.05 s.
+
+    Parameters
+    ----------
+    tau : float
+        Delay in s, > 0.
+    order : int
+        Padé order >= 1.
+    inputs, outputs, name, states
+        Signal and system names passed to ``control.ss``.
+
+    Returns
+    -------
+    control.StateSpace
+        SISO system with ``order`` states; D = (-1)^order.
+
+    Examples
+    --------
+    >>> sys = pade_ss(0.05, 8)
+    >>> bool(abs(sys(0.0) - 1.0) < 1e-12)
+    True
+    """
+    tau = _checks.positive("tau", tau)
+    poles = pade_poles(order)
+    sections = []
+    for p in poles:
+        if abs(p.imag) < 1e-12 * abs(p):
+            sections.append(_first_order_allpass(p.real / tau))
+        elif p.imag > 0:
+            sections.append(_second_order_allpass(p.real / tau, p.imag / tau))
+    A, B, C, D = sections[0]
+    for a2, b2, c2, d2 in sections[1:]:
+        A, B, C, D = _series(A, B, C, D, a2, b2, c2, d2)
+    if states is None:
+        states = [f"x{k}" for k in range(A.shape[0])]
+    kwargs = {"name": name} if name is not None else {}
+    return ct.ss(A, B, C, D, inputs=inputs, outputs=outputs, states=states, **kwargs)
+
+
+def _first_order_allpass(p):
+    """(-s - p)/(s - p) = -1 + (-2p)/(s - p), p < 0, with B = C balanced."""
+    g = np.sqrt(-2.0 * p)
+    return np.array([[p]]), np.array([[g]]), np.array([[g]]), np.array([[-1.0]])
+
+
+def _second_order_allpass(a, w):
+    """(s² + 2as + a² + w²)/(s² - 2as + a² + w²) for the pole pair a ± jw, a < 0.
+
+    Equals 1 + 4as / ((s - a)² + w²). With A = [[a, w], [-w, a]] (modal form),
+    C adj(sI - A) B = (C·B) s - a (C·B) + w (c1 b2 - c2 b1), so C·B = 4a and
+    c1 b2 - c2 b1 = 4a²/w; |B| = |C| splits the gain evenly between them.
+    """
+    A = np.array([[a, w], [-w, a]])
+    r = np.hypot(a, w)
+    g = np.sqrt(4.0 * -a * r / w)
+    angle = np.arctan2(-a, -w)
+    B = g * np.array([[np.cos(angle)], [np.sin(angle)]])
+    C = g * np.array([[1.0, 0.0]])
+    return A, B, C, np.array([[1.0]])
+
+
+def _series(a1, b1, c1, d1, a2, b2, c2, d2):
+    """State-space matrices of system 2 after system 1 (y = S2 S1 u)."""
+    n1, n2 = a1.shape[0], a2.shape[0]
+    A = np.block([[a1, np.zeros((n1, n2))], [b2 @ c1, a2]])
+    B = np.vstack([b1, b2 @ d1])
+    C = np.hstack([d2 @ c1, c2])
+    return A, B, C, d2 @ d1
+
+
+@dataclass(frozen=True)
+class Delay:
+    """A named pure delay block e^{-τs} from signal ``input`` to signal ``output``.
+
+    Interconnections (see :mod:`compressor_control._interconnect`) evaluate it
+    exactly in the frequency domain and replace it by :func:`pade_ss` for a
+    state-space model.
+
+    Parameters
+    ----------
+    tau : float
+        Delay in s, > 0.
+    input, output : str
+        Signal names.
+    name : str
+        Block name, used to prefix the Padé states.
+    """
+
+    tau: float
+    input: str
+    output: str
+    name: str
+
+    def __post_init__(self):
+        _checks.positive("tau", self.tau)
+
+    def response(self, s):
+        """Exact e^{-τs} at the complex frequencies ``s`` (rad/s)."""
+        return np.exp(-self.tau * np.asarray(s))
+
+    def pade(self, order: int) -> ct.StateSpace:
+        """The block as a :func:`pade_ss` realisation with the block's signal names."""
+        return pade_ss(self.tau, order, inputs=self.input, outputs=self.output, name=self.name)

@@ -1,0 +1,28 @@
+"""Exception classes of compressor_control.
+
+Every invalid argument raises :class:`ParameterError` (a :class:`ValueError`)
+whose message starts with the argument's name; numerical failures raise
+:class:`ConvergenceError` (a :class:`RuntimeError`).
+"""
+
+__all__ = ["ConvergenceError", "ParameterError"]
+
+
+class ParameterError(ValueError):
+    """An argument or configuration value is invalid.
+
+    Parameters
+    ----------
+    name : str
+        Name of the offending argument or configuration key.
+    message : str
+        What was expected.
+    """
+
+    def __init__(self, name: str, message: str):
+        self.name = name
+        super().__init__(f"{name}: {message}")
+
+
+class ConvergenceError(RuntimeError):
+    """A numerical solution (equilibrium, boundary, simulation) could not be found."""

@@ -209,7 +209,7 @@ class TransmissionLine:
             (Pa, m³/s); DC gain [[R, 1], [-1, 0]].
         """
         _checks.integer("pade_order", pade_order, 1)
-        return _interconnect.state_space(self._blocks(), TWO_PORT_INPUTS, TWO_PORT_OUTPUTS,
+        return _interconnect.state_space(self.blocks(), TWO_PORT_INPUTS, TWO_PORT_OUTPUTS,
                                          pade_order=pade_order, name=name)
 
     def frequency_response(self, omega, model: str = "krus", *,
@@ -233,7 +233,7 @@ class TransmissionLine:
         omega = _checks.frequencies("omega", omega)
         _checks.choice("model", model, {"krus", "exact"})
         if model == "krus":
-            return _interconnect.frequency_response(self._blocks(), TWO_PORT_INPUTS,
+            return _interconnect.frequency_response(self.blocks(), TWO_PORT_INPUTS,
                                                     TWO_PORT_OUTPUTS, omega, name=name)
         return ct.frd(self._eq8(omega), omega, inputs=list(TWO_PORT_INPUTS),
                       outputs=list(TWO_PORT_OUTPUTS), name=name)
@@ -285,8 +285,14 @@ class TransmissionLine:
         resp[:, :, omega > 0] = np.array([[zc * tanh, sech], [-sech, tanh / zc]])
         return resp
 
-    def _blocks(self):
-        """Named blocks of Fig. 8; waves and filter states are in Pa for good scaling."""
+    def blocks(self):
+        """The named blocks of Fig. 8, for exact interconnection with other linear blocks.
+
+        Static gains and first-order filters as ``control.StateSpace`` and the
+        two delays as :class:`~compressor_control.delay.Delay`; the external
+        signals are ``q_i``, ``p_j`` (inputs) and ``p_i``, ``q_j`` (outputs).
+        Waves and filter states are in Pa, which keeps the realisation well scaled.
+        """
         z0 = self.Z0
         blocks = [
             _static([[1.0, z0]], ["p_i", "q_i"], ["c_i"], "wave_i"),   # wave leaving end i

@@ -1,0 +1,371 @@
+"""Compressor characteristics Δp_c(ṁ, N): fitted speed lines with fan-law interpolation.
+
+Each speed line is built as the paper describes for its Fig. 3:
+
+* **stable branch** (ṁ >= ṁ_peak): a least-squares polynomial through the
+  measured (stable) points; beyond the largest measured flow it continues
+  linearly with the end slope;
+* **positive-slope branch** (0 <= ṁ < ṁ_peak), unmeasurable in steady
+  operation: the Moore–Greitzer cubic Δp_0 + (Δp_peak - Δp_0)(3x² - 2x³),
+  x = ṁ/ṁ_peak, from the shut-off head Δp_0 (zero slope at ṁ = 0) to the
+  polynomial's peak (zero slope there);
+* **reverse flow** (ṁ < 0): Δp_0 + k_r ṁ², by default with the cubic's
+  curvature at ṁ = 0 (k_r = 3 (Δp_peak - Δp_0)/ṁ_peak²), so the line is C²
+  at ṁ = 0 and C¹ at the peak.
+
+Between speed lines the map interpolates linearly in speed between the two
+neighbouring lines, each scaled to the requested speed by the fan laws
+(ṁ ∝ N, Δp ∝ N²). Speeds are in rev/min, mass flows in kg/s, pressures in Pa.
+"""
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq
+
+from . import _checks
+from .errors import ParameterError
+
+__all__ = ["CompressorMap", "SpeedLine"]
+
+
+@dataclass(frozen=True)
+class SpeedLine:
+    """One speed line Δp_c(ṁ) at a fixed speed, piecewise as in the module notes.
+
+    Build it with :meth:`fit` (from measured points) or :meth:`moore_greitzer`.
+
+    Parameters
+    ----------
+    speed : float
+        Rotor speed in rev/min.
+    stable : numpy.ndarray
+        Polynomial coefficients (highest power first, ``numpy.polyval`` order)
+        of the stable branch in ṁ (kg/s) → Δp (Pa).
+    peak_flow, peak_pressure : float
+        ṁ_peak (kg/s) and Δp_peak (Pa), where the stable branch has zero slope.
+    shutoff_pressure : float
+        Δp_0 at ṁ = 0, in Pa.
+    max_flow : float
+        Largest measured flow; beyond it the stable branch is linear.
+    reverse_coefficient : float
+        k_r in Pa/(kg/s)² of the reverse-flow branch.
+    points : numpy.ndarray
+        The (ṁ, Δp) points the line was fitted to, shape (n, 2).
+    """
+
+    speed: float
+    stable: np.ndarray
+    peak_flow: float
+    peak_pressure: float
+    shutoff_pressure: float
+    max_flow: float
+    reverse_coefficient: float
+    points: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
+    cubic_stable: bool = False
+
+    @classmethod
+    def fit(cls, speed, m_dot, pressure_rise, *, shutoff_pressure, degree: int = 3,
+            reverse_coefficient: float | None = None) -> "SpeedLine":
+        """Fit a speed line through measured stable points.
+
+        Parameters
+        ----------
+        speed : float
+            Rotor speed in rev/min.
+        m_dot, pressure_rise : array_like
+            Measured mass flows (kg/s, > 0) and pressure rises (Pa, > 0).
+        shutoff_pressure : float
+            Shut-off head Δp_0 in Pa (the valley of the characteristic), below
+            the peak of the fitted polynomial.
+        degree : int, default 3
+            Degree of the least-squares polynomial (2 or more, below the
+            number of points unless it interpolates).
+        reverse_coefficient : float, optional
+            k_r of the reverse-flow branch in Pa/(kg/s)²; default: the cubic's
+            curvature at ṁ = 0.
+
+        Raises
+        ------
+        ParameterError
+            If the points are too few, not positive, or the fitted polynomial
+            has no peak at or left of the smallest measured flow.
+        """
+        speed = _checks.positive("speed", speed)
+        m = np.asarray(m_dot, dtype=float)
+        dp = np.asarray(pressure_rise, dtype=float)
+        degree = _checks.integer("degree", degree, 2)
+        if m.ndim != 1 or m.shape != dp.shape:
+            raise ParameterError("points", f"speed {speed:g}: m_dot and pressure_rise must be "
+                                 "1-D arrays of equal length")
+        if m.size < degree + 1:
+            raise ParameterError("points", f"speed {speed:g}: {m.size} points cannot fit a "
+                                 f"degree-{degree} polynomial (need {degree + 1})")
+        if not (np.all(np.isfinite(m)) and np.all(np.isfinite(dp))) or np.any(m <= 0) or np.any(
+                dp <= 0):
+            raise ParameterError("points", f"speed {speed:g}: mass flows and pressure rises "
+                                 "must be finite and > 0")
+        order = np.argsort(m)
+        m, dp = m[order], dp[order]
+        coeffs = np.polyfit(m, dp, degree)
+        peak_flow = _peak(coeffs, m[0], speed)
+        peak_pressure = float(np.polyval(coeffs, peak_flow))
+        shutoff = _checks.positive("shutoff_pressure", shutoff_pressure)
+        if shutoff >= peak_pressure:
+            raise ParameterError("shutoff_pressure", f"speed {speed:g}: {shutoff:g} Pa must lie "
+                                 f"below the peak {peak_pressure:g} Pa")
+        if reverse_coefficient is None:
+            reverse_coefficient = 3.0 * (peak_pressure - shutoff) / peak_flow**2
+        reverse = _checks.nonnegative("reverse_coefficient", reverse_coefficient)
+        return cls(speed, coeffs, peak_flow, peak_pressure, shutoff, float(m[-1]), reverse,
+                   np.column_stack([m, dp]))
+
+    @classmethod
+    def moore_greitzer(cls, speed, *, shutoff_pressure, semi_height, semi_width) -> "SpeedLine":
+        """The Moore–Greitzer cubic Δp_0 + H (1 + 1.5 (ṁ/W - 1) - 0.5 (ṁ/W - 1)³).
+
+        Parameters
+        ----------
+        speed : float
+            Rotor speed in rev/min at which the cubic holds.
+        shutoff_pressure : float
+            Δp_0 in Pa.
+        semi_height : float
+            H in Pa: the peak is Δp_0 + 2H.
+        semi_width : float
+            W in kg/s: the peak lies at ṁ = 2W.
+
+        Notes
+        -----
+        The same cubic holds for all ṁ, reverse flow included; its stable branch
+        is the cubic's right half, so the line is C^∞.
+        """
+        speed = _checks.positive("speed", speed)
+        dp0 = _checks.positive("shutoff_pressure", shutoff_pressure)
+        h = _checks.positive("semi_height", semi_height)
+        w = _checks.positive("semi_width", semi_width)
+        # Δp_0 + H(3x² - 2x³)·... with x = ṁ/(2W) written as a polynomial in ṁ.
+        coeffs = np.array([-0.5 * h / w**3, 1.5 * h / w**2, 0.0, dp0])
+        return cls(speed, coeffs, 2.0 * w, dp0 + 2.0 * h, dp0, np.inf, 0.0, cubic_stable=True)
+
+    def pressure_rise(self, m_dot):
+        """Δp_c in Pa at mass flows ``m_dot`` (kg/s), vectorised."""
+        m = np.asarray(m_dot, dtype=float)
+        if self.cubic_stable:
+            return np.polyval(self.stable, m)
+        x = m / self.peak_flow
+        rise = self.peak_pressure - self.shutoff_pressure
+        end = np.polyval(self.stable, self.max_flow)
+        end_slope = np.polyval(np.polyder(self.stable), self.max_flow)
+        return np.select(
+            [m < 0.0, m < self.peak_flow, m <= self.max_flow],
+            [self.shutoff_pressure + self.reverse_coefficient * m**2,
+             self.shutoff_pressure + rise * x**2 * (3.0 - 2.0 * x),
+             np.polyval(self.stable, m)],
+            end + end_slope * (m - self.max_flow))
+
+    def slope(self, m_dot):
+        """∂Δp_c/∂ṁ in Pa/(kg/s) at ``m_dot`` (kg/s), vectorised."""
+        m = np.asarray(m_dot, dtype=float)
+        derivative = np.polyder(self.stable)
+        if self.cubic_stable:
+            return np.polyval(derivative, m)
+        x = m / self.peak_flow
+        rise = self.peak_pressure - self.shutoff_pressure
+        return np.select(
+            [m < 0.0, m < self.peak_flow, m <= self.max_flow],
+            [2.0 * self.reverse_coefficient * m,
+             rise * 6.0 * x * (1.0 - x) / self.peak_flow,
+             np.polyval(derivative, m)],
+            np.polyval(derivative, self.max_flow))
+
+
+def _peak(coeffs, smallest_flow, speed):
+    """The maximum of the stable polynomial at or left of the smallest measured flow."""
+    derivative = np.polyder(coeffs)
+    roots = np.roots(derivative)
+    curvature = np.polyval(np.polyder(derivative), roots.real)
+    candidates = [r.real for r, c in zip(roots, curvature, strict=True)
+                  if abs(r.imag) < 1e-9 * max(1.0, abs(r)) and c < 0 and 0 < r.real]
+    # Allow the peak a hair right of the first point (rounding of an exact fit).
+    candidates = [r for r in candidates if r <= smallest_flow * (1 + 1e-9)]
+    if not candidates:
+        raise ParameterError("points", f"speed {speed:g}: the fitted polynomial has no peak "
+                             f"in (0, {smallest_flow:g}] kg/s; measured points must lie on the "
+                             "stable (negative-slope) side, right of the peak")
+    return min(max(candidates), smallest_flow)
+
+
+@dataclass(frozen=True)
+class CompressorMap:
+    """A compressor map: speed lines interpolated with fan-law scaling.
+
+    Parameters
+    ----------
+    lines : sequence of SpeedLine
+        At distinct speeds (sorted on construction).
+    extrapolate : bool, default False
+        Outside the speed range, scale the nearest line by the fan laws instead
+        of raising. A single-line map (for example :meth:`moore_greitzer`)
+        always scales that way.
+
+    Examples
+    --------
+    >>> cmap = CompressorMap.moore_greitzer(speed=15000.0, shutoff_pressure=3e4,
+    ...                                     semi_height=1.5e4, semi_width=1.5)
+    >>> round(float(cmap.pressure_rise(3.0, 15000.0)), 6)  # the peak, Δp_0 + 2H
+    60000.0
+    """
+
+    lines: tuple
+    extrapolate: bool = False
+
+    def __post_init__(self):
+        lines = tuple(sorted(self.lines, key=lambda line: line.speed))
+        if not lines:
+            raise ParameterError("lines", "a map needs at least one speed line")
+        speeds = [line.speed for line in lines]
+        if len(set(speeds)) != len(speeds):
+            raise ParameterError("lines", f"speeds must be distinct, got {speeds}")
+        object.__setattr__(self, "lines", lines)
+
+    @classmethod
+    def from_points(cls, points, *, shutoff_pressure, degree: int = 3,
+                    extrapolate: bool = False) -> "CompressorMap":
+        """Build a map from measured points.
+
+        Parameters
+        ----------
+        points : array_like, shape (n, 3)
+            Rows (speed in rev/min, mass flow in kg/s, pressure rise in Pa)
+            of stable operating points; rows of equal speed form a line.
+        shutoff_pressure : float or mapping of speed to float
+            Shut-off head Δp_0 in Pa per line; a single value is taken at the
+            lowest speed and fan-law scaled (∝ N²) to the others.
+        degree : int, default 3
+            Polynomial degree of each stable branch.
+        extrapolate : bool, default False
+            See the class.
+        """
+        arr = np.asarray(points, dtype=float)
+        if arr.ndim != 2 or arr.shape[1] != 3:
+            raise ParameterError("points", "must have shape (n, 3): speed, m_dot, pressure_rise")
+        speeds = np.unique(arr[:, 0])
+        lines = []
+        for speed in speeds:
+            rows = arr[arr[:, 0] == speed]
+            if isinstance(shutoff_pressure, Mapping):
+                if speed not in shutoff_pressure:
+                    raise ParameterError("shutoff_pressure", f"no value for speed {speed:g}")
+                dp0 = shutoff_pressure[speed]
+            else:
+                dp0 = _checks.positive("shutoff_pressure", shutoff_pressure) * (
+                    speed / speeds[0]) ** 2
+            lines.append(SpeedLine.fit(speed, rows[:, 1], rows[:, 2], shutoff_pressure=dp0,
+                                       degree=degree))
+        return cls(tuple(lines), extrapolate=extrapolate)
+
+    @classmethod
+    def moore_greitzer(cls, *, speed, shutoff_pressure, semi_height,
+                       semi_width) -> "CompressorMap":
+        """A single Moore–Greitzer cubic at ``speed`` (rev/min), fan-law scaled to other speeds.
+
+        See :meth:`SpeedLine.moore_greitzer` for the parameters.
+        """
+        line = SpeedLine.moore_greitzer(speed, shutoff_pressure=shutoff_pressure,
+                                        semi_height=semi_height, semi_width=semi_width)
+        return cls((line,), extrapolate=True)
+
+    @property
+    def speeds(self):
+        """Speeds of the speed lines in rev/min."""
+        return np.array([line.speed for line in self.lines])
+
+    def pressure_rise(self, m_dot, speed):
+        """Δp_c(ṁ, N) in Pa, broadcasting ``m_dot`` (kg/s) against ``speed`` (rev/min)."""
+        return self._evaluate(m_dot, speed, derivative=None)
+
+    def slope(self, m_dot, speed):
+        """∂Δp_c/∂ṁ in Pa/(kg/s), broadcasting like :meth:`pressure_rise`."""
+        return self._evaluate(m_dot, speed, derivative="flow")
+
+    def speed_derivative(self, m_dot, speed):
+        """∂Δp_c/∂N in Pa/(rev/min), analytic, broadcasting like :meth:`pressure_rise`.
+
+        The map is linear in N between lines (times smooth fan-law factors), so
+        ∂Δp_c/∂N jumps at a measured speed; there the lower interval's value is
+        returned (the fan-law derivative of the line itself at the lowest speed).
+        """
+        return self._evaluate(m_dot, speed, derivative="speed")
+
+    def peak(self, speed):
+        """(ṁ_peak, Δp_peak) of the characteristic at ``speed``: the top of the speed line.
+
+        Found on the fan-law-interpolated line as the zero of the slope between
+        the two neighbouring lines' scaled peaks.
+        """
+        speed = self._check_speed(speed)
+        lo, hi = self._bracket_lines(speed)
+        flows = [line.peak_flow * speed / line.speed for line in (lo, hi)]
+        a, b = min(flows), max(flows)
+        if b - a < 1e-12 * b:
+            m_peak = a
+        else:
+            m_peak = brentq(lambda m: float(self.slope(m, speed)), a, b, xtol=1e-14 * b)
+        return float(m_peak), float(self.pressure_rise(m_peak, speed))
+
+    def _check_speed(self, speed):
+        speed = _checks.positive("speed", speed)
+        if not self.extrapolate and len(self.lines) > 1 and not (
+                self.lines[0].speed <= speed <= self.lines[-1].speed):
+            raise ParameterError("speed", f"{speed:g} rev/min is outside the measured speeds "
+                                 f"{self.lines[0].speed:g}-{self.lines[-1].speed:g} rev/min "
+                                 "(CompressorMap(..., extrapolate=True) scales the nearest line)")
+        return speed
+
+    def _bracket_lines(self, speed):
+        """The two lines around ``speed`` (the same line twice outside the range)."""
+        speeds = self.speeds
+        k = int(np.searchsorted(speeds, speed))
+        if k == 0:
+            return self.lines[0], self.lines[0]
+        if k == len(speeds):
+            return self.lines[-1], self.lines[-1]
+        return self.lines[k - 1], self.lines[k]
+
+    def _evaluate(self, m_dot, speed, *, derivative):
+        m, n = np.broadcast_arrays(np.asarray(m_dot, dtype=float), np.asarray(speed, dtype=float))
+        if np.any(~np.isfinite(m)):
+            raise ParameterError("m_dot", "must be finite")
+        out = np.empty(m.shape)
+        for value in np.unique(n):
+            self._check_speed(float(value))
+            mask = n == value
+            lo, hi = self._bracket_lines(value)
+            mm = m[mask]
+            if hi is lo:
+                out[mask] = _scaled(lo, mm, value, derivative)
+                continue
+            weight = (value - lo.speed) / (hi.speed - lo.speed)
+            out[mask] = ((1.0 - weight) * _scaled(lo, mm, value, derivative)
+                         + weight * _scaled(hi, mm, value, derivative))
+            if derivative == "speed":  # d(weight)/dN times the difference of the scaled lines
+                out[mask] += (_scaled(hi, mm, value, None)
+                              - _scaled(lo, mm, value, None)) / (hi.speed - lo.speed)
+        return out if out.ndim else float(out)
+
+
+def _scaled(line, m, speed, derivative):
+    """A speed line scaled by the fan laws to ``speed``: ṁ ∝ N, Δp ∝ N².
+
+    S(ṁ, N) = r² Δp_k(ṁ/r), r = N/N_k; ``derivative`` None gives S, "flow"
+    ∂S/∂ṁ = r Δp_k'(ṁ/r), "speed" ∂S/∂N = (2 r Δp_k(ṁ/r) - ṁ Δp_k'(ṁ/r))/N_k.
+    """
+    ratio = speed / line.speed
+    mu = m / ratio
+    if derivative is None:
+        return ratio**2 * line.pressure_rise(mu)
+    if derivative == "flow":
+        return ratio * line.slope(mu)
+    return (2.0 * ratio * line.pressure_rise(mu) - m * line.slope(mu)) / line.speed

@@ -13,9 +13,14 @@ Each speed line is built as the paper describes for its Fig. 3:
   curvature at ṁ = 0 (k_r = 3 (Δp_peak - Δp_0)/ṁ_peak²), so the line is C²
   at ṁ = 0 and C¹ at the peak.
 
-Between speed lines the map interpolates linearly in speed between the two
-neighbouring lines, each scaled to the requested speed by the fan laws
-(ṁ ∝ N, Δp ∝ N²). Speeds are in rev/min, mass flows in kg/s, pressures in Pa.
+Between speed lines the map interpolates in the fan-law variables: with
+F_k(μ) = Δp_k(μ N_k)/N_k² (μ = ṁ/N), Δp_c(ṁ, N) = N² Σ_k c_k(N) F_k(ṁ/N),
+where c_k(N) are the weights of a cubic Hermite interpolant in N whose node
+slopes are the three-point (parabolic) derivatives. The map is therefore
+exact on the fan laws (ṁ ∝ N, Δp ∝ N²) wherever the lines are similar,
+equals each measured line at its speed, and is C¹ in N, so ∂Δp_c/∂N is
+continuous at the measured speeds. With two lines it is linear in N.
+Speeds are in rev/min, mass flows in kg/s, pressures in Pa.
 """
 
 from collections.abc import Mapping
@@ -30,7 +35,7 @@ from .errors import ParameterError
 __all__ = ["CompressorMap", "SpeedLine"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
 class SpeedLine:
     """One speed line Δp_c(ṁ) at a fixed speed, piecewise as in the module notes.
 
@@ -293,26 +298,28 @@ class CompressorMap:
     def speed_derivative(self, m_dot, speed):
         """∂Δp_c/∂N in Pa/(rev/min), analytic, broadcasting like :meth:`pressure_rise`.
 
-        The map is linear in N between lines (times smooth fan-law factors), so
-        ∂Δp_c/∂N jumps at a measured speed; there the lower interval's value is
-        returned (the fan-law derivative of the line itself at the lowest speed).
+        Continuous in N inside the measured range (the interpolation is C¹);
+        outside it, with ``extrapolate=True``, the fan-law derivative of the
+        nearest line.
         """
         return self._evaluate(m_dot, speed, derivative="speed")
 
     def peak(self, speed):
         """(ṁ_peak, Δp_peak) of the characteristic at ``speed``: the top of the speed line.
 
-        Found on the fan-law-interpolated line as the zero of the slope between
-        the two neighbouring lines' scaled peaks.
+        Found as the zero of the slope between the fan-law-scaled peaks of the
+        lines that carry weight at ``speed``.
         """
         speed = self._check_speed(speed)
-        lo, hi = self._bracket_lines(speed)
-        flows = [line.peak_flow * speed / line.speed for line in (lo, hi)]
+        weights, _ = self._weights(speed)
+        flows = [line.peak_flow * speed / line.speed
+                 for line, c in zip(self.lines, weights, strict=True) if c != 0.0]
         a, b = min(flows), max(flows)
         if b - a < 1e-12 * b:
             m_peak = a
         else:
-            m_peak = brentq(lambda m: float(self.slope(m, speed)), a, b, xtol=1e-14 * b)
+            m_peak = brentq(lambda m: float(self.slope(m, speed)), 0.9 * a, 1.1 * b,
+                            xtol=1e-14 * b)
         return float(m_peak), float(self.pressure_rise(m_peak, speed))
 
     def _check_speed(self, speed):
@@ -324,15 +331,45 @@ class CompressorMap:
                                  "(CompressorMap(..., extrapolate=True) scales the nearest line)")
         return speed
 
-    def _bracket_lines(self, speed):
-        """The two lines around ``speed`` (the same line twice outside the range)."""
-        speeds = self.speeds
-        k = int(np.searchsorted(speeds, speed))
-        if k == 0:
-            return self.lines[0], self.lines[0]
-        if k == len(speeds):
-            return self.lines[-1], self.lines[-1]
-        return self.lines[k - 1], self.lines[k]
+    def _weights(self, speed):
+        """Interpolation weights c_k(N) over the lines and their derivatives dc_k/dN."""
+        n = len(self.lines)
+        c, dc = np.zeros(n), np.zeros(n)
+        nodes = self.speeds
+        if n == 1 or speed < nodes[0] or speed > nodes[-1]:  # fan-law scaled nearest line
+            c[0 if speed < nodes[0] else -1] = 1.0
+            return c, dc
+        j = min(int(np.searchsorted(nodes, speed, side="right")) - 1, n - 2)
+        h = nodes[j + 1] - nodes[j]
+        t = (speed - nodes[j]) / h
+        # Cubic Hermite basis on [N_j, N_j+1] and its t-derivatives.
+        h00, h10 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t
+        h01, h11 = -2 * t**3 + 3 * t**2, t**3 - t**2
+        d00, d10 = 6 * t**2 - 6 * t, 3 * t**2 - 4 * t + 1
+        d01, d11 = -6 * t**2 + 6 * t, 3 * t**2 - 2 * t
+        slopes = self._node_slopes()
+        c[j] += h00
+        c[j + 1] += h01
+        c += h * (h10 * slopes[j] + h11 * slopes[j + 1])
+        dc[j] += d00 / h
+        dc[j + 1] += d01 / h
+        dc += d10 * slopes[j] + d11 * slopes[j + 1]
+        return c, dc
+
+    def _node_slopes(self):
+        """Matrix D with dF/dN at node k = Σ_m D[k, m] F_m: parabolic three-point slopes."""
+        x = self.speeds
+        n = len(x)
+        D = np.zeros((n, n))
+        D[0, :2] = [-1.0 / (x[1] - x[0]), 1.0 / (x[1] - x[0])]
+        D[-1, -2:] = [-1.0 / (x[-1] - x[-2]), 1.0 / (x[-1] - x[-2])]
+        for k in range(1, n - 1):
+            h0, h1 = x[k] - x[k - 1], x[k + 1] - x[k]
+            # Derivative at x_k of the parabola through the three nodes.
+            D[k, k - 1] = -h1 / (h0 * (h0 + h1))
+            D[k, k] = (h1 - h0) / (h0 * h1)
+            D[k, k + 1] = h0 / (h1 * (h0 + h1))
+        return D
 
     def _evaluate(self, m_dot, speed, *, derivative):
         m, n = np.broadcast_arrays(np.asarray(m_dot, dtype=float), np.asarray(speed, dtype=float))
@@ -342,30 +379,20 @@ class CompressorMap:
         for value in np.unique(n):
             self._check_speed(float(value))
             mask = n == value
-            lo, hi = self._bracket_lines(value)
-            mm = m[mask]
-            if hi is lo:
-                out[mask] = _scaled(lo, mm, value, derivative)
-                continue
-            weight = (value - lo.speed) / (hi.speed - lo.speed)
-            out[mask] = ((1.0 - weight) * _scaled(lo, mm, value, derivative)
-                         + weight * _scaled(hi, mm, value, derivative))
-            if derivative == "speed":  # d(weight)/dN times the difference of the scaled lines
-                out[mask] += (_scaled(hi, mm, value, None)
-                              - _scaled(lo, mm, value, None)) / (hi.speed - lo.speed)
+            mu = m[mask] / value
+            c, dc = self._weights(value)
+            f = fp = df = 0.0
+            for line, ck, dck in zip(self.lines, c, dc, strict=True):
+                if ck == 0.0 and dck == 0.0:
+                    continue
+                # Fan-law variables of line k: F_k(μ) = Δp_k(μ N_k)/N_k², F_k' = Δp_k'(μ N_k)/N_k.
+                fk = line.pressure_rise(mu * line.speed) / line.speed**2
+                fpk = line.slope(mu * line.speed) / line.speed
+                f, fp, df = f + ck * fk, fp + ck * fpk, df + dck * fk
+            if derivative is None:
+                out[mask] = value**2 * f
+            elif derivative == "flow":
+                out[mask] = value * fp
+            else:  # ∂/∂N of N² F(ṁ/N, N)
+                out[mask] = 2.0 * value * f + value**2 * df - m[mask] * fp
         return out if out.ndim else float(out)
-
-
-def _scaled(line, m, speed, derivative):
-    """A speed line scaled by the fan laws to ``speed``: ṁ ∝ N, Δp ∝ N².
-
-    S(ṁ, N) = r² Δp_k(ṁ/r), r = N/N_k; ``derivative`` None gives S, "flow"
-    ∂S/∂ṁ = r Δp_k'(ṁ/r), "speed" ∂S/∂N = (2 r Δp_k(ṁ/r) - ṁ Δp_k'(ṁ/r))/N_k.
-    """
-    ratio = speed / line.speed
-    mu = m / ratio
-    if derivative is None:
-        return ratio**2 * line.pressure_rise(mu)
-    if derivative == "flow":
-        return ratio * line.slope(mu)
-    return (2.0 * ratio * line.pressure_rise(mu) - m * line.slope(mu)) / line.speed

@@ -11,7 +11,12 @@ import numpy as np
 
 from .line import TransmissionLine
 
-__all__ = ["input_impedance_plot"]
+__all__ = [
+    "compressor_map_plot",
+    "input_impedance_plot",
+    "surge_line_plot",
+    "throttle_lines_plot",
+]
 
 
 def input_impedance_plot(lines: Mapping[str, TransmissionLine], omega=None, *,
@@ -53,4 +58,84 @@ def input_impedance_plot(lines: Mapping[str, TransmissionLine], omega=None, *,
     ax.set_ylabel(r"$|p_i/q_i| / Z_0$ with $p_j$ constant")
     ax.set_xlim(hz[0], hz[-1])
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
+    return ax
+
+
+def compressor_map_plot(cmap, *, speeds=None, m_range=None, ax=None, show_points=True):
+    """Plot the speed lines Δp_c(ṁ) of a :class:`~compressor_control.CompressorMap`.
+
+    Parameters
+    ----------
+    cmap : CompressorMap
+        The map.
+    speeds : sequence of float, optional
+        Speeds in rev/min; default the map's own speed lines.
+    m_range : (float, float), optional
+        Mass-flow range in kg/s; default from -0.3 to 1.1 times the largest
+        measured flow.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on.
+    show_points : bool, default True
+        Mark the points each line was fitted to.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
+    if ax is None:
+        _, ax = plt.subplots(figsize=(8.0, 5.0), layout="constrained")
+    speeds = cmap.speeds if speeds is None else np.asarray(speeds, dtype=float)
+    finite = [line.max_flow for line in cmap.lines if np.isfinite(line.max_flow)]
+    top = max(finite) if finite else 2.0 * max(line.peak_flow for line in cmap.lines)
+    lo, hi = (-0.3 * top, 1.1 * top) if m_range is None else m_range
+    m = np.linspace(lo, hi, 600)
+    for speed in speeds:
+        (curve,) = ax.plot(m, cmap.pressure_rise(m, speed) / 1e3, lw=1.2,
+                           label=f"{speed:,.0f} rev/min")
+        line = next((line for line in cmap.lines if line.speed == speed), None)
+        if show_points and line is not None and line.points.size:
+            ax.plot(line.points[:, 0], line.points[:, 1] / 1e3, "o", ms=3.5,
+                    color=curve.get_color())
+    ax.axvline(0.0, color="0.6", lw=0.8)
+    ax.set_xlabel("mass flow ṁ (kg/s)")
+    ax.set_ylabel("pressure rise Δp_c (kPa)")
+    ax.set_xlim(lo, hi)
+    return ax
+
+
+def throttle_lines_plot(system, openings, *, m_max=None, ax=None):
+    """Plot the load lines the compressor sees: Δp needed to pass ṁ at each opening.
+
+    Δp = p_2(ṁ) - p_1 + R ṁ/ρ_2, with p_2 from the throttle law and the
+    line's steady drop when the system has a pipeline. Returns the axes.
+    """
+    if ax is None:
+        _, ax = plt.subplots(figsize=(8.0, 5.0), layout="constrained")
+    had_data = ax.has_data()
+    xlim, ylim = ax.get_xlim(), ax.get_ylim()
+    if m_max is None:
+        m_max = xlim[1] if had_data else 10.0
+    p1 = system.p_ambient
+    for y in openings:
+        m = np.linspace(0.0, m_max, 200)
+        # upstream_pressure is scalar (it may need a root solve per flow).
+        p2 = np.array([system.throttle.upstream_pressure(mi, p1, y) for mi in m])
+        dp = (p2 - p1 + np.asarray(system._line_drop(m))) / 1e3
+        ax.plot(m, dp, color="0.45", lw=0.8, ls=":")
+        top = ylim[1] if had_data else dp[-1]
+        k = max(int(np.searchsorted(dp, 0.92 * top)) - 1, 0)
+        ax.annotate(f"y = {y:g}", (m[k], dp[k]), fontsize="x-small", color="0.35",
+                    xytext=(2, 0), textcoords="offset points")
+    if had_data:  # load lines should not rescale the map they are drawn on
+        ax.set_xlim(xlim)
+        ax.set_ylim(ylim)
+    return ax
+
+
+def surge_line_plot(surge_line, *, ax=None, **kwargs):
+    """Plot a :class:`~compressor_control.stability.SurgeLine` in the (ṁ, Δp_c) plane."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(8.0, 5.0), layout="constrained")
+    style = {"marker": "s", "lw": 2.0, "label": f"surge line, {surge_line.label}", **kwargs}
+    ax.plot(surge_line.m_dot, surge_line.pressure_rise / 1e3, **style)
     return ax

@@ -19,7 +19,7 @@ from .errors import ConvergenceError, ParameterError
 __all__ = ["SurgeLine", "spectral_abscissa", "surge_line"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
 class SurgeLine:
     """Stability boundary over speed.
 

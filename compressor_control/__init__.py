@@ -1,19 +1,31 @@
 """compressor_control: centrifugal compressor surge models with piping acoustics.
 
-Built on python-control: the discharge line of van Helvoirt & de Jager (2007)
-as a Krus transmission line, with exact and Padé delays.
+Built on python-control: the Greitzer compression-system model of van Helvoirt
+& de Jager (2007) coupled to its discharge line, a Krus transmission line with
+exact and Padé delays.
 """
 
+from .characteristic import CompressorMap, SpeedLine
 from .delay import Delay, pade_ss, pade_tf
 from .errors import ConvergenceError, ParameterError
 from .gas import Gas
 from .line import TransmissionLine, blasius_resistance
+from .stability import SurgeLine
+from .system import CompressionSystem, OperatingPoint
+from .throttle import IECValve, SquareRootThrottle
 
 __all__ = [
+    "CompressionSystem",
+    "CompressorMap",
     "ConvergenceError",
     "Delay",
     "Gas",
+    "IECValve",
+    "OperatingPoint",
     "ParameterError",
+    "SpeedLine",
+    "SquareRootThrottle",
+    "SurgeLine",
     "TransmissionLine",
     "blasius_resistance",
     "pade_ss",

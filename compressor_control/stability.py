@@ -66,7 +66,7 @@ def surge_line(system, speeds, *, pade_order: int = 8, openings=None) -> SurgeLi
     The spectral abscissa α(y) of the linearisation is evaluated on a grid of
     openings from fully open downwards; the first sign change brackets the
     boundary, which is then solved for α(y) = 0 with Brent's method
-    (|Δy| < 1e-10).
+    (``|Δy|`` < 1e-10).
 
     Parameters
     ----------

@@ -49,12 +49,14 @@ def main(out: Path) -> None:
         print(f"  {label}: max error {err.max():.2e} relative to the peak (0.1-300 rad/s)")
     styles = {"Greitzer + line, exact delay": {"lw": 4.0, "alpha": 0.35, "color": "k"},
               "Greitzer + line, Padé 2": {"ls": "--"}, "Greitzer + line, Padé 8": {"ls": ":"}}
+    title = (f"throttle opening → p_c (dB re 1 Pa per unit opening), "
+             f"{SPEED:,.0f} rev/min, y = {OPENING}")
     axes = None
     for label, frd in frds.items():
-        cplt = ct.bode_plot(frd, label=label, dB=True, ax=axes, **styles.get(label, {}))
+        cplt = ct.bode_plot(frd, label=label, dB=True, ax=axes, title=title,
+                            **styles.get(label, {}))
         axes = cplt.axes
     fig = cplt.figure
-    fig.suptitle(f"throttle opening → p_c at {SPEED:,.0f} rev/min, y = {OPENING}")
     fig.set_size_inches(8.5, 6.5)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "bode_coupled.png"

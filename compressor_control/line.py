@@ -25,6 +25,7 @@ R' = 0.674 kg/(m³ s) (Eq. 15: Δp/L = R' u); the total is R = R'·L/A, i.e.
 :meth:`TransmissionLine.from_blasius` for that form.
 """
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -237,6 +238,25 @@ class TransmissionLine:
                                                     TWO_PORT_OUTPUTS, omega, name=name)
         return ct.frd(self._eq8(omega), omega, inputs=list(TWO_PORT_INPUTS),
                       outputs=list(TWO_PORT_OUTPUTS), name=name)
+
+    def at_pressure(self, p: float, *, gamma: float = 1.4) -> "TransmissionLine":
+        """The line at mean pressure ``p`` (Pa): ρ0, c0, R isentropically rescaled.
+
+        With this line's state as reference, p_ref = ρ0 c0²/γ (ideal gas),
+        ρ = ρ0 (p/p_ref)^{1/γ}, c = c0 (p/p_ref)^{(γ-1)/(2γ)}, and R ∝ ρ^{3/4}
+        (Blasius' law at fixed velocity); ω_l keeps its value of ω_l·τ. This
+        is the paper's §4 pressure-dependent line, frozen at one pressure.
+        """
+        p = _checks.positive("p", p)
+        gamma = _checks.positive("gamma", gamma)
+        ratio = p / (self.density * self.speed_of_sound**2 / gamma)
+        density = self.density * ratio ** (1.0 / gamma)
+        speed = self.speed_of_sound * ratio ** ((gamma - 1.0) / (2.0 * gamma))
+        tau = self.length / speed
+        return dataclasses.replace(
+            self, density=density, speed_of_sound=speed,
+            resistance=self.resistance * (density / self.density) ** 0.75,
+            omega_l=self.omega_l * self.tau / tau)
 
     def input_impedance(self, omega, model: str = "krus"):
         """p_i/q_i in Pa·s/m³ with the far end at constant pressure (p_j = 0), complex array."""

@@ -14,6 +14,9 @@ from .line import TransmissionLine
 __all__ = [
     "compressor_map_plot",
     "input_impedance_plot",
+    "limit_cycle_plot",
+    "power_spectrum_plot",
+    "surge_figure",
     "surge_line_plot",
     "throttle_lines_plot",
 ]
@@ -139,3 +142,63 @@ def surge_line_plot(surge_line, *, ax=None, **kwargs):
     style = {"marker": "s", "lw": 2.0, "label": f"surge line, {surge_line.label}", **kwargs}
     ax.plot(surge_line.m_dot, surge_line.pressure_rise / 1e3, **style)
     return ax
+
+
+def power_spectrum_plot(spectrum, *, ax=None, f_max: float = 20.0, **kwargs):
+    """Plot a :class:`~compressor_control.analysis.PowerSpectrum` in dB up to ``f_max`` Hz."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7.0, 3.5), layout="constrained")
+    keep = (spectrum.frequency > 0) & (spectrum.frequency <= f_max)
+    ax.plot(spectrum.frequency[keep], 10 * np.log10(spectrum.density[keep]), **kwargs)
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel(f"PSD of {spectrum.output} (dB/Hz)")
+    ax.set_xlim(0, f_max)
+    return ax
+
+
+def limit_cycle_plot(cycle, *, ax=None, **kwargs):
+    """Plot a :class:`~compressor_control.analysis.LimitCycle` in the (ṁ, Δp_c) plane."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6.0, 4.5), layout="constrained")
+    ax.plot(cycle.m_dot, cycle.pressure_rise / 1e3, label=cycle.label or None, **kwargs)
+    ax.axvline(0.0, color="0.6", lw=0.8)
+    ax.set_xlabel("mass flow ṁ_c (kg/s)")
+    ax.set_ylabel("pressure rise p_c - p_1 (kPa)")
+    return ax
+
+
+def surge_figure(responses, *, t_window=(20.0, 30.0), t_start=None, output="p_c"):
+    """Time series and PSD in the style of the paper's Figs. 14-17.
+
+    Parameters
+    ----------
+    responses : mapping of str to control.TimeResponseData
+        Simulations by legend label.
+    t_window : (float, float)
+        Time span of the time-series panel in s.
+    t_start : float, optional
+        Start of the PSD window (default: the start of ``t_window``).
+    output : str, default "p_c"
+        Output to show.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from .analysis import power_spectrum
+
+    fig, (ax_t, ax_f) = plt.subplots(2, 1, figsize=(8.0, 6.0), layout="constrained")
+    start = t_window[0] if t_start is None else t_start
+    for label, response in responses.items():
+        labels = list(response.output_labels)
+        y = np.asarray(response.outputs)[labels.index(output)]
+        sel = (response.time >= t_window[0]) & (response.time <= t_window[1])
+        scale = 1e3 if output.startswith("p") else 1.0
+        ax_t.plot(response.time[sel], y[sel] / scale, label=label, lw=1.0)
+        power_spectrum(response, output, t_start=start).plot(ax=ax_f, label=label, lw=1.0)
+    ax_t.set_xlabel("time (s)")
+    ax_t.set_ylabel(f"{output} ({'kPa' if output.startswith('p') else 'kg/s'})")
+    ax_t.set_title("(a) time series")
+    ax_f.set_title("(b) power spectral density")
+    ax_t.legend(fontsize="small")
+    return fig

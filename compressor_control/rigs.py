@@ -171,4 +171,4 @@ def van_helvoirt_2007(pipeline: bool = True, *, discharge_pressure: float = DISC
         duct_length=10.6, duct_area=0.0255, plenum_volume=7.62 if pipeline else 9.82,
         sound_speed=gas.speed_of_sound(discharge_temperature), p_ambient=AMBIENT_PRESSURE,
         compressor=van_helvoirt_2007_map(gas), throttle=butterfly_valve(gas), pipeline=line,
-        impeller_diameter=IMPELLER_DIAMETER)
+        impeller_diameter=IMPELLER_DIAMETER, gas=gas)

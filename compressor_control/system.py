@@ -16,7 +16,7 @@ interconnects it exactly with the line (:mod:`compressor_control._interconnect`)
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import control as ct
 import numpy as np
@@ -25,6 +25,7 @@ from scipy.optimize import brentq
 from . import _checks, _interconnect
 from .characteristic import CompressorMap
 from .errors import ConvergenceError, ParameterError
+from .gas import Gas
 from .line import TransmissionLine
 
 __all__ = ["CompressionSystem", "OperatingPoint"]
@@ -92,6 +93,8 @@ class CompressionSystem:
         Discharge line between compressor and plenum; ``None`` for the Greitzer model.
     impeller_diameter : float, optional
         Impeller tip diameter in m, for the Greitzer B parameter.
+    gas : Gas, optional
+        Working fluid (air by default): γ for the pressure-dependent line.
     """
 
     duct_length: float
@@ -103,6 +106,7 @@ class CompressionSystem:
     throttle: object
     pipeline: TransmissionLine | None = None
     impeller_diameter: float | None = None
+    gas: Gas = field(default_factory=Gas)
 
     def __post_init__(self):
         for name in ("duct_length", "duct_area", "plenum_volume", "sound_speed", "p_ambient"):
@@ -345,6 +349,50 @@ class CompressionSystem:
         """Poles of the linearisation around ``op`` in rad/s, sorted by real part (descending)."""
         poles = np.linalg.eigvals(self.linearize(op, pade_order=pade_order).A)
         return poles[np.argsort(-poles.real, kind="stable")]
+
+    def simulate(self, t_final, speed, throttle_opening, *, initial_state=None,
+                 output_rate=256.0, max_step=2e-3, pressure_dependent=False,
+                 switched_cutoff=None, progress=None) -> ct.TimeResponseData:
+        """Time simulation with the line's delays exact (no Padé).
+
+        Parameters
+        ----------
+        t_final : float
+            End time in s.
+        speed, throttle_opening : float or callable
+            Constants, or functions of time t (s) returning rev/min and [0, 1].
+        initial_state : OperatingPoint or array_like, optional
+            Default: the equilibrium at ``speed(0)``, ``throttle_opening(0)``
+            with every line state and wave history consistent, so no start-up
+            transient appears. ``[m_c, p_2]`` starts there with the line in
+            steady flow m_c.
+        output_rate : float, default 256.0
+            Output sampling rate in Hz (the paper's acquisition rate).
+        max_step : float, default 2e-3
+            Largest integration step in s; the step is τ/N, N >= 8, so that it
+            divides the line's delay.
+        pressure_dependent : bool, default False
+            Paper §4: ρ0, c0 (and Z0, τ, R, the ω's) follow p_c(t).
+        switched_cutoff : SwitchedCutoff, optional
+            Paper §4: ω_l switched by the sign of the line flow, with hysteresis.
+        progress : bool, optional
+            Show a progress bar on stderr; default only for runs over 2e6 steps
+            on a terminal.
+
+        Returns
+        -------
+        control.TimeResponseData
+            Outputs ``m_c`` (kg/s), ``p_c``, ``p_2`` (Pa), ``m_t`` (throttle
+            flow), ``m_p`` (flow into the plenum), and with a line ``omega_l``
+            (rad/s); states ``m_c``, ``p_2`` and the line filter states;
+            inputs ``speed``, ``throttle_opening``. ``params`` records the step.
+        """
+        from .simulate import simulate
+
+        return simulate(self, t_final, speed, throttle_opening, initial_state=initial_state,
+                        output_rate=output_rate, max_step=max_step,
+                        pressure_dependent=pressure_dependent, switched_cutoff=switched_cutoff,
+                        progress=progress)
 
     def surge_line(self, speeds, pade_order: int = 8, **kwargs):
         """The stability boundary over ``speeds``.

@@ -1,0 +1,230 @@
+"""Compiled time-stepping kernel of :mod:`compressor_control.simulate` (numba).
+
+Fixed-step classical Runge–Kutta (RK4) for the Greitzer states and the line's
+filter states, with the line's delays exact: the waves leaving each end are
+stored at every step and read back τ later by 4-point (cubic) Lagrange
+interpolation, which is exact at full steps when the step divides τ. Only the
+simulate module calls this; everything here is scalar code for numba.
+
+State vector: ``[m_c, p_2]`` for the Greitzer model; with a line,
+``[m_c, p_2, lp_i, ll_i, h_i, lp_j, ll_j, h_j]``: the low-pass and lead-lag
+states of G and the state of H, for the wave arriving at each end.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+N_OUT = 6  # m_c, p_c, p_2, m_t, m_p, omega_l
+OK, NONFINITE, BAD_PRESSURE, SHORT_DELAY = 0, 1, 2, 3
+
+
+@njit(cache=True)
+def _polyval(coeffs, x):
+    y = 0.0
+    for c in coeffs:
+        y = y * x + c
+    return y
+
+
+@njit(cache=True)
+def _speed_line(k, m, coeffs, peak_flow, peak_dp, shutoff, max_flow, reverse, cubic):
+    """Δp of speed line k at mass flow m (the piecewise line of characteristic.SpeedLine)."""
+    if cubic[k]:
+        return _polyval(coeffs[k], m)
+    if m < 0.0:
+        return shutoff[k] + reverse[k] * m * m
+    if m < peak_flow[k]:
+        x = m / peak_flow[k]
+        return shutoff[k] + (peak_dp[k] - shutoff[k]) * x * x * (3.0 - 2.0 * x)
+    if m <= max_flow[k]:
+        return _polyval(coeffs[k], m)
+    # linear beyond the largest measured flow: value and slope at max_flow
+    c = coeffs[k]
+    n = c.shape[0]
+    slope = 0.0
+    for i in range(n - 1):
+        slope = slope * max_flow[k] + c[i] * (n - 1 - i)
+    return _polyval(c, max_flow[k]) + slope * (m - max_flow[k])
+
+
+@njit(cache=True)
+def _map(m, speed, weights, line_speed, coeffs, peak_flow, peak_dp, shutoff, max_flow,
+         reverse, cubic):
+    """Δp_c(m, N) = N² Σ c_k F_k(m/N), F_k(μ) = Δp_k(μ N_k)/N_k²."""
+    mu = m / speed
+    f = 0.0
+    for k in range(weights.shape[0]):
+        if weights[k] != 0.0:
+            nk = line_speed[k]
+            f += weights[k] * _speed_line(k, mu * nk, coeffs, peak_flow, peak_dp, shutoff,
+                                          max_flow, reverse, cubic) / (nk * nk)
+    return speed * speed * f
+
+
+@njit(cache=True)
+def _throttle(p_up, p_down, opening, kind, a, choked, rt, trim, rangeability):
+    """Mass flow of the square-root law (kind 0) or the IEC 60534 valve (kind 1)."""
+    if kind == 0:
+        dp = p_up - p_down
+        return a * opening * math.copysign(math.sqrt(abs(dp)), dp)
+    kv = a * opening if trim == 0 else a * rangeability ** (opening - 1.0)
+    hi = max(p_up, p_down)
+    lo = min(p_up, p_down)
+    x = min((hi - lo) / hi, choked)
+    flow = 3.16 / 3600.0 / math.sqrt(1000.0) * kv * (1.0 - x / (3.0 * choked)) * math.sqrt(
+        x * hi * hi / rt)
+    return flow if p_up >= p_down else -flow
+
+
+@njit(cache=True)
+def _delayed(hist, q):
+    """Cubic Lagrange interpolation of ``hist`` at fractional index q (exact at integers)."""
+    i = math.floor(q)
+    s = q - i
+    if s == 0.0:
+        return hist[i]
+    a, b, c, d = hist[i - 1], hist[i], hist[i + 1], hist[i + 2]
+    return (-s * (s - 1.0) * (s - 2.0) / 6.0 * a + (s + 1.0) * (s - 1.0) * (s - 2.0) / 2.0 * b
+            - (s + 1.0) * s * (s - 2.0) / 2.0 * c + (s + 1.0) * s * (s - 1.0) / 6.0 * d)
+
+
+@njit(cache=True)
+def _line_parameters(p, lp):
+    """(ρ, Z0, τ, R, ω_d, ω_d/ω_n, 1/(κτ)) at pressure p; lp = line parameter vector.
+
+    lp: [ρ0, c0, A, L, R0, κ, γ, p0, pressure_dependent]. Pressure dependence is
+    isentropic from (p0, ρ0, c0) with R ∝ ρ^{3/4} (Blasius at fixed velocity).
+    """
+    rho, c, area, length, r0, kappa, gamma, p0, dependent = lp
+    if dependent != 0.0:
+        ratio = max(p, 1.0) / p0
+        rho_p = rho * ratio ** (1.0 / gamma)
+        c = c * ratio ** ((gamma - 1.0) / (2.0 * gamma))
+        r0 = r0 * (rho_p / rho) ** 0.75
+        rho = rho_p
+    z0 = rho * c / area
+    tau = length / c
+    wd = 1.0 / (kappa * tau)
+    return rho, z0, tau, r0, wd, math.exp(-r0 / (2.0 * z0)), wd
+
+
+@njit(cache=True)
+def _g_output(x_lp, x_ll, delayed, ratio, has_lowpass):
+    """G's output for the wave arriving at one end, and the low-pass output (lead-lag input)."""
+    y_lp = x_lp if has_lowpass else delayed
+    return (1.0 - ratio) * x_ll + ratio * y_lp, y_lp
+
+
+@njit(cache=True)
+def _rhs(t_index, x, dx, out, speed, weights, opening, hist_i, hist_j, h, offset, g, mp, th, lp,
+         wl_tau, has_lowpass, coupled, p_c_guess):
+    """Derivatives of x at fractional step index t_index; fills out[:]. Returns status."""
+    k_duct, k_plenum, p1 = g[0], g[1], g[2]
+    m_c, p_2 = x[0], x[1]
+    if not (p_2 > 0.0):
+        return BAD_PRESSURE
+    m_t = _throttle(p_2, p1, opening, int(th[0]), th[1], th[2], th[3], int(th[4]), th[5])
+    if not coupled:
+        p_c, m_p = p_2, m_c
+        wl = 0.0
+    else:
+        p_c = p_c_guess
+        iterations = 3 if lp[8] != 0.0 else 1
+        for _ in range(iterations):
+            rho, z0, tau, r, wd, ratio, k_h = _line_parameters(p_c, lp)
+            wl = wl_tau / tau
+            q = t_index - tau / h + offset
+            if tau < 4.0 * h:
+                return SHORT_DELAY
+            c_j_del, c_i_del = _delayed(hist_j, q), _delayed(hist_i, q)
+            g_i, y_lp_i = _g_output(x[2], x[3], c_j_del, ratio, has_lowpass)
+            q_i = m_c / rho
+            p_c = z0 * q_i + g_i + x[4]
+        g_j, y_lp_j = _g_output(x[5], x[6], c_i_del, ratio, has_lowpass)
+        q_j = (p_2 - g_j - x[7]) / z0
+        m_p = -rho * q_j
+        dx[2] = wl * (c_j_del - x[2]) if has_lowpass else 0.0
+        dx[3] = wd * (y_lp_i - x[3])
+        dx[4] = k_h * (r * q_i - x[4])
+        dx[5] = wl * (c_i_del - x[5]) if has_lowpass else 0.0
+        dx[6] = wd * (y_lp_j - x[6])
+        dx[7] = k_h * (r * q_j - x[7])
+        out[6] = p_c + z0 * q_i  # wave leaving i
+        out[7] = p_2 + z0 * q_j  # wave leaving j
+    dp_c = _map(m_c, speed, weights, mp[0], mp[1], mp[2], mp[3], mp[4], mp[5], mp[6], mp[7])
+    dx[0] = k_duct * (dp_c - (p_c - p1))
+    dx[1] = k_plenum * (m_p - m_t)
+    out[0], out[1], out[2], out[3], out[4], out[5] = m_c, p_c, p_2, m_t, m_p, wl
+    return OK
+
+
+@njit(cache=True)
+def run(start, stop, h, X, OUT, hist_i, hist_j, offset, speeds, weights, openings, g, mp, th,
+        lp, wl_tau, has_lowpass, coupled, switch, mode):
+    """Advance steps start..stop-1 in place; X[n], OUT[n] hold the state and outputs at step n.
+
+    speeds, weights, openings are sampled at half steps (index 2n) or constant
+    (length 1). switch = [ω_l τ positive, ω_l τ negative, hysteresis, enabled];
+    mode[0] is the relay state (+1 / -1). Returns (status, step reached).
+    """
+    nx = X.shape[1]
+    k1, k2, k3, k4 = np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx)
+    xs = np.empty(nx)
+    out = np.empty(8)
+    const_speed, const_open = speeds.shape[0] == 1, openings.shape[0] == 1
+    if start == 0:  # outputs at the initial state
+        status = _rhs(0.0, X[0], k1, out, speeds[0], weights[0], openings[0], hist_i, hist_j, h,
+                      offset, g, mp, th, lp, wl_tau, has_lowpass, coupled, OUT[0, 1])
+        if status != OK:
+            return status, 0
+        for i in range(N_OUT):
+            OUT[0, i] = out[i]
+    for n in range(start, stop):
+        x = X[n]
+        if switch[3] != 0.0:  # relay with hysteresis on the line flow, updated once a step
+            if mode[0] > 0 and x[0] < -switch[2]:
+                mode[0] = -1
+            elif mode[0] < 0 and x[0] > switch[2]:
+                mode[0] = 1
+            wl_tau = switch[0] if mode[0] > 0 else switch[1]
+        p_guess = OUT[n, 1]
+        for stage in range(4):
+            frac = 0.0 if stage == 0 else (0.5 if stage < 3 else 1.0)
+            if stage == 0:
+                xs[:] = x
+            elif stage < 3:
+                kprev = k1 if stage == 1 else k2
+                for i in range(nx):
+                    xs[i] = x[i] + 0.5 * h * kprev[i]
+            else:
+                for i in range(nx):
+                    xs[i] = x[i] + h * k3[i]
+            half = 2 * n + (0 if stage == 0 else (1 if stage < 3 else 2))
+            si = 0 if const_speed else half
+            oi = 0 if const_open else half
+            kk = k1 if stage == 0 else (k2 if stage == 1 else (k3 if stage == 2 else k4))
+            status = _rhs(n + frac, xs, kk, out, speeds[si], weights[si], openings[oi], hist_i,
+                          hist_j, h, offset, g, mp, th, lp, wl_tau, has_lowpass, coupled,
+                          p_guess)
+            if status != OK:
+                return status, n
+        xn = X[n + 1]
+        for i in range(nx):
+            xn[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            if not math.isfinite(xn[i]):
+                return NONFINITE, n
+        # Outputs and the waves leaving both ends at the new step.
+        si = 0 if const_speed else 2 * n + 2
+        oi = 0 if const_open else 2 * n + 2
+        status = _rhs(n + 1.0, xn, k4, out, speeds[si], weights[si], openings[oi], hist_i, hist_j,
+                      h, offset, g, mp, th, lp, wl_tau, has_lowpass, coupled, OUT[n, 1])
+        if status != OK:
+            return status, n
+        for i in range(N_OUT):
+            OUT[n + 1, i] = out[i]
+        if coupled:
+            hist_i[offset + n + 1] = out[6]
+            hist_j[offset + n + 1] = out[7]
+    return OK, stop

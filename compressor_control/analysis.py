@@ -1,0 +1,229 @@
+"""Surge analysis of time responses: PSD, surge frequency, flow reversals, limit cycles.
+
+Computation only; every result object has a ``.plot()`` that draws it (see
+:mod:`compressor_control.plotting`). Inputs are ``control.TimeResponseData``
+from :meth:`CompressionSystem.simulate` or ``control.input_output_response``
+with outputs named ``m_c`` and ``p_c``.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import signal
+
+from . import _checks
+from .errors import ConvergenceError, ParameterError
+
+__all__ = [
+    "FlowReversals",
+    "LimitCycle",
+    "PowerSpectrum",
+    "flow_reversals",
+    "limit_cycle",
+    "power_spectrum",
+    "surge_frequency",
+    "surge_periods",
+]
+
+
+def _output(response, name):
+    labels = list(response.output_labels)
+    if name not in labels:
+        raise ParameterError("output", f"{name!r} is not an output of the response ({labels})")
+    return np.asarray(response.time, dtype=float), np.asarray(response.outputs)[labels.index(name)]
+
+
+def _window(t, y, t_start):
+    if t_start is None:
+        return t, y
+    keep = t >= _checks.real("t_start", t_start)
+    if keep.sum() < 8:
+        raise ParameterError("t_start", f"leaves fewer than 8 samples (t ends at {t[-1]:g} s)")
+    return t[keep], y[keep]
+
+
+@dataclass(frozen=True, eq=False)
+class PowerSpectrum:
+    """Welch power spectral density of one output.
+
+    Attributes
+    ----------
+    frequency : numpy.ndarray
+        Hz.
+    density : numpy.ndarray
+        PSD in (unit of the output)²/Hz.
+    output : str
+        The output's name.
+    """
+
+    frequency: np.ndarray
+    density: np.ndarray
+    output: str
+
+    def peak_frequency(self, f_min: float = 0.0) -> float:
+        """Frequency of the largest PSD value above ``f_min`` Hz."""
+        keep = self.frequency > f_min
+        return float(self.frequency[keep][np.argmax(self.density[keep])])
+
+    def plot(self, ax=None, **kwargs):
+        """Draw the PSD in dB; returns the axes."""
+        from .plotting import power_spectrum_plot
+
+        return power_spectrum_plot(self, ax=ax, **kwargs)
+
+
+def power_spectrum(response, output: str = "p_c", *, t_start=None,
+                   segment: float = 16.0) -> PowerSpectrum:
+    """Welch PSD of ``output`` at the response's sampling rate.
+
+    Parameters
+    ----------
+    response : control.TimeResponseData
+        Uniformly sampled response.
+    output : str, default "p_c"
+        Output name.
+    t_start : float, optional
+        Discard samples before this time (s), e.g. the drive into surge.
+    segment : float, default 16.0
+        Welch segment length in s (Hann window, 50 % overlap); frequency
+        resolution 1/segment Hz.
+    """
+    t, y = _window(*_output(response, output), t_start)
+    dt = np.diff(t)
+    if np.ptp(dt) > 1e-6 * dt.mean():
+        raise ParameterError("response", "must be uniformly sampled for a PSD")
+    fs = 1.0 / dt.mean()
+    nperseg = min(len(y), round(_checks.positive("segment", segment) * fs))
+    f, pxx = signal.welch(y - y.mean(), fs=fs, nperseg=nperseg)
+    return PowerSpectrum(f, pxx, output)
+
+
+@dataclass(frozen=True, eq=False)
+class FlowReversals:
+    """Instants where the compressor flow changes sign, and the line's transients after them.
+
+    Attributes
+    ----------
+    to_reverse, to_forward : numpy.ndarray
+        Times (s) of the downward (ṁ_c to < 0) and upward zero crossings.
+    transient_period : numpy.ndarray
+        Per downward reversal, the period (s) of the pressure transients that
+        follow it (median spacing of the maxima of high-pass filtered p_c in
+        the window after the reversal); NaN where fewer than two maxima exist.
+    """
+
+    to_reverse: np.ndarray
+    to_forward: np.ndarray
+    transient_period: np.ndarray
+
+    @property
+    def mean_transient_period(self) -> float:
+        """Mean transient period in s over the reversals where one was found."""
+        finite = self.transient_period[np.isfinite(self.transient_period)]
+        if finite.size == 0:
+            raise ConvergenceError("no pipeline transients were found after the reversals")
+        return float(finite.mean())
+
+
+def _crossings(t, y, upward):
+    s = np.signbit(y)
+    idx = np.flatnonzero(s[:-1] & ~s[1:]) if upward else np.flatnonzero(~s[:-1] & s[1:])
+    # Linear interpolation between the bracketing samples.
+    return t[idx] - y[idx] * (t[idx + 1] - t[idx]) / (y[idx + 1] - y[idx])
+
+
+def flow_reversals(response, *, t_start=None, window: float = 0.8,
+                   high_pass: float = 1.5) -> FlowReversals:
+    """Flow-reversal instants of ``m_c`` and the period of the p_c transients after each.
+
+    Parameters
+    ----------
+    response : control.TimeResponseData
+        With outputs ``m_c`` and ``p_c``, uniformly sampled.
+    t_start : float, optional
+        Ignore the response before this time (s).
+    window : float, default 0.8
+        Length in s after each downward reversal searched for transients.
+    high_pass : float, default 1.5
+        Cut-off (Hz) of the zero-phase Butterworth high-pass that removes the
+        slow surge oscillation from p_c before the maxima are located.
+    """
+    t, m = _window(*_output(response, "m_c"), t_start)
+    _, p = _window(*_output(response, "p_c"), t_start)
+    down, up = _crossings(t, m, upward=False), _crossings(t, m, upward=True)
+    fs = 1.0 / np.mean(np.diff(t))
+    sos = signal.butter(4, _checks.positive("high_pass", high_pass), "highpass", fs=fs,
+                        output="sos")
+    fast = signal.sosfiltfilt(sos, p - p.mean())
+    periods = []
+    for t0 in down:
+        sel = (t > t0) & (t < t0 + _checks.positive("window", window))
+        y, ts = fast[sel], t[sel]
+        peaks, _ = signal.find_peaks(y, prominence=0.05 * np.ptp(y) + 1e-12)
+        peaks = peaks[(peaks > 0) & (peaks < y.size - 1)]
+        # Parabolic vertex through each maximum and its neighbours: sub-sample timing.
+        a, b, c = y[peaks - 1], y[peaks], y[peaks + 1]
+        times = ts[peaks] + 0.5 * (a - c) / (a - 2 * b + c) * (ts[1] - ts[0])
+        periods.append(float(np.median(np.diff(times))) if times.size >= 2 else np.nan)
+    return FlowReversals(down, up, np.array(periods))
+
+
+def surge_periods(response, *, t_start=None) -> np.ndarray:
+    """Surge cycle periods in s: spacings of successive downward zero crossings of ``m_c``.
+
+    Raises
+    ------
+    ConvergenceError
+        If fewer than two reversals occur (no surge in the window).
+    """
+    t, m = _window(*_output(response, "m_c"), t_start)
+    down = _crossings(t, m, upward=False)
+    if down.size < 2:
+        raise ConvergenceError("fewer than two flow reversals: the response is not in surge")
+    return np.diff(down)
+
+
+def surge_frequency(response, *, t_start=None) -> float:
+    """Surge frequency in Hz: the inverse of the mean cycle period of :func:`surge_periods`."""
+    return float(1.0 / np.mean(surge_periods(response, t_start=t_start)))
+
+
+@dataclass(frozen=True, eq=False)
+class LimitCycle:
+    """One or more surge cycles in the (ṁ_c, Δp_c) plane.
+
+    Attributes
+    ----------
+    m_dot : numpy.ndarray
+        Compressor mass flow in kg/s.
+    pressure_rise : numpy.ndarray
+        p_c - p_1 in Pa.
+    period : float
+        Mean period of the cycles in s.
+    label : str
+        Legend label.
+    """
+
+    m_dot: np.ndarray
+    pressure_rise: np.ndarray
+    period: float
+    label: str = ""
+
+    def plot(self, ax=None, **kwargs):
+        """Draw the cycle; returns the axes."""
+        from .plotting import limit_cycle_plot
+
+        return limit_cycle_plot(self, ax=ax, **kwargs)
+
+
+def limit_cycle(response, p_ambient: float, *, cycles: int = 1, label: str = "") -> LimitCycle:
+    """The last ``cycles`` complete surge cycles (between downward reversals) of ``response``."""
+    cycles = _checks.integer("cycles", cycles, 1)
+    t, m = _output(response, "m_c")
+    _, p = _output(response, "p_c")
+    down = _crossings(t, m, upward=False)
+    if down.size < cycles + 1:
+        raise ConvergenceError(f"cycles: only {max(down.size - 1, 0)} complete surge cycles")
+    sel = (t >= down[-cycles - 1]) & (t <= down[-1])
+    return LimitCycle(m[sel], p[sel] - _checks.positive("p_ambient", p_ambient),
+                      float(np.mean(np.diff(down[-cycles - 1:]))), label)

@@ -1,0 +1,300 @@
+"""Exact-delay time simulation of a :class:`~compressor_control.CompressionSystem`.
+
+Method
+------
+A fixed step h = τ/N (N >= 8 steps per delay, h <= ``max_step``) and the
+classical Runge–Kutta method for the Greitzer states and the line's filter
+states (the two first-order sections of G and the state of H at each end),
+as transmission-line codes do: the waves leaving each end,
+c_i = p_i + Z0 q_i and c_j = p_j + Z0 q_j, are stored at every step and read
+back τ later — exactly at full steps, by cubic Lagrange interpolation at the
+Runge–Kutta half steps (and at any τ(t) when the line follows the pressure).
+No Padé approximation enters. Outputs are resampled from the step grid to
+``output_rate`` by cubic Lagrange interpolation.
+
+The kernel is compiled with numba (``compressor_control._kernel``); see
+``docs/performance.md`` for the measured speed-up that justifies the dependency.
+
+Paper §4 variants
+-----------------
+``pressure_dependent=True`` makes ρ0, c0 — and with them Z0, τ, R and the
+ω's — functions of the momentary p_c(t) (isentropic from the line's reference
+state, R ∝ ρ^{3/4}; see :meth:`TransmissionLine.at_pressure`).
+``switched_cutoff=SwitchedCutoff(positive=1.4, negative=4.0)`` switches
+ω_l·τ between two values by the sign of the line flow, through a relay with
+hysteresis.
+"""
+
+import math
+import sys
+from dataclasses import dataclass, replace
+
+import control as ct
+import numpy as np
+
+from . import _checks, _kernel
+from .errors import ConvergenceError, ParameterError
+from .system import CompressionSystem, OperatingPoint
+from .throttle import IECValve, SquareRootThrottle
+
+__all__ = ["SwitchedCutoff", "simulate"]
+
+OUTPUTS = ["m_c", "p_c", "p_2", "m_t", "m_p", "omega_l"]
+LINE_STATES = ["G_ji_lowpass", "G_ji_leadlag", "H_i", "G_ij_lowpass", "G_ij_leadlag", "H_j"]
+_STATUS = {
+    _kernel.NONFINITE: "the state became non-finite",
+    _kernel.BAD_PRESSURE: "the plenum pressure p_2 fell to zero or below",
+    _kernel.SHORT_DELAY: "the line's delay fell below 4 steps (lower max_step)",
+}
+
+
+@dataclass(frozen=True, kw_only=True)
+class SwitchedCutoff:
+    """ω_l switched by the sign of the line flow (paper §4, Fig. 18), with hysteresis.
+
+    Parameters
+    ----------
+    positive : float
+        ω_l·τ while the flow is positive (the paper: 1.4, i.e. 31.7 rad/s).
+    negative : float
+        ω_l·τ during reverse flow (the paper: 4.0).
+    hysteresis : float, default 0.05
+        Half-width of the relay's band in kg/s: switch to ``negative`` when
+        ṁ_c < -hysteresis, back to ``positive`` when ṁ_c > +hysteresis, so
+        the filter does not chatter around zero flow.
+    """
+
+    positive: float
+    negative: float
+    hysteresis: float = 0.05
+
+    def __post_init__(self):
+        _checks.positive("positive", self.positive)
+        _checks.positive("negative", self.negative)
+        _checks.nonnegative("hysteresis", self.hysteresis)
+
+
+def simulate(system: CompressionSystem, t_final, speed, throttle_opening, *, initial_state=None,
+             output_rate=256.0, max_step=2e-3, pressure_dependent=False, switched_cutoff=None,
+             progress=None) -> ct.TimeResponseData:
+    """Simulate ``system`` with exact line delays; see :meth:`CompressionSystem.simulate`."""
+    t_final = _checks.positive("t_final", t_final)
+    output_rate = _checks.positive("output_rate", output_rate)
+    max_step = _checks.positive("max_step", max_step)
+    if switched_cutoff is not None and not isinstance(switched_cutoff, SwitchedCutoff):
+        raise ParameterError("switched_cutoff", "must be a SwitchedCutoff or None")
+    coupled = system.pipeline is not None
+    if (pressure_dependent or switched_cutoff is not None) and not coupled:
+        raise ParameterError("pressure_dependent" if pressure_dependent else "switched_cutoff",
+                             "needs a system with a pipeline")
+    if coupled:
+        steps_per_delay = max(8, math.ceil(system.pipeline.tau / max_step))
+        h = system.pipeline.tau / steps_per_delay
+    else:
+        steps_per_delay, h = 0, max_step
+    n_steps = math.ceil(t_final / h - 1e-9)
+    t_half = 0.5 * h * np.arange(2 * n_steps + 1)
+    speeds = _sample("speed", speed, t_half)
+    openings = _sample("throttle_opening", throttle_opening, t_half)
+    if np.any(speeds <= 0):
+        raise ParameterError("speed", "must be > 0 rev/min")
+    if np.any((openings < 0) | (openings > 1)):
+        raise ParameterError("throttle_opening", "must lie in [0, 1]")
+    weights = _weights(system, speeds)
+    op, x0_greitzer = _initial(system, initial_state, float(speeds[0]), float(openings[0]),
+                               pressure_dependent)
+    line = system.pipeline
+    if coupled and pressure_dependent:
+        line = line.at_pressure(op.p_c, gamma=system.gas.gamma)
+    # -- arrays for the kernel ------------------------------------------------------
+    nx = 8 if coupled else 2
+    X = np.zeros((n_steps + 1, nx))
+    OUT = np.zeros((n_steps + 1, _kernel.N_OUT))
+    offset = 2 * steps_per_delay + 8 if coupled else 2
+    hist_i = np.zeros(offset + n_steps + 1)
+    hist_j = np.zeros(offset + n_steps + 1)
+    g = np.array([system.duct_area / system.duct_length,
+                  system.sound_speed**2 / system.plenum_volume, system.p_ambient])
+    lp, wl_tau = _line_vector(system, pressure_dependent)
+    X[0, :2] = x0_greitzer
+    OUT[0, :3] = x0_greitzer[0], x0_greitzer[1], x0_greitzer[1]
+    if coupled:
+        X[0, 2:], c_i, c_j, p_c = _line_steady_state(line, *x0_greitzer)
+        hist_i[: offset + 1], hist_j[: offset + 1] = c_i, c_j
+        OUT[0, 1] = p_c
+    wl_tau_now = wl_tau
+    switch = np.zeros(4)
+    if switched_cutoff is not None:
+        switch[:] = (switched_cutoff.positive, switched_cutoff.negative,
+                     switched_cutoff.hysteresis, 1.0)
+        wl_tau_now = switched_cutoff.positive if x0_greitzer[0] >= 0 else switched_cutoff.negative
+    has_lowpass = bool(math.isfinite(wl_tau) or switched_cutoff is not None)
+    mode = np.array([1 if x0_greitzer[0] >= 0 else -1])
+    # Fill the outputs at step 0 consistently (one evaluation at the initial state).
+    const = (_map_arrays(system), _throttle_vector(system.throttle))
+    speeds_k = speeds if np.ptp(speeds) > 0 else speeds[:1]
+    weights_k = weights if np.ptp(speeds) > 0 else weights[:1]
+    openings_k = openings if np.ptp(openings) > 0 else openings[:1]
+    _run(0, n_steps, h, X, OUT, hist_i, hist_j, offset, speeds_k, weights_k, openings_k, g,
+         const, lp, wl_tau_now, has_lowpass, coupled, switch, mode, progress)
+    return _response(system, X, OUT, h, t_final, output_rate, speeds, openings, coupled,
+                     steps_per_delay)
+
+
+def _sample(name, value, t):
+    """A constant or a function of time, sampled at ``t`` as a float array."""
+    if callable(value):
+        try:
+            samples = np.asarray(value(t), dtype=float)
+        except (TypeError, ValueError):
+            samples = None
+        if samples is None or samples.shape != t.shape:
+            samples = np.array([float(value(ti)) for ti in t])
+    else:
+        samples = np.full(t.shape, _checks.real(name, value))
+    if not np.all(np.isfinite(samples)):
+        raise ParameterError(name, "must be finite at every time")
+    return samples
+
+
+def _weights(system, speeds):
+    """Map interpolation weights per half-step speed (the map validates the speeds)."""
+    cmap = system.compressor
+    unique, inverse = np.unique(speeds, return_inverse=True)
+    rows = []
+    for value in unique:
+        cmap._check_speed(float(value))
+        rows.append(cmap._weights(float(value))[0])
+    return np.asarray(rows)[inverse]
+
+
+def _initial(system, initial_state, speed, opening, pressure_dependent):
+    """(OperatingPoint, [m_c, p_2]) of the start; the line is started in its steady state."""
+    if initial_state is None or isinstance(initial_state, OperatingPoint):
+        op = initial_state
+        if op is None:
+            op = system.equilibrium(speed, opening)
+            if pressure_dependent:  # the line's steady drop depends on p_c: iterate
+                for _ in range(20):
+                    shifted = replace(system, pipeline=system.pipeline.at_pressure(
+                        op.p_c, gamma=system.gas.gamma))
+                    new = shifted.equilibrium(speed, opening)
+                    done = abs(new.p_c - op.p_c) < 1e-9 * op.p_c
+                    op = new
+                    if done:
+                        break
+        return op, np.array([op.m_dot, op.p_2])
+    x = np.asarray(initial_state, dtype=float)
+    if x.shape != (2,) or not np.all(np.isfinite(x)) or x[1] <= 0:
+        raise ParameterError("initial_state", "must be None, an OperatingPoint or [m_c (kg/s), "
+                             "p_2 (Pa > 0)]")
+    op = OperatingPoint(speed, opening, float(x[0]), float(x[1]), float(x[1]), system.p_ambient,
+                        0.0, 0.0)
+    return op, x
+
+
+def _line_steady_state(line, m_c, p_2):
+    """Line filter states, outgoing waves and p_c in steady flow q_i = m_c/ρ, p_j = p_2."""
+    q_i = m_c / line.density
+    p_i = p_2 + line.resistance * q_i
+    c_i = p_i + line.Z0 * q_i          # leaves i, arrives at j
+    c_j = p_2 - line.Z0 * q_i          # leaves j (q_j = -q_i), arrives at i
+    states = [c_j, c_j, line.resistance * q_i, c_i, c_i, -line.resistance * q_i]
+    return np.array(states), c_i, c_j, p_i
+
+
+def _line_vector(system, pressure_dependent):
+    """Kernel line parameters [ρ0, c0, A, L, R0, κ, γ, p0, dependent] and ω_l·τ."""
+    line = system.pipeline
+    if line is None:
+        return np.zeros(9), math.inf
+    gamma = system.gas.gamma
+    p0 = line.density * line.speed_of_sound**2 / gamma
+    lp = np.array([line.density, line.speed_of_sound, line.area, line.length, line.resistance,
+                   line.kappa, gamma, p0, 1.0 if pressure_dependent else 0.0])
+    return lp, line.omega_l * line.tau
+
+
+def _map_arrays(system):
+    """The speed lines as padded arrays for the kernel."""
+    lines = system.compressor.lines
+    width = max(len(line.stable) for line in lines)
+    coeffs = np.zeros((len(lines), width))
+    for k, line in enumerate(lines):
+        coeffs[k, width - len(line.stable):] = line.stable
+    return (np.array([line.speed for line in lines]), coeffs,
+            np.array([line.peak_flow for line in lines]),
+            np.array([line.peak_pressure for line in lines]),
+            np.array([line.shutoff_pressure for line in lines]),
+            np.array([line.max_flow for line in lines]),
+            np.array([line.reverse_coefficient for line in lines]),
+            np.array([line.cubic_stable for line in lines]))
+
+
+def _throttle_vector(throttle):
+    """[kind, gain or Kv, F_γ x_T, R T, trim, rangeability] for the kernel."""
+    if isinstance(throttle, SquareRootThrottle):
+        return np.array([0.0, throttle.gain, 0.0, 0.0, 0.0, 0.0])
+    if isinstance(throttle, IECValve):
+        return np.array([1.0, throttle.kv, throttle.choked_ratio,
+                         throttle.gas.gas_constant * throttle.temperature,
+                         0.0 if throttle.characteristic == "linear" else 1.0,
+                         throttle.rangeability])
+    raise ParameterError("throttle", f"simulate() supports SquareRootThrottle and IECValve, not "
+                         f"{type(throttle).__name__}; use nonlinear_system() with "
+                         "control.input_output_response for others")
+
+
+def _run(start, stop, h, X, OUT, hist_i, hist_j, offset, speeds, weights, openings, g, const,
+         lp, wl_tau, has_lowpass, coupled, switch, mode, progress):
+    """Call the kernel, in chunks with a progress bar on stderr for long runs."""
+    mp, th = const
+    show = progress if progress is not None else (stop - start > 2_000_000 and sys.stderr.isatty())
+    chunks = 40 if show else 1
+    bounds = np.linspace(start, stop, chunks + 1).astype(int)
+    for k in range(chunks):
+        status, reached = _kernel.run(bounds[k], bounds[k + 1], h, X, OUT, hist_i, hist_j, offset,
+                                      speeds, weights, openings, g, mp, th, lp, wl_tau,
+                                      has_lowpass, coupled, switch, mode)
+        if status != _kernel.OK:
+            raise ConvergenceError(f"simulation failed at t = {reached * h:.6g} s: "
+                                   f"{_STATUS[status]}")
+        if show:
+            done = (k + 1) / chunks
+            sys.stderr.write(f"\rsimulating [{'#' * int(30 * done):<30}] {100 * done:5.1f} %")
+            sys.stderr.flush()
+    if show:
+        sys.stderr.write("\n")
+
+
+def _resample(Y, h, t):
+    """Cubic Lagrange interpolation of rows Y[n] (at n h) to times t (vectorised)."""
+    n = Y.shape[0]
+    q = t / h
+    i = np.clip(np.floor(q).astype(int), 1, n - 3)
+    s = (q - i)[:, None]
+    a, b, c, d = Y[i - 1], Y[i], Y[i + 1], Y[i + 2]
+    return (-s * (s - 1) * (s - 2) / 6 * a + (s + 1) * (s - 1) * (s - 2) / 2 * b
+            - (s + 1) * s * (s - 2) / 2 * c + (s + 1) * s * (s - 1) / 6 * d)
+
+
+def _response(system, X, OUT, h, t_final, output_rate, speeds, openings, coupled,
+              steps_per_delay):
+    t = np.arange(0.0, t_final + 0.5 / output_rate, 1.0 / output_rate)
+    t = t[t <= t_final * (1 + 1e-12)]
+    if X.shape[0] < 4:
+        raise ParameterError("t_final", "must span at least 3 simulation steps")
+    states = _resample(X, h, t)
+    outputs = _resample(OUT, h, t)
+    # ω_l is piecewise constant: sample-and-hold, not interpolation.
+    outputs[:, 5] = OUT[np.minimum(np.floor(t / h + 1e-9).astype(int), OUT.shape[0] - 1), 5]
+    half = np.minimum(np.round(2 * t / h).astype(int), speeds.size - 1)
+    inputs = np.vstack([speeds[half], openings[half]])
+    labels = OUTPUTS if coupled else OUTPUTS[:5]
+    out = outputs[:, : len(labels)].T
+    state_labels = ["m_c", "p_2", *(LINE_STATES if coupled else [])]
+    return ct.TimeResponseData(
+        t, out, states.T, inputs, output_labels=labels, state_labels=state_labels,
+        input_labels=["speed", "throttle_opening"], title="compressor_control.simulate",
+        sysname="compression_system",
+        params={"step": h, "steps_per_delay": steps_per_delay, "output_rate": output_rate})

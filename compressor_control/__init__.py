@@ -10,6 +10,7 @@ from .delay import Delay, pade_ss, pade_tf
 from .errors import ConvergenceError, ParameterError
 from .gas import Gas
 from .line import TransmissionLine, blasius_resistance
+from .simulate import SwitchedCutoff
 from .stability import SurgeLine
 from .system import CompressionSystem, OperatingPoint
 from .throttle import IECValve, SquareRootThrottle
@@ -26,6 +27,7 @@ __all__ = [
     "SpeedLine",
     "SquareRootThrottle",
     "SurgeLine",
+    "SwitchedCutoff",
     "TransmissionLine",
     "blasius_resistance",
     "pade_ss",

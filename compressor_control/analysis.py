@@ -65,6 +65,14 @@ class PowerSpectrum:
         keep = self.frequency > f_min
         return float(self.frequency[keep][np.argmax(self.density[keep])])
 
+    def band_power(self, f_low: float, f_high: float) -> float:
+        """Power in [f_low, f_high] Hz: the PSD integrated by the trapezoidal rule."""
+        keep = (self.frequency >= f_low) & (self.frequency <= f_high)
+        if keep.sum() < 2:
+            raise ParameterError("f_low", f"the band {f_low:g}-{f_high:g} Hz holds fewer than "
+                                 "two frequencies")
+        return float(np.trapezoid(self.density[keep], self.frequency[keep]))
+
     def plot(self, ax=None, **kwargs):
         """Draw the PSD in dB; returns the axes."""
         from .plotting import power_spectrum_plot
@@ -224,6 +232,10 @@ def limit_cycle(response, p_ambient: float, *, cycles: int = 1, label: str = "")
     down = _crossings(t, m, upward=False)
     if down.size < cycles + 1:
         raise ConvergenceError(f"cycles: only {max(down.size - 1, 0)} complete surge cycles")
-    sel = (t >= down[-cycles - 1]) & (t <= down[-1])
-    return LimitCycle(m[sel], p[sel] - _checks.positive("p_ambient", p_ambient),
+    # From the last sample before the first reversal to the first after the last one, then
+    # back to the start: a closed curve.
+    first = max(int(np.searchsorted(t, down[-cycles - 1])) - 1, 0)
+    last = min(int(np.searchsorted(t, down[-1])) + 1, t.size)
+    idx = np.append(np.arange(first, last), first)
+    return LimitCycle(m[idx], p[idx] - _checks.positive("p_ambient", p_ambient),
                       float(np.mean(np.diff(down[-cycles - 1:]))), label)

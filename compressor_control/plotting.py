@@ -161,7 +161,7 @@ def limit_cycle_plot(cycle, *, ax=None, **kwargs):
     if ax is None:
         _, ax = plt.subplots(figsize=(6.0, 4.5), layout="constrained")
     ax.plot(cycle.m_dot, cycle.pressure_rise / 1e3, label=cycle.label or None, **kwargs)
-    ax.axvline(0.0, color="0.6", lw=0.8)
+    ax.axvline(0.0, color="0.6", lw=0.8, zorder=0)
     ax.set_xlabel("mass flow ṁ_c (kg/s)")
     ax.set_ylabel("pressure rise p_c - p_1 (kPa)")
     return ax

@@ -1,0 +1,91 @@
+"""The ``compressor-control`` console command.
+
+``compressor-control paper --out DIR`` runs the paper's surge study;
+``compressor-control simulate CONFIG.toml --out DIR`` simulates a user's rig
+and writes CSV and NPZ results atomically. Exit status 0 on success, 1 with a
+one-line reason on failure (2 for usage errors, from argparse).
+"""
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__, _atomic
+from .errors import ConvergenceError, ParameterError
+
+
+def _parser():
+    parser = argparse.ArgumentParser(
+        prog="compressor-control",
+        description="Centrifugal compressor surge with piping acoustics (van Helvoirt & de "
+                    "Jager 2007) on python-control.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    paper = sub.add_parser("paper", help="reproduce the paper's surge study (figures and "
+                                         "REPORT.md)")
+    paper.add_argument("--out", type=Path, required=True, help="output folder")
+    paper.add_argument("--record", type=float, default=128.0,
+                       help="simulated seconds per run (default: 128, the paper's records)")
+    simulate = sub.add_parser("simulate", help="simulate a rig described in a TOML file")
+    simulate.add_argument("config", type=Path, help="rig file (see examples/*.toml)")
+    simulate.add_argument("--out", type=Path, required=True, help="output folder")
+    simulate.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                          help="progress bar (default: for long runs on a terminal)")
+    return parser
+
+
+def main(argv=None) -> int:
+    """Run the command line; returns the exit status."""
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "paper":
+            return _paper(args)
+        return _simulate(args)
+    except (ParameterError, ConvergenceError, OSError) as exc:
+        print(f"compressor-control: error: {exc}", file=sys.stderr)
+        return 1
+
+
+def _paper(args):
+    from .study import run_paper_study
+
+    if args.record < 30.0:
+        raise ParameterError("--record", f"must be at least 30 s, got {args.record:g}")
+    start = time.perf_counter()
+    run_paper_study(args.out, record=args.record, log=lambda msg: print(msg, flush=True))
+    print(f"done in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+def _simulate(args):
+    from .analysis import surge_frequency
+    from .config import load_config
+
+    system, run = load_config(args.config)
+    res = system.simulate(run.t_final, run.speed, run.throttle_opening, progress=args.progress,
+                          **run.options)
+    args.out.mkdir(parents=True, exist_ok=True)
+    stem = args.config.stem
+    labels = list(res.output_labels)
+    table = np.column_stack([res.time, *res.outputs])
+    with _atomic.atomic_path(args.out / f"{stem}.csv") as tmp:
+        np.savetxt(tmp, table, delimiter=",", header=",".join(["time", *labels]), comments="",
+                   fmt="%.12g")
+    with _atomic.atomic_path(args.out / f"{stem}.npz") as tmp:
+        np.savez(tmp, time=res.time, outputs=res.outputs, states=res.states, inputs=res.inputs,
+                 output_labels=labels, state_labels=list(res.state_labels),
+                 input_labels=list(res.input_labels), step=res.params["step"])
+    print(f"wrote {args.out / (stem + '.csv')} and {args.out / (stem + '.npz')} "
+          f"({res.time.size} samples at {run.options['output_rate']:g} Hz)")
+    try:
+        print(f"surge frequency {surge_frequency(res, t_start=0.25 * run.t_final):.3f} Hz")
+    except ConvergenceError:
+        print("no surge (fewer than two flow reversals)")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,8 +1,12 @@
 """Sphinx configuration for compressor_control (built in CI with -W: warnings are errors)."""
 
+import sys
+from pathlib import Path
+
 import matplotlib
 
 matplotlib.use("Agg")
+sys.path.insert(0, str(Path(__file__).parent))  # for _gallery
 
 project = "compressor_control"
 author = "compressor_control developers"
@@ -14,7 +18,18 @@ extensions = [
     "sphinx.ext.intersphinx",
     "numpydoc",
     "matplotlib.sphinxext.plot_directive",
+    "sphinx_gallery.gen_gallery",
 ]
+
+
+sphinx_gallery_conf = {
+    "examples_dirs": "../examples",
+    "gallery_dirs": "auto_examples",
+    "filename_pattern": r"\.py$",  # run every example, not only plot_*.py
+    "reset_argv": "_gallery.example_argv",
+    "download_all_examples": False,
+    "remove_config_comments": True,
+}
 
 numpydoc_show_class_members = False
 numpydoc_validation_checks = set()
@@ -24,5 +39,5 @@ plot_html_show_source_link = False
 plot_html_show_formats = False
 plot_formats = [("png", 110)]
 html_theme = "alabaster"
-exclude_patterns = ["_build"]
+exclude_patterns = ["_build", "auto_examples/*.ipynb", "auto_examples/*.py"]
 intersphinx_mapping = {}

@@ -1,11 +1,14 @@
-"""Bode diagram from throttle opening to compressor outlet pressure p_c at one operating point.
+"""
+Bode diagram: Greitzer against Greitzer + line
+==============================================
 
-Compares the Greitzer model (Table 1) with the combined Greitzer + pipeline
+The Bode diagram from throttle opening to the compressor outlet pressure p_c at
+one operating point. Compares the Greitzer model (Table 1) with the combined Greitzer + pipeline
 model (Table 2), the latter with exact delays (an FRD) and with Padé delays of
 order 2 and 8. The operating point is stable (15,723 rev/min, opening 0.5).
 Writes ``bode_coupled.png`` and prints the Padé errors against the exact delay.
 
-Run:  python examples/bode_coupled.py [--out DIR]
+Run: ``python examples/bode_coupled.py [--out DIR]``
 """
 
 import argparse
@@ -65,6 +68,6 @@ def main(out: Path) -> None:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description="Bode diagram: Greitzer against Greitzer + line")
     parser.add_argument("--out", type=Path, default=Path("out"), help="output folder")
     main(parser.parse_args().out)

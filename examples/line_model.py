@@ -1,10 +1,12 @@
-"""The discharge line of van Helvoirt & de Jager (2007), Table 2, as a Krus transmission line.
+"""
+The Table 2 discharge line
+==========================
 
 Prints the line's parameters and the first acoustic resonances, and writes
-``line_model.png``: the input impedance |p_i/q_i| with the plenum end at
+``line_model.png``: the input impedance ``|p_i/q_i|`` with the plenum end at
 constant pressure, for ω_l = 2/τ, 4/τ and ∞ against the exact Eq. 8.
 
-Run:  python examples/line_model.py [--out DIR]
+Run: ``python examples/line_model.py [--out DIR]``
 """
 
 import argparse
@@ -50,6 +52,6 @@ def main(out: Path) -> None:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description="The Table 2 discharge line")
     parser.add_argument("--out", type=Path, default=Path("out"), help="output folder")
     main(parser.parse_args().out)

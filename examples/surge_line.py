@@ -1,11 +1,14 @@
-"""The reconstructed compressor map of the van Helvoirt & de Jager (2007) rig with its surge lines.
+"""
+Compressor map and surge lines
+==============================
 
-Draws the five speed lines (with the points they were fitted to), the load
+The reconstructed compressor map of the van Helvoirt & de Jager (2007) rig:
+draws the five speed lines (with the points they were fitted to), the load
 lines of the butterfly valve at several openings, and the natural surge line
 of the Greitzer model (Table 1) and of the combined Greitzer + pipeline model
 (Table 2). Writes ``surge_line.png`` and prints the surge-line points.
 
-Run:  python examples/surge_line.py [--out DIR]
+Run: ``python examples/surge_line.py [--out DIR]``
 """
 
 import argparse
@@ -48,6 +51,6 @@ def main(out: Path) -> None:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description="Compressor map and surge lines")
     parser.add_argument("--out", type=Path, default=Path("out"), help="output folder")
     main(parser.parse_args().out)

@@ -6,9 +6,22 @@ stored at every step and read back τ later by 4-point (cubic) Lagrange
 interpolation, which is exact at full steps when the step divides τ. Only the
 simulate module calls this; everything here is scalar code for numba.
 
-State vector: ``[m_c, p_2]`` for the Greitzer model; with a line,
-``[m_c, p_2, lp_i, ll_i, h_i, lp_j, ll_j, h_j]``: the low-pass and lead-lag
-states of G and the state of H, for the wave arriving at each end.
+State vector: ``[m_c, p_2]``; with a line then ``[lp_i, ll_i, h_i, lp_j, ll_j,
+h_j]`` (the low-pass and lead-lag states of G and the state of H, for the wave
+arriving at each end); then one position per dynamic valve actuator; then the
+feedback controller's states.
+
+Packed parameter vectors (built by :mod:`compressor_control.simulate`):
+
+* ``g = [L_c/A_c inverse k_duct, c²/V k_plenum, p_1]``;
+* ``valves``: rows throttle, bleed, ccv of ``[kind, a, F_γ x_T, R T, trim,
+  rangeability]`` (kind 0 square root, 1 IEC, -1 absent);
+* ``act``: rows throttle, bleed, ccv of ``[state index or -1, T, opening rate,
+  closing rate]``;
+* controller: ``ctrl = [start time, output slot, bias, anti-windup]``, matrices
+  ``KA, KB, KC, KD``, measurement codes (0 m_c, 1 p_c, 2 p_2, 3 m_t, 4 m_b,
+  5 control-line deviation) with set-points, and the control-line table
+  (Δp_c, ṁ) for code 5.
 """
 
 import math
@@ -16,7 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
-N_OUT = 6  # m_c, p_c, p_2, m_t, m_p, omega_l
+N_OUT = 10  # m_c, p_c, p_2, m_t, m_p, omega_l, m_b, three valve positions
 OK, NONFINITE, BAD_PRESSURE, SHORT_DELAY = 0, 1, 2, 3
 
 
@@ -61,6 +74,15 @@ def _map(m, speed, weights, line_speed, coeffs, peak_flow, peak_dp, shutoff, max
             f += weights[k] * _speed_line(k, mu * nk, coeffs, peak_flow, peak_dp, shutoff,
                                           max_flow, reverse, cubic) / (nk * nk)
     return speed * speed * f
+
+
+@njit(cache=True)
+def _valve(row, p_up, p_down, opening):
+    """Mass flow of valve row [kind, a, F_γ x_T, R T, trim, rangeability] (kind < 0: none)."""
+    kind = int(row[0])
+    if kind < 0:
+        return 0.0
+    return _throttle(p_up, p_down, opening, kind, row[1], row[2], row[3], int(row[4]), row[5])
 
 
 @njit(cache=True)
@@ -118,17 +140,57 @@ def _g_output(x_lp, x_ll, delayed, ratio, has_lowpass):
 
 
 @njit(cache=True)
-def _rhs(t_index, x, dx, out, speed, weights, opening, hist_i, hist_j, h, offset, g, mp, th, lp,
-         wl_tau, has_lowpass, coupled, p_c_guess):
+def _outlet(psi, k, m_c, valves, p1, opening):
+    """p_c = ψ + k (ṁ_c - ṁ_b(p_c)) by Newton's method (secant slope); returns (p_c, ṁ_b)."""
+    p = psi + k * m_c
+    if valves[1, 0] < 0:
+        return p, 0.0
+    for _ in range(30):
+        m_b = _valve(valves[1], p, p1, opening)
+        dp = 1e-7 * abs(p) + 1e-3
+        slope = (_valve(valves[1], p + dp, p1, opening) - m_b) / dp
+        step = (p - psi - k * (m_c - m_b)) / (1.0 + k * slope)
+        p -= step
+        if abs(step) < 1e-10 * abs(p):
+            break
+    return p, _valve(valves[1], p, p1, opening)
+
+
+@njit(cache=True)
+def _measure(code, m_c, p_c, p_2, m_t, m_b, p1, scl_dp, scl_m):
+    if code == 0:
+        return m_c
+    if code == 1:
+        return p_c
+    if code == 2:
+        return p_2
+    if code == 3:
+        return m_t
+    if code == 4:
+        return m_b
+    return np.interp(p_c - p1, scl_dp, scl_m) - m_c  # left of the control line: > 0
+
+
+@njit(cache=True)
+def _rhs(t_index, x, dx, out, speed, weights, sched, hist_i, hist_j, h, offset, g, mp, valves,
+         ccv_gain, lp, wl_tau, has_lowpass, coupled, p_c_guess, act, ctrl, KA, KB, KC, KD,
+         meas, setpoint, scl_dp, scl_m, k0):
     """Derivatives of x at fractional step index t_index; fills out[:]. Returns status."""
     k_duct, k_plenum, p1 = g[0], g[1], g[2]
     m_c, p_2 = x[0], x[1]
     if not (p_2 > 0.0):
         return BAD_PRESSURE
-    m_t = _throttle(p_2, p1, opening, int(th[0]), th[1], th[2], th[3], int(th[4]), th[5])
+    pos = np.empty(3)
+    for a in range(3):
+        i = int(act[a, 0])
+        pos[a] = min(max(x[i], 0.0), 1.0) if i >= 0 else sched[a]
+    m_t = _valve(valves[0], p_2, p1, pos[0])
+    m_b = 0.0
+    wl = 0.0
     if not coupled:
-        p_c, m_p = p_2, m_c
-        wl = 0.0
+        p_c = p_2
+        m_b = _valve(valves[1], p_2, p1, pos[1])
+        m_p = m_c - m_b
     else:
         p_c = p_c_guess
         iterations = 3 if lp[8] != 0.0 else 1
@@ -140,8 +202,8 @@ def _rhs(t_index, x, dx, out, speed, weights, opening, hist_i, hist_j, h, offset
                 return SHORT_DELAY
             c_j_del, c_i_del = _delayed(hist_j, q), _delayed(hist_i, q)
             g_i, y_lp_i = _g_output(x[2], x[3], c_j_del, ratio, has_lowpass)
-            q_i = m_c / rho
-            p_c = z0 * q_i + g_i + x[4]
+            p_c, m_b = _outlet(g_i + x[4], z0 / rho, m_c, valves, p1, pos[1])
+        q_i = (m_c - m_b) / rho
         g_j, y_lp_j = _g_output(x[5], x[6], c_i_del, ratio, has_lowpass)
         q_j = (p_2 - g_j - x[7]) / z0
         m_p = -rho * q_j
@@ -151,32 +213,71 @@ def _rhs(t_index, x, dx, out, speed, weights, opening, hist_i, hist_j, h, offset
         dx[5] = wl * (c_i_del - x[5]) if has_lowpass else 0.0
         dx[6] = wd * (y_lp_j - x[6])
         dx[7] = k_h * (r * q_j - x[7])
-        out[6] = p_c + z0 * q_i  # wave leaving i
-        out[7] = p_2 + z0 * q_j  # wave leaving j
+        out[10] = p_c + z0 * q_i  # wave leaving i
+        out[11] = p_2 + z0 * q_j  # wave leaving j
     dp_c = _map(m_c, speed, weights, mp[0], mp[1], mp[2], mp[3], mp[4], mp[5], mp[6], mp[7])
+    if ccv_gain > 0.0:
+        dp_c -= math.copysign((m_c / (ccv_gain * pos[2])) ** 2, m_c)
     dx[0] = k_duct * (dp_c - (p_c - p1))
     dx[1] = k_plenum * (m_p - m_t)
+    # Feedback: one actuator command u = bias + C x_k + D (y - y0), from the start time on.
+    command = sched.copy()
+    nk = KA.shape[0]
+    active = t_index * h >= ctrl[0]
+    if ctrl[0] < np.inf:
+        e = np.empty(meas.shape[0])
+        for j in range(meas.shape[0]):
+            e[j] = _measure(meas[j], m_c, p_c, p_2, m_t, m_b, p1, scl_dp, scl_m) - setpoint[j]
+        u = ctrl[2]
+        for i in range(nk):
+            u += KC[0, i] * x[k0 + i]
+        for j in range(e.shape[0]):
+            u += KD[0, j] * e[j]
+        push = 0.0
+        for i in range(nk):
+            d = 0.0
+            for m in range(nk):
+                d += KA[i, m] * x[k0 + m]
+            for j in range(e.shape[0]):
+                d += KB[i, j] * e[j]
+            dx[k0 + i] = d if active else 0.0
+            push += KC[0, i] * dx[k0 + i]
+        # Anti-windup by clamping: stop integrating while saturated and pushing further.
+        if ctrl[3] != 0.0 and ((u > 1.0 and push > 0.0) or (u < 0.0 and push < 0.0)):
+            for i in range(nk):
+                dx[k0 + i] = 0.0
+        if active:
+            command[int(ctrl[1])] = u
+    for a in range(3):
+        i = int(act[a, 0])
+        if i >= 0:
+            target = min(max(command[a], 0.0), 1.0)
+            dx[i] = min(max((target - x[i]) / act[a, 1], -act[a, 3]), act[a, 2])
     out[0], out[1], out[2], out[3], out[4], out[5] = m_c, p_c, p_2, m_t, m_p, wl
+    out[6], out[7], out[8], out[9] = m_b, pos[0], pos[1], pos[2]
     return OK
 
 
 @njit(cache=True)
-def run(start, stop, h, X, OUT, hist_i, hist_j, offset, speeds, weights, openings, g, mp, th,
-        lp, wl_tau, has_lowpass, coupled, switch, mode):
+def run(start, stop, h, X, OUT, hist_i, hist_j, offset, speeds, weights, sched, g, mp, valves,
+        ccv_gain, lp, wl_tau, has_lowpass, coupled, switch, mode, act, ctrl, KA, KB, KC, KD, meas,
+        setpoint, scl_dp, scl_m, k0):
     """Advance steps start..stop-1 in place; X[n], OUT[n] hold the state and outputs at step n.
 
-    speeds, weights, openings are sampled at half steps (index 2n) or constant
-    (length 1). switch = [ω_l τ positive, ω_l τ negative, hysteresis, enabled];
-    mode[0] is the relay state (+1 / -1). Returns (status, step reached).
+    speeds, weights and the rows of sched (throttle, bleed, ccv commands) are
+    sampled at half steps (index 2n) or constant (length 1). switch =
+    [ω_l τ positive, ω_l τ negative, hysteresis, enabled]; mode[0] is the
+    relay state (+1 / -1). Returns (status, step reached).
     """
     nx = X.shape[1]
     k1, k2, k3, k4 = np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx)
     xs = np.empty(nx)
-    out = np.empty(8)
-    const_speed, const_open = speeds.shape[0] == 1, openings.shape[0] == 1
+    out = np.empty(12)
+    const_speed, const_sched = speeds.shape[0] == 1, sched.shape[1] == 1
     if start == 0:  # outputs at the initial state
-        status = _rhs(0.0, X[0], k1, out, speeds[0], weights[0], openings[0], hist_i, hist_j, h,
-                      offset, g, mp, th, lp, wl_tau, has_lowpass, coupled, OUT[0, 1])
+        status = _rhs(0.0, X[0], k1, out, speeds[0], weights[0], sched[:, 0], hist_i, hist_j, h,
+                      offset, g, mp, valves, ccv_gain, lp, wl_tau, has_lowpass, coupled,
+                      OUT[0, 1], act, ctrl, KA, KB, KC, KD, meas, setpoint, scl_dp, scl_m, k0)
         if status != OK:
             return status, 0
         for i in range(N_OUT):
@@ -203,11 +304,12 @@ def run(start, stop, h, X, OUT, hist_i, hist_j, offset, speeds, weights, opening
                     xs[i] = x[i] + h * k3[i]
             half = 2 * n + (0 if stage == 0 else (1 if stage < 3 else 2))
             si = 0 if const_speed else half
-            oi = 0 if const_open else half
+            ci = 0 if const_sched else half
             kk = k1 if stage == 0 else (k2 if stage == 1 else (k3 if stage == 2 else k4))
-            status = _rhs(n + frac, xs, kk, out, speeds[si], weights[si], openings[oi], hist_i,
-                          hist_j, h, offset, g, mp, th, lp, wl_tau, has_lowpass, coupled,
-                          p_guess)
+            status = _rhs(n + frac, xs, kk, out, speeds[si], weights[si], sched[:, ci], hist_i,
+                          hist_j, h, offset, g, mp, valves, ccv_gain, lp, wl_tau, has_lowpass,
+                          coupled, p_guess, act, ctrl, KA, KB, KC, KD, meas, setpoint, scl_dp,
+                          scl_m, k0)
             if status != OK:
                 return status, n
         xn = X[n + 1]
@@ -217,14 +319,15 @@ def run(start, stop, h, X, OUT, hist_i, hist_j, offset, speeds, weights, opening
                 return NONFINITE, n
         # Outputs and the waves leaving both ends at the new step.
         si = 0 if const_speed else 2 * n + 2
-        oi = 0 if const_open else 2 * n + 2
-        status = _rhs(n + 1.0, xn, k4, out, speeds[si], weights[si], openings[oi], hist_i, hist_j,
-                      h, offset, g, mp, th, lp, wl_tau, has_lowpass, coupled, OUT[n, 1])
+        ci = 0 if const_sched else 2 * n + 2
+        status = _rhs(n + 1.0, xn, k4, out, speeds[si], weights[si], sched[:, ci], hist_i, hist_j,
+                      h, offset, g, mp, valves, ccv_gain, lp, wl_tau, has_lowpass, coupled,
+                      OUT[n, 1], act, ctrl, KA, KB, KC, KD, meas, setpoint, scl_dp, scl_m, k0)
         if status != OK:
             return status, n
         for i in range(N_OUT):
             OUT[n + 1, i] = out[i]
         if coupled:
-            hist_i[offset + n + 1] = out[6]
-            hist_j[offset + n + 1] = out[7]
+            hist_i[offset + n + 1] = out[10]
+            hist_j[offset + n + 1] = out[11]
     return OK, stop

@@ -33,13 +33,14 @@ import control as ct
 import numpy as np
 
 from . import _checks, _kernel
+from .actuators import VALVE_INPUTS
 from .errors import ConvergenceError, ParameterError
 from .system import CompressionSystem, OperatingPoint
 from .throttle import IECValve, SquareRootThrottle
 
 __all__ = ["SwitchedCutoff", "simulate"]
 
-OUTPUTS = ["m_c", "p_c", "p_2", "m_t", "m_p", "omega_l"]
+OUTPUTS = ["m_c", "p_c", "p_2", "m_t", "m_p", "omega_l", "m_b"]
 LINE_STATES = ["G_ji_lowpass", "G_ji_leadlag", "H_i", "G_ij_lowpass", "G_ij_leadlag", "H_j"]
 _STATUS = {
     _kernel.NONFINITE: "the state became non-finite",
@@ -74,10 +75,55 @@ class SwitchedCutoff:
         _checks.nonnegative("hysteresis", self.hysteresis)
 
 
-def simulate(system: CompressionSystem, t_final, speed, throttle_opening, *, initial_state=None,
-             output_rate=256.0, max_step=2e-3, pressure_dependent=False, switched_cutoff=None,
+def simulate(system: CompressionSystem, t_final, speed, throttle_opening, *, bleed_opening=0.0,
+             ccv_opening=1.0, controller=None, initial_state=None, output_rate=256.0,
+             max_step=2e-3, pressure_dependent=False, switched_cutoff=None,
              progress=None) -> ct.TimeResponseData:
-    """Simulate ``system`` with exact line delays; see :meth:`CompressionSystem.simulate`."""
+    """Time simulation of ``system`` with the line's delays exact (no Padé).
+
+    Parameters
+    ----------
+    system : CompressionSystem
+        The model; its throttle and bleed valve must be ``SquareRootThrottle``
+        or ``IECValve``.
+    t_final : float
+        End time in s.
+    speed, throttle_opening, bleed_opening, ccv_opening : float or callable
+        Constants, or functions of time t (s) returning rev/min and openings in
+        [0, 1] (the valve commands; ``bleed_opening``/``ccv_opening`` where the
+        system has those valves).
+    controller : FeedbackController, optional
+        Feedback from measured outputs to one valve command, active from its
+        ``start_time`` (see :mod:`compressor_control.surge_control`); the valve it
+        drives needs an :class:`Actuator` with a lag.
+    initial_state : OperatingPoint or array_like, optional
+        Default: the equilibrium at the inputs' values at t = 0, with every line
+        state, wave history and actuator position consistent, so no start-up
+        transient appears. ``[m_c, p_2]`` starts there with the line in steady
+        flow m_c.
+    output_rate : float, default 256.0
+        Output sampling rate in Hz (the paper's acquisition rate).
+    max_step : float, default 2e-3
+        Largest integration step in s; the step is τ/N, N >= 8, so that it
+        divides the line's delay.
+    pressure_dependent : bool, default False
+        Paper §4: ρ0, c0 (and Z0, τ, R, the ω's) follow p_c(t).
+    switched_cutoff : SwitchedCutoff, optional
+        Paper §4: ω_l switched by the sign of the line flow, with hysteresis.
+    progress : bool, optional
+        Show a progress bar on stderr; default only for runs over 2e6 steps on
+        a terminal.
+
+    Returns
+    -------
+    control.TimeResponseData
+        Outputs ``m_c`` (kg/s), ``p_c``, ``p_2`` (Pa), ``m_t`` (throttle
+        flow), ``m_p`` (flow into the plenum), with a line ``omega_l``
+        (rad/s), with a bleed valve ``m_b``, and ``<valve>_position`` for
+        valves with a dynamic actuator; states ``m_c``, ``p_2``, the line
+        filter states, actuator positions and controller states; inputs
+        ``speed`` and the valve commands. ``params`` records the step.
+    """
     t_final = _checks.positive("t_final", t_final)
     output_rate = _checks.positive("output_rate", output_rate)
     max_step = _checks.positive("max_step", max_step)
@@ -95,19 +141,37 @@ def simulate(system: CompressionSystem, t_final, speed, throttle_opening, *, ini
     n_steps = math.ceil(t_final / h - 1e-9)
     t_half = 0.5 * h * np.arange(2 * n_steps + 1)
     speeds = _sample("speed", speed, t_half)
-    openings = _sample("throttle_opening", throttle_opening, t_half)
     if np.any(speeds <= 0):
         raise ParameterError("speed", "must be > 0 rev/min")
-    if np.any((openings < 0) | (openings > 1)):
-        raise ParameterError("throttle_opening", "must lie in [0, 1]")
+    commands = {"throttle_opening": throttle_opening, "bleed_opening": bleed_opening,
+                "ccv_opening": ccv_opening}
+    for name in ("bleed_opening", "ccv_opening"):
+        default = 0.0 if name == "bleed_opening" else 1.0
+        if name not in system.valve_inputs and (callable(commands[name])
+                                                or commands[name] != default):
+            raise ParameterError(name, "the system has no such valve")
+    sched = np.vstack([_sample(name, commands[name], t_half) for name in VALVE_INPUTS])
+    for name, row in zip(VALVE_INPUTS, sched, strict=True):
+        if np.any((row < 0) | (row > 1)):
+            raise ParameterError(name, "must lie in [0, 1]")
     weights = _weights(system, speeds)
-    op, x0_greitzer = _initial(system, initial_state, float(speeds[0]), float(openings[0]),
+    op, x0_greitzer = _initial(system, initial_state, float(speeds[0]), sched[:, 0],
                                pressure_dependent)
     line = system.pipeline
     if coupled and pressure_dependent:
         line = line.at_pressure(op.p_c, gamma=system.gas.gamma)
-    # -- arrays for the kernel ------------------------------------------------------
-    nx = 8 if coupled else 2
+    # -- state layout: Greitzer, line, dynamic actuators, controller -----------------------
+    act = np.full((3, 4), -1.0)
+    n_state = 8 if coupled else 2
+    for a, name in enumerate(VALVE_INPUTS):
+        actuator = system.actuator(name)
+        act[a, 1:] = (actuator.time_constant, actuator.opening_rate, actuator.closing_rate)
+        if name in system.valve_inputs and actuator.is_dynamic:
+            act[a, 0] = n_state
+            n_state += 1
+    spec = _controller_arrays(system, controller, act)
+    k0 = n_state
+    nx = n_state + spec[1].shape[0]
     X = np.zeros((n_steps + 1, nx))
     OUT = np.zeros((n_steps + 1, _kernel.N_OUT))
     offset = 2 * steps_per_delay + 8 if coupled else 2
@@ -119,26 +183,29 @@ def simulate(system: CompressionSystem, t_final, speed, throttle_opening, *, ini
     X[0, :2] = x0_greitzer
     OUT[0, :3] = x0_greitzer[0], x0_greitzer[1], x0_greitzer[1]
     if coupled:
-        X[0, 2:], c_i, c_j, p_c = _line_steady_state(line, *x0_greitzer)
+        X[0, 2:8], c_i, c_j, p_c = _line_steady_state(line, x0_greitzer[0] - op.m_bleed,
+                                                      x0_greitzer[1])
         hist_i[: offset + 1], hist_j[: offset + 1] = c_i, c_j
         OUT[0, 1] = p_c
-    wl_tau_now = wl_tau
+    for a in range(3):
+        if act[a, 0] >= 0:
+            X[0, int(act[a, 0])] = sched[a, 0]
     switch = np.zeros(4)
     if switched_cutoff is not None:
         switch[:] = (switched_cutoff.positive, switched_cutoff.negative,
                      switched_cutoff.hysteresis, 1.0)
-        wl_tau_now = switched_cutoff.positive if x0_greitzer[0] >= 0 else switched_cutoff.negative
+        wl_tau = switched_cutoff.positive if x0_greitzer[0] >= 0 else switched_cutoff.negative
     has_lowpass = bool(math.isfinite(wl_tau) or switched_cutoff is not None)
     mode = np.array([1 if x0_greitzer[0] >= 0 else -1])
-    # Fill the outputs at step 0 consistently (one evaluation at the initial state).
-    const = (_map_arrays(system), _throttle_vector(system.throttle))
-    speeds_k = speeds if np.ptp(speeds) > 0 else speeds[:1]
-    weights_k = weights if np.ptp(speeds) > 0 else weights[:1]
-    openings_k = openings if np.ptp(openings) > 0 else openings[:1]
-    _run(0, n_steps, h, X, OUT, hist_i, hist_j, offset, speeds_k, weights_k, openings_k, g,
-         const, lp, wl_tau_now, has_lowpass, coupled, switch, mode, progress)
-    return _response(system, X, OUT, h, t_final, output_rate, speeds, openings, coupled,
-                     steps_per_delay)
+    varying = np.ptp(speeds) > 0
+    model = (g, _map_arrays(system), _valve_rows(system),
+             0.0 if system.close_coupled_valve is None else system.close_coupled_valve.gain,
+             lp, wl_tau, has_lowpass, coupled, switch, mode, act, *spec, k0)
+    _run(n_steps, h, X, OUT, hist_i, hist_j, offset, speeds if varying else speeds[:1],
+         weights if varying else weights[:1],
+         sched if np.ptp(sched, axis=1).any() else sched[:, :1], model, progress)
+    return _response(system, X, OUT, h, t_final, output_rate, speeds, sched, coupled,
+                     steps_per_delay, act, spec[1].shape[0])
 
 
 def _sample(name, value, t):
@@ -168,17 +235,18 @@ def _weights(system, speeds):
     return np.asarray(rows)[inverse]
 
 
-def _initial(system, initial_state, speed, opening, pressure_dependent):
+def _initial(system, initial_state, speed, openings, pressure_dependent):
     """(OperatingPoint, [m_c, p_2]) of the start; the line is started in its steady state."""
     if initial_state is None or isinstance(initial_state, OperatingPoint):
         op = initial_state
         if op is None:
-            op = system.equilibrium(speed, opening)
+            kwargs = {"bleed_opening": openings[1], "ccv_opening": openings[2]}
+            op = system.equilibrium(speed, openings[0], **kwargs)
             if pressure_dependent:  # the line's steady drop depends on p_c: iterate
                 for _ in range(20):
                     shifted = replace(system, pipeline=system.pipeline.at_pressure(
                         op.p_c, gamma=system.gas.gamma))
-                    new = shifted.equilibrium(speed, opening)
+                    new = shifted.equilibrium(speed, openings[0], **kwargs)
                     done = abs(new.p_c - op.p_c) < 1e-9 * op.p_c
                     op = new
                     if done:
@@ -188,8 +256,8 @@ def _initial(system, initial_state, speed, opening, pressure_dependent):
     if x.shape != (2,) or not np.all(np.isfinite(x)) or x[1] <= 0:
         raise ParameterError("initial_state", "must be None, an OperatingPoint or [m_c (kg/s), "
                              "p_2 (Pa > 0)]")
-    op = OperatingPoint(speed, opening, float(x[0]), float(x[1]), float(x[1]), system.p_ambient,
-                        0.0, 0.0)
+    op = OperatingPoint(speed, float(openings[0]), float(x[0]), float(x[1]), float(x[1]),
+                        system.p_ambient, 0.0, 0.0)
     return op, x
 
 
@@ -231,31 +299,48 @@ def _map_arrays(system):
             np.array([line.cubic_stable for line in lines]))
 
 
-def _throttle_vector(throttle):
-    """[kind, gain or Kv, F_γ x_T, R T, trim, rangeability] for the kernel."""
-    if isinstance(throttle, SquareRootThrottle):
-        return np.array([0.0, throttle.gain, 0.0, 0.0, 0.0, 0.0])
-    if isinstance(throttle, IECValve):
-        return np.array([1.0, throttle.kv, throttle.choked_ratio,
-                         throttle.gas.gas_constant * throttle.temperature,
-                         0.0 if throttle.characteristic == "linear" else 1.0,
-                         throttle.rangeability])
-    raise ParameterError("throttle", f"simulate() supports SquareRootThrottle and IECValve, not "
-                         f"{type(throttle).__name__}; use nonlinear_system() with "
-                         "control.input_output_response for others")
+def _valve_rows(system):
+    """Kernel rows [kind, gain or Kv, F_γ x_T, R T, trim, rangeability] of throttle, bleed, ccv."""
+    rows = np.full((3, 6), -1.0)
+    for k, (name, valve) in enumerate((("throttle", system.throttle),
+                                       ("bleed_valve", system.bleed_valve))):
+        if valve is None:
+            continue
+        if isinstance(valve, SquareRootThrottle):
+            rows[k] = [0.0, valve.gain, 0.0, 0.0, 0.0, 0.0]
+        elif isinstance(valve, IECValve):
+            rows[k] = [1.0, valve.kv, valve.choked_ratio,
+                       valve.gas.gas_constant * valve.temperature,
+                       0.0 if valve.characteristic == "linear" else 1.0, valve.rangeability]
+        else:
+            raise ParameterError(name, f"simulate() supports SquareRootThrottle and IECValve, "
+                                 f"not {type(valve).__name__}; use nonlinear_system() with "
+                                 "control.input_output_response for others")
+    return rows
 
 
-def _run(start, stop, h, X, OUT, hist_i, hist_j, offset, speeds, weights, openings, g, const,
-         lp, wl_tau, has_lowpass, coupled, switch, mode, progress):
+def _controller_arrays(system, controller, act):
+    """(ctrl, KA, KB, KC, KD, meas, setpoint, scl_dp, scl_m) for the kernel."""
+    if controller is None:
+        return (np.array([np.inf, 0.0, 0.0, 0.0]), np.zeros((0, 0)), np.zeros((0, 1)),
+                np.zeros((1, 0)), np.zeros((1, 1)), np.zeros(1, dtype=np.int64), np.zeros(1),
+                np.array([0.0, 1.0]), np.zeros(2))
+    from .surge_control import FeedbackController
+
+    if not isinstance(controller, FeedbackController):
+        raise ParameterError("controller", "must be a FeedbackController (see "
+                             "compressor_control.surge_control)")
+    return controller.kernel_arrays(system, act)
+
+
+def _run(n_steps, h, X, OUT, hist_i, hist_j, offset, speeds, weights, sched, model, progress):
     """Call the kernel, in chunks with a progress bar on stderr for long runs."""
-    mp, th = const
-    show = progress if progress is not None else (stop - start > 2_000_000 and sys.stderr.isatty())
+    show = progress if progress is not None else (n_steps > 2_000_000 and sys.stderr.isatty())
     chunks = 40 if show else 1
-    bounds = np.linspace(start, stop, chunks + 1).astype(int)
+    bounds = np.linspace(0, n_steps, chunks + 1).astype(int)
     for k in range(chunks):
-        status, reached = _kernel.run(bounds[k], bounds[k + 1], h, X, OUT, hist_i, hist_j, offset,
-                                      speeds, weights, openings, g, mp, th, lp, wl_tau,
-                                      has_lowpass, coupled, switch, mode)
+        status, reached = _kernel.run(bounds[k], bounds[k + 1], h, X, OUT, hist_i, hist_j,
+                                      offset, speeds, weights, sched, *model)
         if status != _kernel.OK:
             raise ConvergenceError(f"simulation failed at t = {reached * h:.6g} s: "
                                    f"{_STATUS[status]}")
@@ -278,8 +363,8 @@ def _resample(Y, h, t):
             - (s + 1) * s * (s - 2) / 2 * c + (s + 1) * s * (s - 1) / 6 * d)
 
 
-def _response(system, X, OUT, h, t_final, output_rate, speeds, openings, coupled,
-              steps_per_delay):
+def _response(system, X, OUT, h, t_final, output_rate, speeds, sched, coupled, steps_per_delay,
+              act, n_controller):
     t = np.arange(0.0, t_final + 0.5 / output_rate, 1.0 / output_rate)
     t = t[t <= t_final * (1 + 1e-12)]
     if X.shape[0] < 4:
@@ -288,13 +373,21 @@ def _response(system, X, OUT, h, t_final, output_rate, speeds, openings, coupled
     outputs = _resample(OUT, h, t)
     # ω_l is piecewise constant: sample-and-hold, not interpolation.
     outputs[:, 5] = OUT[np.minimum(np.floor(t / h + 1e-9).astype(int), OUT.shape[0] - 1), 5]
-    half = np.minimum(np.round(2 * t / h).astype(int), speeds.size - 1)
-    inputs = np.vstack([speeds[half], openings[half]])
-    labels = OUTPUTS if coupled else OUTPUTS[:5]
-    out = outputs[:, : len(labels)].T
+    columns = [0, 1, 2, 3, 4] + ([5] if coupled else []) + (
+        [6] if system.bleed_valve is not None else [])
+    labels = [OUTPUTS[c] for c in columns]
     state_labels = ["m_c", "p_2", *(LINE_STATES if coupled else [])]
+    for a, name in enumerate(VALVE_INPUTS):
+        if act[a, 0] >= 0:
+            columns.append(7 + a)
+            labels.append(name.replace("_opening", "_position"))
+            state_labels.append(name.replace("_opening", "_position"))
+    state_labels += [f"controller_x{k}" for k in range(n_controller)]
+    half = np.minimum(np.round(2 * t / h).astype(int), speeds.size - 1)
+    names = ["speed", *system.valve_inputs]
+    rows = [speeds[half], *(sched[VALVE_INPUTS.index(n)][half] for n in system.valve_inputs)]
     return ct.TimeResponseData(
-        t, out, states.T, inputs, output_labels=labels, state_labels=state_labels,
-        input_labels=["speed", "throttle_opening"], title="compressor_control.simulate",
+        t, outputs[:, columns].T, states.T, np.vstack(rows), output_labels=labels,
+        state_labels=state_labels, input_labels=names, title="compressor_control.simulate",
         sysname="compression_system",
         params={"step": h, "steps_per_delay": steps_per_delay, "output_rate": output_rate})

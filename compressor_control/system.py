@@ -2,13 +2,15 @@
 
 Greitzer model (Eqs. 1-2), in full dimensions::
 
-    (L_c/A_c) dṁ_c/dt = Δp_c(ṁ_c, N) - (p_c - p_1)
+    (L_c/A_c) dṁ_c/dt = Δp_c(ṁ_c, N) - Δp_ccv(ṁ_c, u_ccv) - (p_c - p_1)
     (V_2/c_2²) dp_2/dt = ṁ_p - ṁ_t(p_2, p_1, y)
 
-Without a line, p_c = p_2 and ṁ_p = ṁ_c. With a line (Figs. 9-12) the duct
-prescribes the line's inlet flow q_i = ṁ_c/ρ_2, the plenum prescribes its far
-pressure p_j = p_2, the line returns p_c = p_i, and the flow delivered into the
-plenum is ṁ_p = -ρ_2 q_j (flows entering the line are positive).
+Without a line, p_c = p_2 and ṁ_p = ṁ_c - ṁ_b. With a line (Figs. 9-12) the
+duct prescribes the line's inlet flow q_i = (ṁ_c - ṁ_b)/ρ_2, the plenum
+prescribes its far pressure p_j = p_2, the line returns p_c = p_i, and the
+flow delivered into the plenum is ṁ_p = -ρ_2 q_j (flows entering the line are
+positive). ṁ_b is the optional blow-off (bleed) valve at the compressor outlet,
+Δp_ccv the optional close-coupled valve in series with the compressor.
 
 The nonlinear block is the Greitzer part only; the line stays linear. The
 linearisation uses the analytic Jacobian of the Greitzer block and
@@ -16,6 +18,7 @@ interconnects it exactly with the line (:mod:`compressor_control._interconnect`)
 """
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import control as ct
@@ -23,15 +26,14 @@ import numpy as np
 from scipy.optimize import brentq
 
 from . import _checks, _interconnect
+from .actuators import VALVE_INPUTS, Actuator
 from .characteristic import CompressorMap
 from .errors import ConvergenceError, ParameterError
 from .gas import Gas
 from .line import TransmissionLine
+from .throttle import SquareRootThrottle
 
 __all__ = ["CompressionSystem", "OperatingPoint"]
-
-INPUTS = ("speed", "throttle_opening")
-OUTPUTS = ("m_c", "p_c", "p_2", "m_t")
 
 
 @dataclass(frozen=True)
@@ -45,13 +47,17 @@ class OperatingPoint:
     throttle_opening : float
         Throttle opening y in [0, 1].
     m_dot : float
-        Mass flow through compressor, line and throttle in kg/s.
+        Compressor mass flow in kg/s (through line and throttle too, less ``m_bleed``).
     p_c, p_2, p_1 : float
         Compressor outlet, plenum and ambient pressures in Pa.
     compressor_slope : float
         a = ∂Δp_c/∂ṁ in Pa/(kg/s).
     throttle_slope : float
         g = ∂ṁ_t/∂p_2 in kg/(s Pa).
+    bleed_opening, ccv_opening : float
+        Openings of the bleed and close-coupled valves (where the system has them).
+    m_bleed : float
+        Bleed mass flow in kg/s.
     """
 
     speed: float
@@ -62,6 +68,9 @@ class OperatingPoint:
     p_1: float
     compressor_slope: float
     throttle_slope: float
+    bleed_opening: float = 0.0
+    ccv_opening: float = 1.0
+    m_bleed: float = 0.0
 
     @property
     def pressure_rise(self) -> float:
@@ -95,6 +104,15 @@ class CompressionSystem:
         Impeller tip diameter in m, for the Greitzer B parameter.
     gas : Gas, optional
         Working fluid (air by default): γ for the pressure-dependent line.
+    bleed_valve : SquareRootThrottle or IECValve, optional
+        Blow-off valve from the compressor outlet (p_c) to ambient; adds the
+        input ``bleed_opening`` and the output ``m_b``.
+    close_coupled_valve : SquareRootThrottle, optional
+        Valve in series with the compressor (its loss Δp_ccv is subtracted from
+        Δp_c); adds the input ``ccv_opening`` (> 0).
+    actuators : mapping of str to Actuator, optional
+        Dynamics per valve input (``"throttle_opening"``, ``"bleed_opening"``,
+        ``"ccv_opening"``); inputs without an entry act at once.
     """
 
     duct_length: float
@@ -107,21 +125,58 @@ class CompressionSystem:
     pipeline: TransmissionLine | None = None
     impeller_diameter: float | None = None
     gas: Gas = field(default_factory=Gas)
+    bleed_valve: object | None = None
+    close_coupled_valve: SquareRootThrottle | None = None
+    actuators: Mapping = field(default_factory=dict)
 
     def __post_init__(self):
         for name in ("duct_length", "duct_area", "plenum_volume", "sound_speed", "p_ambient"):
             object.__setattr__(self, name, _checks.positive(name, getattr(self, name)))
         if not isinstance(self.compressor, CompressorMap):
             raise ParameterError("compressor", f"must be a CompressorMap, got {self.compressor!r}")
-        for method in ("mass_flow", "flow_derivatives", "upstream_pressure"):
-            if not callable(getattr(self.throttle, method, None)):
-                raise ParameterError("throttle", f"needs a {method}() method")
+        for name in ("throttle", "bleed_valve"):
+            valve = getattr(self, name)
+            if valve is None and name == "bleed_valve":
+                continue
+            for method in ("mass_flow", "flow_derivatives", "upstream_pressure"):
+                if not callable(getattr(valve, method, None)):
+                    raise ParameterError(name, f"needs a {method}() method")
+        if self.close_coupled_valve is not None and not isinstance(self.close_coupled_valve,
+                                                                   SquareRootThrottle):
+            raise ParameterError("close_coupled_valve", "must be a SquareRootThrottle or None")
         if self.pipeline is not None and not isinstance(self.pipeline, TransmissionLine):
             raise ParameterError("pipeline", "must be a TransmissionLine or None")
         if self.impeller_diameter is not None:
             _checks.positive("impeller_diameter", self.impeller_diameter)
+        for name, actuator in self.actuators.items():
+            if name not in self.valve_inputs:
+                raise ParameterError("actuators", f"{name!r} is not a valve input of this "
+                                     f"system ({list(self.valve_inputs)})")
+            if not isinstance(actuator, Actuator):
+                raise ParameterError("actuators", f"{name!r} must map to an Actuator")
+        object.__setattr__(self, "actuators", dict(self.actuators))
 
-    # -- parameters ---------------------------------------------------------------
+    # -- signals and parameters ---------------------------------------------------------
+    @property
+    def valve_inputs(self) -> tuple:
+        """The valve inputs this system has, in order."""
+        present = (True, self.bleed_valve is not None, self.close_coupled_valve is not None)
+        return tuple(name for name, yes in zip(VALVE_INPUTS, present, strict=True) if yes)
+
+    @property
+    def inputs(self) -> list:
+        """Input names of :meth:`nonlinear_system` and :meth:`linearize`."""
+        return ["speed", *self.valve_inputs]
+
+    @property
+    def outputs(self) -> list:
+        """Output names of :meth:`nonlinear_system` and :meth:`linearize`."""
+        return ["m_c", "p_c", "p_2", "m_t", *(["m_b"] if self.bleed_valve is not None else [])]
+
+    def actuator(self, name: str) -> Actuator:
+        """The actuator of valve input ``name`` (an instantaneous one if none was given)."""
+        return self.actuators.get(name, Actuator())
+
     @property
     def helmholtz_frequency(self) -> float:
         """ω_H = c_2 √(A_c/(V_2 L_c)) in rad/s."""
@@ -145,15 +200,27 @@ class CompressionSystem:
             return 0.0 * m_dot
         return self.pipeline.resistance * m_dot / self._line_density
 
-    # -- equilibria ---------------------------------------------------------------
-    def equilibrium(self, speed: float, throttle_opening: float) -> OperatingPoint:
-        """The operating point at ``speed`` (rev/min) and ``throttle_opening``.
+    def _ccv_drop(self, m_dot, opening):
+        if self.close_coupled_valve is None:
+            return 0.0 * m_dot
+        return self.close_coupled_valve.pressure_drop(m_dot, opening)
 
-        Solves Δp_c(ṁ) = p_c - p_1, p_c = p_2 + R ṁ/ρ_2 (the line's steady
-        drop) and ṁ = ṁ_t(p_2, p_1, y) for p_2 on [p_1, p_1 + max Δp_c], where
-        every p_2 gives one ṁ_t. Where the throttle line crosses the
-        characteristic more than once, the crossing with the largest flow is
-        returned.
+    def _bleed_flow(self, p_c, opening):
+        if self.bleed_valve is None:
+            return 0.0 * p_c
+        return self.bleed_valve.mass_flow(p_c, self.p_ambient, opening)
+
+    # -- equilibria -----------------------------------------------------------------------
+    def equilibrium(self, speed: float, throttle_opening: float, *, bleed_opening: float = 0.0,
+                    ccv_opening: float = 1.0) -> OperatingPoint:
+        """The operating point at ``speed`` (rev/min) and the valve openings.
+
+        For each plenum pressure p_2 the throttle passes ṁ_t(p_2), the line
+        drops R ṁ_t/ρ_2 so p_c = p_2 + R ṁ_t/ρ_2, the bleed takes ṁ_b(p_c) and
+        the compressor delivers ṁ_c = ṁ_t + ṁ_b; the equilibrium is where
+        Δp_c(ṁ_c) - Δp_ccv(ṁ_c) = p_c - p_1, solved for p_2 on
+        [p_1, p_1 + max Δp_c]. Where the load line crosses the characteristic
+        more than once, the crossing with the largest flow is returned.
 
         Raises
         ------
@@ -163,108 +230,175 @@ class CompressionSystem:
             If no equilibrium with non-negative flow exists.
         """
         speed = _checks.positive("speed", speed)
-        opening = _checks.real("throttle_opening", throttle_opening)
-        if not 0.0 <= opening <= 1.0:
-            raise ParameterError("throttle_opening", f"must lie in [0, 1], got {opening!r}")
+        openings = {}
+        for name, value in (("throttle_opening", throttle_opening),
+                            ("bleed_opening", bleed_opening), ("ccv_opening", ccv_opening)):
+            value = _checks.real(name, value)
+            if not 0.0 <= value <= 1.0:
+                raise ParameterError(name, f"must lie in [0, 1], got {value!r}")
+            openings[name] = value
+        y, y_b, y_c = openings.values()
         p1 = self.p_ambient
         peak_flow, _ = self.compressor.peak(speed)
         flows = np.linspace(0.0, 4.0 * peak_flow, 801)
         dp_max = 1.01 * float(np.max(self.compressor.pressure_rise(flows, speed)))
 
+        def state(p2):
+            m_t = self.throttle.mass_flow(p2, p1, y)
+            p_c = p2 + self._line_drop(m_t)
+            return m_t, p_c, m_t + self._bleed_flow(p_c, y_b)
+
         def residual(p2):
-            m = self.throttle.mass_flow(p2, p1, opening)
-            return self.compressor.pressure_rise(m, speed) - (p2 - p1) - self._line_drop(m)
+            _, p_c, m_c = state(p2)
+            return (self.compressor.pressure_rise(m_c, speed) - self._ccv_drop(m_c, y_c)
+                    - (p_c - p1))
 
         grid = p1 + dp_max * np.linspace(1e-9, 1.0, 401)
         values = residual(grid)
         crossings = np.flatnonzero(np.sign(values[:-1]) != np.sign(values[1:]))
         if crossings.size == 0:
             raise ConvergenceError(
-                f"no equilibrium at speed {speed:g} rev/min, throttle_opening {opening:g}: the "
-                "throttle line does not cross the compressor characteristic")
+                f"no equilibrium at speed {speed:g} rev/min, throttle_opening {y:g}: the "
+                "load line does not cross the compressor characteristic")
         k = crossings[-1]
         p2 = brentq(residual, grid[k], grid[k + 1], xtol=1e-10, rtol=1e-14)
-        m = float(self.throttle.mass_flow(p2, p1, opening))
         if abs(residual(p2)) > 1e-6 * dp_max:
             raise ConvergenceError(f"equilibrium solve did not converge at speed {speed:g}")
-        g = self.throttle.flow_derivatives(p2, p1, opening)[0] if p2 > p1 else math.inf
-        return OperatingPoint(speed, opening, m, p2 + float(self._line_drop(m)), p2, p1,
-                              float(self.compressor.slope(m, speed)), float(g))
+        m_t, p_c, m_c = (float(v) for v in state(p2))
+        g = self.throttle.flow_derivatives(p2, p1, y)[0] if p2 > p1 else math.inf
+        return OperatingPoint(speed, y, m_c, p_c, p2, p1, float(self.compressor.slope(m_c, speed)),
+                              float(g), y_b, y_c, m_c - m_t)
 
-    # -- nonlinear model ----------------------------------------------------------
-    def greitzer_block(self) -> ct.NonlinearIOSystem:
+    # -- nonlinear model ------------------------------------------------------------------
+    def _outlet(self, m_c, psi, inlet_impedance, bleed_opening):
+        """(p_c, ṁ_b) at the compressor outlet, where the line's inlet sees ṁ_c - ṁ_b.
+
+        Solves p_c = ψ + Z (ṁ_c - ṁ_b(p_c))/ρ by Newton's method (monotone in p_c);
+        without a bleed valve the solution is explicit.
+        """
+        k = inlet_impedance / self._line_density
+        p = psi + k * m_c
+        if self.bleed_valve is None:
+            return p, 0.0
+        for _ in range(20):
+            m_b = self._bleed_flow(p, bleed_opening)
+            slope = self.bleed_valve.flow_derivatives(p, self.p_ambient, bleed_opening)[0] \
+                if p > self.p_ambient else 0.0
+            step = (p - psi - k * (m_c - m_b)) / (1.0 + k * slope)
+            p -= step
+            if abs(step) < 1e-10 * abs(p):
+                return p, float(self._bleed_flow(p, bleed_opening))
+        raise ConvergenceError("the compressor-outlet junction (bleed valve) did not converge")
+
+    def greitzer_block(self, inlet_impedance: float | None = None) -> ct.NonlinearIOSystem:
         """The nonlinear Greitzer block (Eqs. 1-2) as a ``control.NonlinearIOSystem``.
 
-        States ``['m_c', 'p_2']`` (kg/s, Pa). Without a line: inputs
-        ``['speed', 'throttle_opening']``, outputs ``['m_c', 'p_c', 'p_2', 'm_t']``.
-        With a line the block also takes ``p_c`` (from the line) and ``m_p``
-        (flow delivered into the plenum) as inputs, outputs ``['m_c', 'p_2', 'm_t']``.
+        States ``['m_c', 'p_2']`` (kg/s, Pa); inputs ``speed`` and the valve
+        positions ``<valve>_actual``. Without a line the outputs are
+        :attr:`outputs`. With a line the block also takes ``psi_i`` (the line's
+        inlet pressure less its instantaneous part Z q_i, Z = ``inlet_impedance``)
+        and ``m_p`` (flow delivered into the plenum), and outputs ``q_i`` for the
+        line as well; it solves the outlet junction with the bleed valve itself.
         """
         k_duct = self.duct_area / self.duct_length
         k_plenum = self.sound_speed**2 / self.plenum_volume
         p1, cmap, throttle = self.p_ambient, self.compressor, self.throttle
         coupled = self.pipeline is not None
+        valves = self.valve_inputs
+        slot = {name: 1 + k for k, name in enumerate(valves)}
+        n_in = 1 + len(valves)
+
+        def openings(u):
+            y_b = u[slot["bleed_opening"]] if "bleed_opening" in slot else 0.0
+            y_c = u[slot["ccv_opening"]] if "ccv_opening" in slot else 1.0
+            return u[1], y_b, y_c
+
+        def algebraic(x, u):
+            m_c, p_2 = x
+            y, y_b, y_c = openings(u)
+            if coupled:
+                p_c, m_b = self._outlet(m_c, u[n_in], inlet_impedance, y_b)
+            else:
+                p_c, m_b = p_2, float(self._bleed_flow(p_2, y_b))
+            return p_c, m_b, throttle.mass_flow(p_2, p1, y), y_c
 
         def rhs(t, x, u, params):
-            m_c, p_2 = x
-            p_c, m_p = (u[2], u[3]) if coupled else (p_2, m_c)
-            m_t = throttle.mass_flow(p_2, p1, u[1])
-            return np.array([k_duct * (cmap.pressure_rise(m_c, u[0]) - (p_c - p1)),
-                             k_plenum * (m_p - m_t)])
+            m_c = x[0]
+            p_c, m_b, m_t, y_c = algebraic(x, u)
+            m_p = u[n_in + 1] if coupled else m_c - m_b
+            rise = cmap.pressure_rise(m_c, u[0]) - self._ccv_drop(m_c, y_c)
+            return np.array([k_duct * (rise - (p_c - p1)), k_plenum * (m_p - m_t)])
 
         def out(t, x, u, params):
-            m_t = throttle.mass_flow(x[1], p1, u[1])
+            p_c, m_b, m_t, _ = algebraic(x, u)
+            values = [x[0], p_c, x[1], m_t, *([m_b] if self.bleed_valve is not None else [])]
             if coupled:
-                return np.array([x[0], x[1], m_t])
-            return np.array([x[0], x[1], x[1], m_t])
+                values.append((x[0] - m_b) / self._line_density)
+            return np.array(values)
 
-        inputs = [*INPUTS, "p_c", "m_p"] if coupled else list(INPUTS)
-        outputs = ["m_c", "p_2", "m_t"] if coupled else list(OUTPUTS)
+        inputs = ["speed", *(f"{name}_actual" for name in valves)]
+        outputs = list(self.outputs)
+        if coupled:
+            inputs += ["psi_i", "m_p"]
+            outputs.append("q_i")
         return ct.nlsys(rhs, out, inputs=inputs, outputs=outputs, states=["m_c", "p_2"],
                         name="greitzer")
 
     def nonlinear_system(self, pade_order: int = 8):
         """The whole system as a python-control I/O system.
 
-        Inputs ``['speed', 'throttle_opening']`` (rev/min, -), outputs
-        ``['m_c', 'p_c', 'p_2', 'm_t']`` (kg/s, Pa, Pa, kg/s). With a line it is
-        ``ct.interconnect`` of the Greitzer block and the line two-port with
-        Padé delays of ``pade_order``; state order: Greitzer ``m_c, p_2``, then
-        the line's states. :meth:`steady_state` gives the consistent initial state.
+        Inputs :attr:`inputs` (``speed`` in rev/min, then the valve openings),
+        outputs :attr:`outputs` (``m_c``, ``p_c``, ``p_2``, ``m_t`` and ``m_b``
+        with a bleed valve; kg/s and Pa). ``ct.interconnect`` of the actuators,
+        the Greitzer block and — with a line — the line two-port with Padé delays
+        of ``pade_order``, whose inlet feedthrough is moved into the Greitzer
+        block so that the bleed junction has no algebraic loop. States: the
+        Greitzer block's ``m_c, p_2``, the line's, then the actuators';
+        :meth:`steady_state` gives the consistent initial state.
         """
-        greitzer = self.greitzer_block()
-        if self.pipeline is None:
-            return greitzer
-        _checks.integer("pade_order", pade_order, 1)
-        rho = self._line_density
-        line = self.pipeline.two_port(pade_order=pade_order, name="line")
+        valves = self.valve_inputs
+        actuators = [self.actuator(name).nonlinear_block(name) for name in valves]
+        blocks, connections = [], []
+        if self.pipeline is not None:
+            _checks.integer("pade_order", pade_order, 1)
+            line, z_ii = _split_inlet(self.pipeline.two_port(pade_order=pade_order, name="line"))
+            greitzer = self.greitzer_block(inlet_impedance=z_ii)
+            rho = self._line_density
+            blocks = [greitzer, line]
+            connections = [["line.q_i", "greitzer.q_i"], ["line.p_j", "greitzer.p_2"],
+                           ["greitzer.psi_i", "line.psi_i"],
+                           ["greitzer.m_p", ("line", "q_j", -rho)]]
+        else:
+            blocks = [self.greitzer_block()]
+        connections += [[f"greitzer.{name}_actual", f"{name}_actuator.{name}_actual"]
+                        for name in valves]
         return ct.interconnect(
-            [greitzer, line],
-            connections=[["line.q_i", ("greitzer", "m_c", 1.0 / rho)],
-                         ["line.p_j", "greitzer.p_2"],
-                         ["greitzer.p_c", "line.p_i"],
-                         ["greitzer.m_p", ("line", "q_j", -rho)]],
-            inplist=["greitzer.speed", "greitzer.throttle_opening"], inputs=list(INPUTS),
-            outlist=["greitzer.m_c", "line.p_i", "greitzer.p_2", "greitzer.m_t"],
-            outputs=list(OUTPUTS), name="compression_system")
+            [*blocks, *actuators], connections=connections,
+            inplist=["greitzer.speed", *(f"{name}_actuator.{name}" for name in valves)],
+            inputs=self.inputs, outlist=[f"greitzer.{name}" for name in self.outputs],
+            outputs=self.outputs, name="compression_system")
 
     def steady_state(self, op: OperatingPoint, pade_order: int = 8) -> np.ndarray:
         """State vector of :meth:`nonlinear_system` at the equilibrium ``op``.
 
         The line's Padé states are set to their steady values for the constant
-        inputs q_i = ṁ/ρ_2, p_j = p_2, so no start-up transient appears.
+        inputs q_i = (ṁ - ṁ_b)/ρ_2, p_j = p_2, and dynamic actuators to their
+        openings, so no start-up transient appears.
         """
-        greitzer = np.array([op.m_dot, op.p_2])
-        if self.pipeline is None:
-            return greitzer
-        line = self.pipeline.two_port(pade_order=pade_order)
-        u = np.array([op.m_dot / self._line_density, op.p_2])
-        x_line = -np.linalg.solve(line.A, line.B @ u)
-        return np.concatenate([greitzer, x_line])
+        parts = [np.array([op.m_dot, op.p_2])]
+        if self.pipeline is not None:
+            line = self.pipeline.two_port(pade_order=pade_order)
+            u = np.array([(op.m_dot - op.m_bleed) / self._line_density, op.p_2])
+            parts.append(-np.linalg.solve(line.A, line.B @ u))
+        positions = {"throttle_opening": op.throttle_opening, "bleed_opening": op.bleed_opening,
+                     "ccv_opening": op.ccv_opening}
+        parts += [np.array([positions[name]]) for name in self.valve_inputs
+                  if self.actuator(name).is_dynamic]
+        return np.concatenate(parts)
 
-    # -- linearisation ------------------------------------------------------------
+    # -- linearisation --------------------------------------------------------------------
     def _linear_blocks(self, op: OperatingPoint):
-        """Analytic Jacobian of the Greitzer block (and the line's blocks), deviation variables."""
+        """Analytic Jacobian blocks of the Greitzer part, actuators, valves and line."""
         k_duct = self.duct_area / self.duct_length
         k_plenum = self.sound_speed**2 / self.plenum_volume
         a, g = op.compressor_slope, op.throttle_slope
@@ -273,47 +407,55 @@ class CompressionSystem:
         b_speed = float(self.compressor.speed_derivative(op.m_dot, op.speed))
         g_opening = float(self.throttle.flow_derivatives(op.p_2, self.p_ambient,
                                                          op.throttle_opening)[2])
-        coupled = self.pipeline is not None
-        # x = [m_c, p_2], u = [speed, opening, (p_c, m_p)]
-        A = np.array([[k_duct * a, 0.0 if coupled else -k_duct],
-                      [0.0 if coupled else k_plenum, -k_plenum * g]])
-        B = np.array([[k_duct * b_speed, 0.0], [0.0, -k_plenum * g_opening]])
-        if coupled:
-            B = np.hstack([B, [[-k_duct, 0.0], [0.0, k_plenum]]])
-        C = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, g]])
-        D = np.zeros((3, B.shape[1]))
+        c_m = c_u = 0.0
+        if self.close_coupled_valve is not None:
+            c_m, c_u = self.close_coupled_valve.pressure_drop_derivatives(op.m_dot, op.ccv_opening)
+        valves = self.valve_inputs
+        # Core: x = [m_c, p_2]; u = [speed, throttle, (ccv), p_c, m_p]; y = [m_c, p_2, m_t].
+        core_inputs = ["speed", "throttle_opening_actual",
+                       *(["ccv_opening_actual"] if "ccv_opening" in valves else []), "p_c", "m_p"]
+        B = np.zeros((2, len(core_inputs)))
+        B[0, 0], B[1, 1] = k_duct * b_speed, -k_plenum * g_opening
+        if "ccv_opening" in valves:
+            B[0, 2] = -k_duct * c_u
+        B[0, -2], B[1, -1] = -k_duct, k_plenum
+        D = np.zeros((3, len(core_inputs)))
         D[2, 1] = g_opening
-        inputs = [*INPUTS, "p_c", "m_p"] if coupled else list(INPUTS)
-        outputs = ["m_c", "p_2", "m_t"]
-        if not coupled:
-            C, D, outputs = C[[0, 1, 1, 2]], D[[0, 1, 1, 2]], list(OUTPUTS)
-        greitzer = ct.ss(A, B, C, D, inputs=inputs, outputs=outputs, states=["m_c", "p_2"],
-                         name="greitzer")
-        if not coupled:
-            return [greitzer]
+        core = ct.ss([[k_duct * (a - c_m), 0.0], [0.0, -k_plenum * g]], B,
+                     [[1.0, 0.0], [0.0, 1.0], [0.0, g]], D, inputs=core_inputs,
+                     outputs=["m_c", "p_2", "m_t"], states=["m_c", "p_2"], name="greitzer")
+        blocks = [core, *(self.actuator(name).linear_block(name) for name in valves)]
+        if self.bleed_valve is not None:
+            b_p, _, b_u = (float(v) for v in self.bleed_valve.flow_derivatives(
+                op.p_c, self.p_ambient, op.bleed_opening)) if op.p_c > self.p_ambient else (
+                0.0, 0.0, 0.0)
+            blocks.append(_static([[b_p, b_u]], ["p_c", "bleed_opening_actual"], ["m_b"],
+                                  "bleed"))
+        bleed = ["m_b"] if self.bleed_valve is not None else []
+        if self.pipeline is None:
+            blocks += [_static([[1.0]], ["p_2"], ["p_c"], "compressor_end"),
+                       _static([[1.0, *(-1.0 for _ in bleed)]], ["m_c", *bleed], ["m_p"],
+                               "plenum_inflow")]
+            return blocks
         rho = self._line_density
-        return [greitzer,
-                _gain(1.0 / rho, "m_c", "q_i", "to_line"),
-                _gain(1.0, "p_2", "p_j", "plenum_end"),
-                _gain(1.0, "p_i", "p_c", "compressor_end"),
-                _gain(-rho, "q_j", "m_p", "from_line"),
+        return [*blocks,
+                _static([[1.0 / rho, *(-1.0 / rho for _ in bleed)]], ["m_c", *bleed], ["q_i"],
+                        "to_line"),
+                _static([[1.0]], ["p_2"], ["p_j"], "plenum_end"),
+                _static([[1.0]], ["p_i"], ["p_c"], "compressor_end"),
+                _static([[-rho]], ["q_j"], ["m_p"], "from_line"),
                 *self.pipeline.blocks()]
 
     def linearize(self, op: OperatingPoint, pade_order: int = 8) -> ct.StateSpace:
         """Linearisation around ``op`` as a ``control.StateSpace``.
 
-        Inputs ``['speed', 'throttle_opening']``, outputs ``['m_c', 'p_c', 'p_2',
-        'm_t']``, all deviations from ``op``; states ``greitzer_m_c``,
-        ``greitzer_p_2`` and the line's (Padé order ``pade_order``).
+        Inputs :attr:`inputs`, outputs :attr:`outputs`, all deviations from
+        ``op``; states ``greitzer_m_c``, ``greitzer_p_2``, the actuator lags'
+        and the line's (Padé order ``pade_order``).
         """
-        blocks = self._linear_blocks(op)
-        if self.pipeline is None:
-            sys = blocks[0]
-            return ct.ss(sys.A, sys.B, sys.C, sys.D, inputs=list(INPUTS), outputs=list(OUTPUTS),
-                         states=["greitzer_m_c", "greitzer_p_2"], name="linearized")
         _checks.integer("pade_order", pade_order, 1)
-        return _interconnect.state_space(blocks, INPUTS, OUTPUTS, pade_order=pade_order,
-                                         name="linearized")
+        return _interconnect.state_space(self._linear_blocks(op), self.inputs, self.outputs,
+                                         pade_order=pade_order, name="linearized")
 
     def frequency_response(self, op: OperatingPoint, omega, *, delay: str = "exact",
                            pade_order: int = 8) -> ct.FrequencyResponseData:
@@ -334,65 +476,33 @@ class CompressionSystem:
         Returns
         -------
         control.FrequencyResponseData
-            From ``['speed', 'throttle_opening']`` to ``['m_c', 'p_c', 'p_2', 'm_t']``.
+            From :attr:`inputs` to :attr:`outputs`.
         """
         omega = _checks.frequencies("omega", omega)
         _checks.choice("delay", delay, {"exact", "pade"})
-        if delay == "pade" or self.pipeline is None:
+        if delay == "pade":
             sys = self.linearize(op, pade_order=pade_order)
-            return ct.frd(sys(1j * omega, squeeze=False), omega, inputs=list(INPUTS),
-                          outputs=list(OUTPUTS), name="linearized")
-        return _interconnect.frequency_response(self._linear_blocks(op), INPUTS, OUTPUTS, omega,
-                                                name="linearized")
+            return ct.frd(sys(1j * omega, squeeze=False), omega, inputs=self.inputs,
+                          outputs=self.outputs, name="linearized")
+        return _interconnect.frequency_response(self._linear_blocks(op), self.inputs,
+                                                self.outputs, omega, name="linearized")
 
     def poles(self, op: OperatingPoint, pade_order: int = 8) -> np.ndarray:
         """Poles of the linearisation around ``op`` in rad/s, sorted by real part (descending)."""
         poles = np.linalg.eigvals(self.linearize(op, pade_order=pade_order).A)
         return poles[np.argsort(-poles.real, kind="stable")]
 
-    def simulate(self, t_final, speed, throttle_opening, *, initial_state=None,
-                 output_rate=256.0, max_step=2e-3, pressure_dependent=False,
-                 switched_cutoff=None, progress=None) -> ct.TimeResponseData:
+    def simulate(self, t_final, speed, throttle_opening, **options) -> ct.TimeResponseData:
         """Time simulation with the line's delays exact (no Padé).
 
-        Parameters
-        ----------
-        t_final : float
-            End time in s.
-        speed, throttle_opening : float or callable
-            Constants, or functions of time t (s) returning rev/min and [0, 1].
-        initial_state : OperatingPoint or array_like, optional
-            Default: the equilibrium at ``speed(0)``, ``throttle_opening(0)``
-            with every line state and wave history consistent, so no start-up
-            transient appears. ``[m_c, p_2]`` starts there with the line in
-            steady flow m_c.
-        output_rate : float, default 256.0
-            Output sampling rate in Hz (the paper's acquisition rate).
-        max_step : float, default 2e-3
-            Largest integration step in s; the step is τ/N, N >= 8, so that it
-            divides the line's delay.
-        pressure_dependent : bool, default False
-            Paper §4: ρ0, c0 (and Z0, τ, R, the ω's) follow p_c(t).
-        switched_cutoff : SwitchedCutoff, optional
-            Paper §4: ω_l switched by the sign of the line flow, with hysteresis.
-        progress : bool, optional
-            Show a progress bar on stderr; default only for runs over 2e6 steps
-            on a terminal.
-
-        Returns
-        -------
-        control.TimeResponseData
-            Outputs ``m_c`` (kg/s), ``p_c``, ``p_2`` (Pa), ``m_t`` (throttle
-            flow), ``m_p`` (flow into the plenum), and with a line ``omega_l``
-            (rad/s); states ``m_c``, ``p_2`` and the line filter states;
-            inputs ``speed``, ``throttle_opening``. ``params`` records the step.
+        See :func:`compressor_control.simulate.simulate` for the options
+        (``initial_state``, ``output_rate``, ``max_step``, ``bleed_opening``,
+        ``ccv_opening``, ``controller``, ``pressure_dependent``,
+        ``switched_cutoff``, ``progress``).
         """
         from .simulate import simulate
 
-        return simulate(self, t_final, speed, throttle_opening, initial_state=initial_state,
-                        output_rate=output_rate, max_step=max_step,
-                        pressure_dependent=pressure_dependent, switched_cutoff=switched_cutoff,
-                        progress=progress)
+        return simulate(self, t_final, speed, throttle_opening, **options)
 
     def surge_line(self, speeds, pade_order: int = 8, **kwargs):
         """The stability boundary over ``speeds``.
@@ -404,5 +514,16 @@ class CompressionSystem:
         return surge_line(self, speeds, pade_order=pade_order, **kwargs)
 
 
-def _gain(k, inp, out, name):
-    return ct.ss([], [], [], [[k]], inputs=inp, outputs=out, name=name)
+def _static(gain, inputs, outputs, name):
+    return ct.ss([], [], [], np.asarray(gain, dtype=float), inputs=inputs, outputs=outputs,
+                 name=name)
+
+
+def _split_inlet(two_port):
+    """The two-port with output ψ_i = p_i - Z q_i instead of p_i, and Z = ∂p_i/∂q_i at s → ∞."""
+    z = float(two_port.D[0, 0])
+    D = two_port.D.copy()
+    D[0, 0] = 0.0
+    line = ct.ss(two_port.A, two_port.B, two_port.C, D, inputs=two_port.input_labels,
+                 outputs=["psi_i", "q_j"], states=two_port.state_labels, name="line")
+    return line, z

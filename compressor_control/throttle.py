@@ -81,6 +81,27 @@ class SquareRootThrottle:
         return (_scalar_or_array(d_up), _scalar_or_array(-d_up),
                 _scalar_or_array(self.gain * np.sign(dp) * np.sqrt(np.abs(dp))))
 
+    def pressure_drop(self, m_dot, opening):
+        """Δp = sign(ṁ) (ṁ/(k y))² in Pa that passes ``m_dot`` (kg/s): the valve as a loss.
+
+        Used for a close-coupled valve in series with the compressor; the opening
+        must be > 0 (a closed valve in series blocks the flow).
+        """
+        y = _opening(opening)
+        if np.any(y <= 0.0):
+            raise ParameterError("opening", "a valve in series needs an opening > 0")
+        m = np.asarray(m_dot, dtype=float)
+        return _scalar_or_array(np.sign(m) * (m / (self.gain * y)) ** 2)
+
+    def pressure_drop_derivatives(self, m_dot, opening):
+        """(∂Δp/∂ṁ, ∂Δp/∂opening) of :meth:`pressure_drop`: 2|ṁ|/(k y)², -2 ṁ|ṁ|/(k² y³)."""
+        y = _opening(opening)
+        if np.any(y <= 0.0):
+            raise ParameterError("opening", "a valve in series needs an opening > 0")
+        m = np.asarray(m_dot, dtype=float)
+        return (_scalar_or_array(2.0 * np.abs(m) / (self.gain * y) ** 2),
+                _scalar_or_array(-2.0 * m * np.abs(m) / (self.gain**2 * y**3)))
+
     def upstream_pressure(self, m_dot, p_down, opening):
         """p_up in Pa that passes ``m_dot`` (kg/s) at ``opening`` into ``p_down``."""
         y = float(_opening(opening))

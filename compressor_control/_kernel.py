@@ -63,26 +63,30 @@ def _speed_line(k, m, coeffs, peak_flow, peak_dp, shutoff, max_flow, reverse, cu
 
 
 @njit(cache=True)
-def _map(m, speed, weights, line_speed, coeffs, peak_flow, peak_dp, shutoff, max_flow,
+def _map(m, speed, weights, row, line_speed, coeffs, peak_flow, peak_dp, shutoff, max_flow,
          reverse, cubic):
-    """Δp_c(m, N) = N² Σ c_k F_k(m/N), F_k(μ) = Δp_k(μ N_k)/N_k²."""
+    """Δp_c(m, N) = N² Σ c_k F_k(m/N), F_k(μ) = Δp_k(μ N_k)/N_k², weights from ``weights[row]``."""
     mu = m / speed
     f = 0.0
-    for k in range(weights.shape[0]):
-        if weights[k] != 0.0:
+    for k in range(weights.shape[1]):
+        if weights[row, k] != 0.0:
             nk = line_speed[k]
-            f += weights[k] * _speed_line(k, mu * nk, coeffs, peak_flow, peak_dp, shutoff,
+            f += weights[row, k] * _speed_line(k, mu * nk, coeffs, peak_flow, peak_dp, shutoff,
                                           max_flow, reverse, cubic) / (nk * nk)
     return speed * speed * f
 
 
 @njit(cache=True)
-def _valve(row, p_up, p_down, opening):
-    """Mass flow of valve row [kind, a, F_γ x_T, R T, trim, rangeability] (kind < 0: none)."""
-    kind = int(row[0])
+def _valve(valves, k, p_up, p_down, opening):
+    """Mass flow of valve row k: [kind, a, F_γ x_T, R T, trim, rangeability] (kind < 0: none).
+
+    Rows are indexed, not sliced: in numba every array view costs atomic reference counting.
+    """
+    kind = int(valves[k, 0])
     if kind < 0:
         return 0.0
-    return _throttle(p_up, p_down, opening, kind, row[1], row[2], row[3], int(row[4]), row[5])
+    return _throttle(p_up, p_down, opening, kind, valves[k, 1], valves[k, 2], valves[k, 3],
+                     int(valves[k, 4]), valves[k, 5])
 
 
 @njit(cache=True)
@@ -146,14 +150,14 @@ def _outlet(psi, k, m_c, valves, p1, opening):
     if valves[1, 0] < 0:
         return p, 0.0
     for _ in range(30):
-        m_b = _valve(valves[1], p, p1, opening)
+        m_b = _valve(valves, 1, p, p1, opening)
         dp = 1e-7 * abs(p) + 1e-3
-        slope = (_valve(valves[1], p + dp, p1, opening) - m_b) / dp
+        slope = (_valve(valves, 1, p + dp, p1, opening) - m_b) / dp
         step = (p - psi - k * (m_c - m_b)) / (1.0 + k * slope)
         p -= step
         if abs(step) < 1e-10 * abs(p):
             break
-    return p, _valve(valves[1], p, p1, opening)
+    return p, _valve(valves, 1, p, p1, opening)
 
 
 @njit(cache=True)
@@ -172,24 +176,72 @@ def _measure(code, m_c, p_c, p_2, m_t, m_b, p1, scl_dp, scl_m):
 
 
 @njit(cache=True)
-def _rhs(t_index, x, dx, out, speed, weights, sched, hist_i, hist_j, h, offset, g, mp, valves,
-         ccv_gain, lp, wl_tau, has_lowpass, coupled, p_c_guess, act, ctrl, KA, KB, KC, KD,
-         meas, setpoint, scl_dp, scl_m, k0):
-    """Derivatives of x at fractional step index t_index; fills out[:]. Returns status."""
+def _feedback(t, x, dx, sched, ci, work, m_c, p_c, p_2, m_t, m_b, p1, act, ctrl, KA, KB, KC,
+              KD, meas, setpoint, scl_dp, scl_m, k0):
+    """Controller and actuator derivatives: u = bias + C x_k + D (y - y0) from the start time.
+
+    work[3:6] holds the valve commands, work[6:] the control errors.
+    """
+    for a in range(3):
+        work[3 + a] = sched[a, ci]
+    nk = KA.shape[0]
+    active = t >= ctrl[0]
+    if ctrl[0] < np.inf:
+        for j in range(meas.shape[0]):
+            work[6 + j] = (_measure(meas[j], m_c, p_c, p_2, m_t, m_b, p1, scl_dp, scl_m)
+                           - setpoint[j])
+        u = ctrl[2]
+        for i in range(nk):
+            u += KC[0, i] * x[k0 + i]
+        for j in range(meas.shape[0]):
+            u += KD[0, j] * work[6 + j]
+        push = 0.0
+        for i in range(nk):
+            d = 0.0
+            for m in range(nk):
+                d += KA[i, m] * x[k0 + m]
+            for j in range(meas.shape[0]):
+                d += KB[i, j] * work[6 + j]
+            dx[k0 + i] = d if active else 0.0
+            push += KC[0, i] * dx[k0 + i]
+        # Anti-windup by clamping: stop integrating while saturated and pushing further.
+        if ctrl[3] != 0.0 and ((u > 1.0 and push > 0.0) or (u < 0.0 and push < 0.0)):
+            for i in range(nk):
+                dx[k0 + i] = 0.0
+        if active:
+            work[3 + int(ctrl[1])] = u
+    for a in range(3):
+        i = int(act[a, 0])
+        if i >= 0:
+            target = min(max(work[3 + a], 0.0), 1.0)
+            dx[i] = min(max((target - x[i]) / act[a, 1], -act[a, 3]), act[a, 2])
+
+
+@njit(cache=True)
+def _rhs(t_index, x, dx, out, speed, weights, si, sched, ci, hist, model, wl_tau, p_c_guess,
+         work):
+    """Derivatives of x at fractional step index t_index; fills out[:]. Returns status.
+
+    ``work`` is scratch space (6 + number of measurements): valve positions, commands,
+    control errors. Inputs are indexed (row si of weights, column ci of sched), never
+    sliced, so nothing is allocated or reference-counted here; the many parameters
+    travel in two tuples, which numba passes far more cheaply than as separate arguments.
+    """
+    hist_i, hist_j, h, offset = hist
+    g, mp, valves, ccv_gain, lp, has_lowpass, coupled, act, fb, k0 = model
     k_duct, k_plenum, p1 = g[0], g[1], g[2]
     m_c, p_2 = x[0], x[1]
     if not (p_2 > 0.0):
         return BAD_PRESSURE
-    pos = np.empty(3)
     for a in range(3):
         i = int(act[a, 0])
-        pos[a] = min(max(x[i], 0.0), 1.0) if i >= 0 else sched[a]
-    m_t = _valve(valves[0], p_2, p1, pos[0])
+        work[a] = min(max(x[i], 0.0), 1.0) if i >= 0 else sched[a, ci]
+    m_t = _valve(valves, 0, p_2, p1, work[0])
     m_b = 0.0
     wl = 0.0
     if not coupled:
         p_c = p_2
-        m_b = _valve(valves[1], p_2, p1, pos[1])
+        m_b = _valve(valves, 1, p_2, p1, work[1])
         m_p = m_c - m_b
     else:
         p_c = p_c_guess
@@ -202,7 +254,7 @@ def _rhs(t_index, x, dx, out, speed, weights, sched, hist_i, hist_j, h, offset, 
                 return SHORT_DELAY
             c_j_del, c_i_del = _delayed(hist_j, q), _delayed(hist_i, q)
             g_i, y_lp_i = _g_output(x[2], x[3], c_j_del, ratio, has_lowpass)
-            p_c, m_b = _outlet(g_i + x[4], z0 / rho, m_c, valves, p1, pos[1])
+            p_c, m_b = _outlet(g_i + x[4], z0 / rho, m_c, valves, p1, work[1])
         q_i = (m_c - m_b) / rho
         g_j, y_lp_j = _g_output(x[5], x[6], c_i_del, ratio, has_lowpass)
         q_j = (p_2 - g_j - x[7]) / z0
@@ -215,46 +267,16 @@ def _rhs(t_index, x, dx, out, speed, weights, sched, hist_i, hist_j, h, offset, 
         dx[7] = k_h * (r * q_j - x[7])
         out[10] = p_c + z0 * q_i  # wave leaving i
         out[11] = p_2 + z0 * q_j  # wave leaving j
-    dp_c = _map(m_c, speed, weights, mp[0], mp[1], mp[2], mp[3], mp[4], mp[5], mp[6], mp[7])
+    dp_c = _map(m_c, speed, weights, si, mp[0], mp[1], mp[2], mp[3], mp[4], mp[5], mp[6], mp[7])
     if ccv_gain > 0.0:
-        dp_c -= math.copysign((m_c / (ccv_gain * pos[2])) ** 2, m_c)
+        dp_c -= math.copysign((m_c / (ccv_gain * work[2])) ** 2, m_c)
     dx[0] = k_duct * (dp_c - (p_c - p1))
     dx[1] = k_plenum * (m_p - m_t)
-    # Feedback: one actuator command u = bias + C x_k + D (y - y0), from the start time on.
-    command = sched.copy()
-    nk = KA.shape[0]
-    active = t_index * h >= ctrl[0]
-    if ctrl[0] < np.inf:
-        e = np.empty(meas.shape[0])
-        for j in range(meas.shape[0]):
-            e[j] = _measure(meas[j], m_c, p_c, p_2, m_t, m_b, p1, scl_dp, scl_m) - setpoint[j]
-        u = ctrl[2]
-        for i in range(nk):
-            u += KC[0, i] * x[k0 + i]
-        for j in range(e.shape[0]):
-            u += KD[0, j] * e[j]
-        push = 0.0
-        for i in range(nk):
-            d = 0.0
-            for m in range(nk):
-                d += KA[i, m] * x[k0 + m]
-            for j in range(e.shape[0]):
-                d += KB[i, j] * e[j]
-            dx[k0 + i] = d if active else 0.0
-            push += KC[0, i] * dx[k0 + i]
-        # Anti-windup by clamping: stop integrating while saturated and pushing further.
-        if ctrl[3] != 0.0 and ((u > 1.0 and push > 0.0) or (u < 0.0 and push < 0.0)):
-            for i in range(nk):
-                dx[k0 + i] = 0.0
-        if active:
-            command[int(ctrl[1])] = u
-    for a in range(3):
-        i = int(act[a, 0])
-        if i >= 0:
-            target = min(max(command[a], 0.0), 1.0)
-            dx[i] = min(max((target - x[i]) / act[a, 1], -act[a, 3]), act[a, 2])
+    if fb[0][0] < np.inf or act[0, 0] >= 0 or act[1, 0] >= 0 or act[2, 0] >= 0:
+        _feedback(t_index * h, x, dx, sched, ci, work, m_c, p_c, p_2, m_t, m_b, p1, act, fb[0],
+                  fb[1], fb[2], fb[3], fb[4], fb[5], fb[6], fb[7], fb[8], k0)
     out[0], out[1], out[2], out[3], out[4], out[5] = m_c, p_c, p_2, m_t, m_p, wl
-    out[6], out[7], out[8], out[9] = m_b, pos[0], pos[1], pos[2]
+    out[6], out[7], out[8], out[9] = m_b, work[0], work[1], work[2]
     return OK
 
 
@@ -273,11 +295,14 @@ def run(start, stop, h, X, OUT, hist_i, hist_j, offset, speeds, weights, sched, 
     k1, k2, k3, k4 = np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx)
     xs = np.empty(nx)
     out = np.empty(12)
+    work = np.empty(6 + meas.shape[0])
+    fb = (ctrl, KA, KB, KC, KD, meas, setpoint, scl_dp, scl_m)
+    hist = (hist_i, hist_j, h, offset)
+    model = (g, mp, valves, ccv_gain, lp, has_lowpass, coupled, act, fb, k0)
     const_speed, const_sched = speeds.shape[0] == 1, sched.shape[1] == 1
     if start == 0:  # outputs at the initial state
-        status = _rhs(0.0, X[0], k1, out, speeds[0], weights[0], sched[:, 0], hist_i, hist_j, h,
-                      offset, g, mp, valves, ccv_gain, lp, wl_tau, has_lowpass, coupled,
-                      OUT[0, 1], act, ctrl, KA, KB, KC, KD, meas, setpoint, scl_dp, scl_m, k0)
+        status = _rhs(0.0, X[0], k1, out, speeds[0], weights, 0, sched, 0, hist, model, wl_tau,
+                      OUT[0, 1], work)
         if status != OK:
             return status, 0
         for i in range(N_OUT):
@@ -306,10 +331,8 @@ def run(start, stop, h, X, OUT, hist_i, hist_j, offset, speeds, weights, sched, 
             si = 0 if const_speed else half
             ci = 0 if const_sched else half
             kk = k1 if stage == 0 else (k2 if stage == 1 else (k3 if stage == 2 else k4))
-            status = _rhs(n + frac, xs, kk, out, speeds[si], weights[si], sched[:, ci], hist_i,
-                          hist_j, h, offset, g, mp, valves, ccv_gain, lp, wl_tau, has_lowpass,
-                          coupled, p_guess, act, ctrl, KA, KB, KC, KD, meas, setpoint, scl_dp,
-                          scl_m, k0)
+            status = _rhs(n + frac, xs, kk, out, speeds[si], weights, si, sched, ci, hist, model,
+                          wl_tau, p_guess, work)
             if status != OK:
                 return status, n
         xn = X[n + 1]
@@ -320,9 +343,8 @@ def run(start, stop, h, X, OUT, hist_i, hist_j, offset, speeds, weights, sched, 
         # Outputs and the waves leaving both ends at the new step.
         si = 0 if const_speed else 2 * n + 2
         ci = 0 if const_sched else 2 * n + 2
-        status = _rhs(n + 1.0, xn, k4, out, speeds[si], weights[si], sched[:, ci], hist_i, hist_j,
-                      h, offset, g, mp, valves, ccv_gain, lp, wl_tau, has_lowpass, coupled,
-                      OUT[n, 1], act, ctrl, KA, KB, KC, KD, meas, setpoint, scl_dp, scl_m, k0)
+        status = _rhs(n + 1.0, xn, k4, out, speeds[si], weights, si, sched, ci, hist, model,
+                      wl_tau, OUT[n, 1], work)
         if status != OK:
             return status, n
         for i in range(N_OUT):

@@ -201,9 +201,13 @@ def simulate(system: CompressionSystem, t_final, speed, throttle_opening, *, ble
     model = (g, _map_arrays(system), _valve_rows(system),
              0.0 if system.close_coupled_valve is None else system.close_coupled_valve.gain,
              lp, wl_tau, has_lowpass, coupled, switch, mode, act, *spec, k0)
-    _run(n_steps, h, X, OUT, hist_i, hist_j, offset, speeds if varying else speeds[:1],
-         weights if varying else weights[:1],
-         sched if np.ptp(sched, axis=1).any() else sched[:, :1], model, progress)
+    # Constant inputs are passed as length-1 arrays; all contiguous, so that the kernel is
+    # compiled for one signature only.
+    _run(n_steps, h, X, OUT, hist_i, hist_j, offset,
+         np.ascontiguousarray(speeds if varying else speeds[:1]),
+         np.ascontiguousarray(weights if varying else weights[:1]),
+         np.ascontiguousarray(sched if np.ptp(sched, axis=1).any() else sched[:, :1]), model,
+         progress)
     return _response(system, X, OUT, h, t_final, output_rate, speeds, sched, coupled,
                      steps_per_delay, act, spec[1].shape[0])
 

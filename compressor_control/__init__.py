@@ -5,6 +5,7 @@ Built on python-control: the Greitzer compression-system model of van Helvoirt
 exact and Padé delays.
 """
 
+from .actuators import Actuator
 from .characteristic import CompressorMap, SpeedLine
 from .delay import Delay, pade_ss, pade_tf
 from .errors import ConvergenceError, ParameterError
@@ -16,6 +17,7 @@ from .system import CompressionSystem, OperatingPoint
 from .throttle import IECValve, SquareRootThrottle
 
 __all__ = [
+    "Actuator",
     "CompressionSystem",
     "CompressorMap",
     "ConvergenceError",

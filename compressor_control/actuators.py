@@ -80,6 +80,8 @@ class Actuator:
         if not self.is_dynamic:
             return ct.nlsys(None, lambda t, x, u, params: np.clip(u, 0.0, 1.0), inputs=name,
                             outputs=f"{name}_actual", name=f"{name}_actuator")
+        # The position is clipped on output too: integrators may overshoot the travel by ~1e-8.
         return ct.nlsys(lambda t, x, u, params: self.derivative(u, x),
-                        lambda t, x, u, params: x, inputs=name, outputs=f"{name}_actual",
+                        lambda t, x, u, params: np.clip(x, 0.0, 1.0), inputs=name,
+                        outputs=f"{name}_actual",
                         states="position", name=f"{name}_actuator")

@@ -175,8 +175,7 @@ class FeedbackController:
             return np.array([values[n] - self.setpoint[n] for n in labels])
 
         def command(x, e):
-            return self.bias + float(K.C @ x + K.D @ e) if K.nstates else self.bias + float(
-                K.D @ e)
+            return self.bias + (K.C @ x + K.D @ e)[0] if K.nstates else self.bias + (K.D @ e)[0]
 
         def rhs(t, x, u, params):
             if t < self.start_time:
@@ -184,7 +183,7 @@ class FeedbackController:
             e = errors(u)
             dx = K.A @ x + K.B @ e
             u_cmd = command(x, e)
-            push = float(K.C @ dx)
+            push = (K.C @ dx)[0]
             if self.anti_windup and ((u_cmd > 1.0 and push > 0) or (u_cmd < 0.0 and push < 0)):
                 return np.zeros(K.nstates)
             return dx
@@ -195,7 +194,7 @@ class FeedbackController:
             return np.array([command(x, errors(u))])
 
         return ct.nlsys(rhs if K.nstates else None, out, inputs=inputs, outputs=[self.actuator],
-                        states=K.nstates, name=name)
+                        states=K.nstates or None, name=name)
 
     def kernel_arrays(self, system, act):
         """(ctrl, KA, KB, KC, KD, meas, setpoint, scl_dp, scl_m) for the simulation kernel."""

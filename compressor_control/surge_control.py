@@ -291,7 +291,7 @@ def nyquist_encirclements(loop) -> int:
 
     The FRD must start at ω = 0 (or close to it, with L real there), be fine
     enough that the phase of 1 + L moves by less than π/4 between points, and
-    end where |L| < 0.5 (then the rest of the curve cannot encircle -1).
+    end where the loop gain is below 0.5 (then the rest of the curve cannot encircle -1).
 
     Raises
     ------
@@ -327,7 +327,7 @@ class LoopAnalysis:
         From the exact-delay L (``ct.stability_margins``; inf where undefined);
         meaningful only together with the stability verdict.
     crossover : float
-        Gain crossover frequency in rad/s (NaN if |L| never crosses 1).
+        Gain crossover frequency in rad/s (NaN if the loop gain never crosses 1).
     loop : control.FrequencyResponseData
         L(jω) with exact delays.
     """

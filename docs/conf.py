@@ -10,7 +10,7 @@ sys.path.insert(0, str(Path(__file__).parent))  # for _gallery
 
 project = "compressor_control"
 author = "compressor_control developers"
-copyright = "2026, compressor_control developers"  # noqa: A001
+copyright = "2026, compressor_control developers"
 
 extensions = [
     "sphinx.ext.autodoc",

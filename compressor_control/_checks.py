@@ -3,6 +3,8 @@
 import math
 import numbers
 
+import numpy as np
+
 from .errors import ParameterError
 
 
@@ -57,8 +59,6 @@ def choice(name: str, value, options) -> str:
 
 def frequencies(name: str, omega):
     """Return ``omega`` as a 1-D float array of finite, non-negative, increasing rad/s."""
-    import numpy as np
-
     arr = np.atleast_1d(np.asarray(omega, dtype=float))
     if arr.ndim != 1 or arr.size == 0:
         raise ParameterError(name, "must be a non-empty 1-D array of angular frequencies")

@@ -9,7 +9,7 @@ with outputs named ``m_c`` and ``p_c``.
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal
+from scipy import integrate, signal
 
 from . import _checks
 from .errors import ConvergenceError, ParameterError
@@ -71,7 +71,7 @@ class PowerSpectrum:
         if keep.sum() < 2:
             raise ParameterError("f_low", f"the band {f_low:g}-{f_high:g} Hz holds fewer than "
                                  "two frequencies")
-        return float(np.trapezoid(self.density[keep], self.frequency[keep]))
+        return float(integrate.trapezoid(self.density[keep], self.frequency[keep]))
 
     def plot(self, ax=None, **kwargs):
         """Draw the PSD in dB; returns the axes."""

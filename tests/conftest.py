@@ -7,7 +7,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import pytest
 
-from compressor_control.rigs import van_helvoirt_2007_line
+from compressor_control.rigs import van_helvoirt_2007, van_helvoirt_2007_line
 
 
 @pytest.fixture(autouse=True)
@@ -20,3 +20,15 @@ def _close_figures():
 def table2_line():
     """The paper's Table 2 discharge line at the preset's discharge conditions."""
     return van_helvoirt_2007_line()
+
+
+@pytest.fixture(scope="session")
+def greitzer():
+    """The Greitzer model of the rig (Table 1); frozen, so one instance serves every test."""
+    return van_helvoirt_2007(pipeline=False)
+
+
+@pytest.fixture(scope="session")
+def coupled():
+    """The combined Greitzer-pipeline model of the rig (Table 2)."""
+    return van_helvoirt_2007(pipeline=True)

@@ -18,16 +18,6 @@ def into_surge(t):
     return np.where(t < 1.0, 0.5 - 0.25 * t, 0.25)
 
 
-@pytest.fixture(scope="module")
-def greitzer():
-    return van_helvoirt_2007(pipeline=False)
-
-
-@pytest.fixture(scope="module")
-def coupled():
-    return van_helvoirt_2007(pipeline=True)
-
-
 @pytest.mark.parametrize("options", [{}, {"pressure_dependent": True},
                                      {"switched_cutoff": SwitchedCutoff(positive=1.4,
                                                                         negative=4.0)}])

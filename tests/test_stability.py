@@ -8,16 +8,6 @@ from compressor_control.stability import spectral_abscissa
 SPEEDS = [15723.0, 19512.0]
 
 
-@pytest.fixture(scope="module")
-def greitzer():
-    return van_helvoirt_2007(pipeline=False)
-
-
-@pytest.fixture(scope="module")
-def coupled():
-    return van_helvoirt_2007(pipeline=True)
-
-
 def test_greitzer_boundary_is_where_trace_vanishes(greitzer):
     line = greitzer.surge_line(SPEEDS)
     for speed, y in zip(line.speed, line.throttle_opening, strict=True):

@@ -12,16 +12,6 @@ from compressor_control.system import CompressionSystem
 SPEED = 15723.0
 
 
-@pytest.fixture(scope="module")
-def greitzer():
-    return van_helvoirt_2007(pipeline=False)
-
-
-@pytest.fixture(scope="module")
-def coupled():
-    return van_helvoirt_2007(pipeline=True)
-
-
 def hand_jacobian(rig, op):
     """[[A_c a/L_c, -A_c/L_c], [c²/V, -c² g/V]] (Greitzer's Eqs. 1-2 linearised)."""
     ka, kp = rig.duct_area / rig.duct_length, rig.sound_speed**2 / rig.plenum_volume

@@ -160,29 +160,16 @@ def simulate(system: CompressionSystem, t_final, speed, throttle_opening, *, ble
     line = system.pipeline
     if coupled and pressure_dependent:
         line = line.at_pressure(op.p_c, gamma=system.gas.gamma)
-    # -- state layout: Greitzer, line, dynamic actuators, controller -----------------------
-    act = np.full((3, 4), -1.0)
-    n_state = 8 if coupled else 2
-    for a, name in enumerate(VALVE_INPUTS):
-        actuator = system.actuator(name)
-        act[a, 1:] = (actuator.time_constant, actuator.opening_rate, actuator.closing_rate)
-        if name in system.valve_inputs and actuator.is_dynamic:
-            act[a, 0] = n_state
-            n_state += 1
+    act, n_state = _actuator_layout(system, 8 if coupled else 2)
     spec = _controller_arrays(system, controller, act)
-    k0 = n_state
-    nx = n_state + spec[1].shape[0]
-    X = np.zeros((n_steps + 1, nx))
+    X = np.zeros((n_steps + 1, n_state + spec[1].shape[0]))
     OUT = np.zeros((n_steps + 1, _kernel.N_OUT))
     offset = 2 * steps_per_delay + 8 if coupled else 2
     hist_i = np.zeros(offset + n_steps + 1)
     hist_j = np.zeros(offset + n_steps + 1)
-    g = np.array([system.duct_area / system.duct_length,
-                  system.sound_speed**2 / system.plenum_volume, system.p_ambient])
-    lp, wl_tau = _line_vector(system, pressure_dependent)
     X[0, :2] = x0_greitzer
     OUT[0, :3] = x0_greitzer[0], x0_greitzer[1], x0_greitzer[1]
-    if coupled:
+    if coupled:  # line states and the whole wave history at their steady values
         X[0, 2:8], c_i, c_j, p_c = _line_steady_state(line, x0_greitzer[0] - op.m_bleed,
                                                       x0_greitzer[1])
         hist_i[: offset + 1], hist_j[: offset + 1] = c_i, c_j
@@ -190,6 +177,7 @@ def simulate(system: CompressionSystem, t_final, speed, throttle_opening, *, ble
     for a in range(3):
         if act[a, 0] >= 0:
             X[0, int(act[a, 0])] = sched[a, 0]
+    lp, wl_tau = _line_vector(system, pressure_dependent)
     switch = np.zeros(4)
     if switched_cutoff is not None:
         switch[:] = (switched_cutoff.positive, switched_cutoff.negative,
@@ -197,10 +185,12 @@ def simulate(system: CompressionSystem, t_final, speed, throttle_opening, *, ble
         wl_tau = switched_cutoff.positive if x0_greitzer[0] >= 0 else switched_cutoff.negative
     has_lowpass = bool(math.isfinite(wl_tau) or switched_cutoff is not None)
     mode = np.array([1 if x0_greitzer[0] >= 0 else -1])
+    g = np.array([system.duct_area / system.duct_length,
+                  system.sound_speed**2 / system.plenum_volume, system.p_ambient])
     varying = np.ptp(speeds) > 0
     model = (g, _map_arrays(system), _valve_rows(system),
              0.0 if system.close_coupled_valve is None else system.close_coupled_valve.gain,
-             lp, wl_tau, has_lowpass, coupled, switch, mode, act, *spec, k0)
+             lp, wl_tau, has_lowpass, coupled, switch, mode, act, *spec, n_state)
     # Constant inputs are passed as length-1 arrays; all contiguous, so that the kernel is
     # compiled for one signature only.
     _run(n_steps, h, X, OUT, hist_i, hist_j, offset,
@@ -210,6 +200,23 @@ def simulate(system: CompressionSystem, t_final, speed, throttle_opening, *, ble
          progress)
     return _response(system, X, OUT, h, t_final, output_rate, speeds, sched, coupled,
                      steps_per_delay, act, spec[1].shape[0])
+
+
+def _actuator_layout(system, first):
+    """Kernel actuator rows [state index or -1, T, opening rate, closing rate] per valve slot.
+
+    Dynamic actuators of the system's valves get consecutive states from ``first``;
+    returns the rows and the index after the last actuator state.
+    """
+    act = np.full((3, 4), -1.0)
+    n_state = first
+    for a, name in enumerate(VALVE_INPUTS):
+        actuator = system.actuator(name)
+        act[a, 1:] = (actuator.time_constant, actuator.opening_rate, actuator.closing_rate)
+        if name in system.valve_inputs and actuator.is_dynamic:
+            act[a, 0] = n_state
+            n_state += 1
+    return act, n_state
 
 
 def _sample(name, value, t):

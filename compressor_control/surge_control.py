@@ -227,8 +227,7 @@ class FeedbackController:
 def _controller(lti, measurement, actuator, setpoint, bias, **options):
     lti = ct.ss(lti)
     lti = ct.ss(lti.A, lti.B, lti.C, lti.D, inputs=[measurement], outputs=[actuator])
-    return FeedbackController(lti, {measurement: setpoint} if measurement != "scl_deviation"
-                              else {measurement: setpoint or 0.0}, bias, **options)
+    return FeedbackController(lti, {measurement: setpoint}, bias, **options)
 
 
 def proportional(gain, *, measurement, actuator, setpoint, bias, **options):

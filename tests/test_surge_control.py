@@ -267,3 +267,32 @@ def test_controller_needs_a_dynamic_actuator_and_an_existing_valve():
     with pytest.raises(ParameterError, match="^actuator:"):
         sc.plant(plain, plain.equilibrium(SPEED, 0.4), actuator="bleed_opening",
                  measurement="p_c")
+
+
+def test_lead_lag_has_its_dc_and_high_frequency_gains():
+    ctrl = sc.lead_lag(2e-4, zero=5.0, pole=50.0, measurement="p_2", actuator="bleed_opening",
+                       setpoint=1.6e5, bias=0.1)
+    k = ctrl.system
+    assert k(0.0) == pytest.approx(2e-4, rel=1e-12)
+    assert abs(k(1j * 1e7)) == pytest.approx(2e-4 * 50.0 / 5.0, rel=1e-5)
+
+
+@pytest.mark.slow
+def test_pi_removes_the_offset_that_p_control_leaves(rigs):
+    # On the stable side of the map (throttle 0.5) closing the bleed raises p_2. (Left of
+    # the surge line the static gain changes sign: less bleed, less compressor flow, less
+    # pressure on the positive-slope branch; the plant has a right-half-plane zero there,
+    # and integral action on p_2 would drift the wrong way.)
+    rig = rigs["greitzer"]
+    op = rig.equilibrium(SPEED, 0.5, bleed_opening=0.1)
+    target = op.p_2 + 300.0
+    p_only = sc.proportional(1e-4, measurement="p_2", actuator="bleed_opening", setpoint=target,
+                             bias=0.1)
+    with_i = sc.pi_controller(1e-4, 1e-4, measurement="p_2", actuator="bleed_opening",
+                              setpoint=target, bias=0.1)
+    ends = [rig.simulate(60.0, SPEED, 0.5, bleed_opening=0.1, controller=c).outputs[2][-1]
+            for c in (p_only, with_i)]
+    # P settles where bias + K e balances the load: measured 139 Pa short of the target; the
+    # integrator drives the error to zero (< 1e-6 Pa after 60 s).
+    assert abs(ends[0] - target) > 100.0
+    assert abs(ends[1] - target) < 1e-3

@@ -13,9 +13,11 @@ feedback controller's states.
 
 Packed parameter vectors (built by :mod:`compressor_control.simulate`):
 
-* ``g = [L_c/A_c inverse k_duct, c²/V k_plenum, p_1]``;
-* ``valves``: rows throttle, bleed, ccv of ``[kind, a, F_γ x_T, R T, trim,
-  rangeability]`` (kind 0 square root, 1 IEC, -1 absent);
+* ``g = [A_c/L_c, c_2²/V_2, p_1]``;
+* ``valves``: rows throttle, bleed of ``[kind, a, F_γ x_T, R T, trim,
+  rangeability]`` (kind 0 square root, 1 IEC, -1 absent; a the gain or Kv);
+  the close-coupled valve is its square-root gain (0 when absent);
+* ``lp = [ρ0, c0, A, L, R0, κ, γ, p0, pressure-dependent]`` of the line;
 * ``act``: rows throttle, bleed, ccv of ``[state index or -1, T, opening rate,
   closing rate]``;
 * controller: ``ctrl = [start time, output slot, bias, anti-windup]``, matrices

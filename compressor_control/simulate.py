@@ -311,8 +311,8 @@ def _map_arrays(system):
 
 
 def _valve_rows(system):
-    """Kernel rows [kind, gain or Kv, F_γ x_T, R T, trim, rangeability] of throttle, bleed, ccv."""
-    rows = np.full((3, 6), -1.0)
+    """Kernel rows [kind, gain or Kv, F_γ x_T, R T, trim, rangeability] of throttle and bleed."""
+    rows = np.full((2, 6), -1.0)
     for k, (name, valve) in enumerate((("throttle", system.throttle),
                                        ("bleed_valve", system.bleed_valve))):
         if valve is None:

@@ -120,7 +120,9 @@ def _delayed(hist, q):
 
 @njit(cache=True)
 def _line_parameters(p, lp):
-    """(ρ, Z0, τ, R, ω_d, ω_d/ω_n, 1/(κτ)) at pressure p; lp = line parameter vector.
+    """(ρ, Z0, τ, R, ω_d, ω_d/ω_n) at pressure p; lp = line parameter vector.
+
+    ω_d = 1/(κτ) is also the pole of H = R/(κτ s + 1).
 
     lp: [ρ0, c0, A, L, R0, κ, γ, p0, pressure_dependent]. Pressure dependence is
     isentropic from (p0, ρ0, c0) with R ∝ ρ^{3/4} (Blasius at fixed velocity).
@@ -135,7 +137,7 @@ def _line_parameters(p, lp):
     z0 = rho * c / area
     tau = length / c
     wd = 1.0 / (kappa * tau)
-    return rho, z0, tau, r0, wd, math.exp(-r0 / (2.0 * z0)), wd
+    return rho, z0, tau, r0, wd, math.exp(-r0 / (2.0 * z0))
 
 
 @njit(cache=True)
@@ -249,7 +251,7 @@ def _rhs(t_index, x, dx, out, speed, weights, si, sched, ci, hist, model, wl_tau
         p_c = p_c_guess
         iterations = 3 if lp[8] != 0.0 else 1
         for _ in range(iterations):
-            rho, z0, tau, r, wd, ratio, k_h = _line_parameters(p_c, lp)
+            rho, z0, tau, r, wd, ratio = _line_parameters(p_c, lp)
             wl = wl_tau / tau
             q = t_index - tau / h + offset
             if tau < 4.0 * h:
@@ -263,10 +265,10 @@ def _rhs(t_index, x, dx, out, speed, weights, si, sched, ci, hist, model, wl_tau
         m_p = -rho * q_j
         dx[2] = wl * (c_j_del - x[2]) if has_lowpass else 0.0
         dx[3] = wd * (y_lp_i - x[3])
-        dx[4] = k_h * (r * q_i - x[4])
+        dx[4] = wd * (r * q_i - x[4])
         dx[5] = wl * (c_i_del - x[5]) if has_lowpass else 0.0
         dx[6] = wd * (y_lp_j - x[6])
-        dx[7] = k_h * (r * q_j - x[7])
+        dx[7] = wd * (r * q_j - x[7])
         out[10] = p_c + z0 * q_i  # wave leaving i
         out[11] = p_2 + z0 * q_j  # wave leaving j
     dp_c = _map(m_c, speed, weights, si, mp[0], mp[1], mp[2], mp[3], mp[4], mp[5], mp[6], mp[7])

@@ -171,7 +171,9 @@ def flow_reversals(response, *, t_start=None, window: float = 0.8,
         peaks = peaks[(peaks > 0) & (peaks < y.size - 1)]
         # Parabolic vertex through each maximum and its neighbours: sub-sample timing.
         a, b, c = y[peaks - 1], y[peaks], y[peaks + 1]
-        times = ts[peaks] + 0.5 * (a - c) / (a - 2 * b + c) * (ts[1] - ts[0])
+        curvature = a - 2 * b + c
+        shift = np.divide(0.5 * (a - c), curvature, out=np.zeros_like(b), where=curvature != 0)
+        times = ts[peaks] + shift * (ts[1] - ts[0])
         periods.append(float(np.median(np.diff(times))) if times.size >= 2 else np.nan)
     return FlowReversals(down, up, np.array(periods))
 

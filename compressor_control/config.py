@@ -209,6 +209,7 @@ def _run_settings(data, system):
     run = data["run"]
     t_final = _number(data, "run", "t_final")
     speed = _number(data, "run", "speed")
+    _checked("run.speed", lambda: system.compressor.pressure_rise(0.0, speed))  # inside the map
     opening = run.get("throttle_opening")
     if isinstance(opening, dict):
         try:

@@ -351,7 +351,7 @@ class LoopAnalysis:
 
     @property
     def stable(self) -> bool:
-        """Both verdicts agree on stability (they are tested to agree)."""
+        """Stable by both verdicts (tests check that the two agree)."""
         return self.nyquist_stable and self.pole_stable
 
 
@@ -470,10 +470,11 @@ def operating_values(op, names):
 def closed_loop_surge_opening(system, speed, controller, *, openings=None, pade_order=8):
     """The smallest throttle opening at which ``controller`` keeps the linearisation stable.
 
-    Scans openings downwards (default 60 points from 0.5 to 0.02), each time
-    with the controller's set-point at that equilibrium and its valve at its
-    ``bias``, judging stability by the closed-loop poles of the Padé model,
-    and solves the boundary by Brent's method.
+    Scans openings downwards (default 60 points from 0.5 to 0.02), linearising
+    at each equilibrium with the controller's valve at its ``bias`` (the
+    set-point does not enter a linearisation), judging stability by the
+    closed-loop poles of the Padé model, and solves the boundary by Brent's
+    method.
 
     Returns
     -------

@@ -44,7 +44,8 @@ def test_failed_run_leaves_no_file(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert status == 1
     assert err.startswith("compressor-control: error:") and "\n" not in err
-    assert not any((tmp_path / "out").glob("*")) if (tmp_path / "out").exists() else True
+    out = tmp_path / "out"
+    assert not out.exists() or not any(out.iterdir())  # not even a temporary file
 
 
 @pytest.mark.parametrize(("old", "new", "key"), [
@@ -66,11 +67,6 @@ def test_every_config_error_names_its_key(tmp_path, old, new, key):
     assert old in EXAMPLE.read_text()
     config = tmp_path / "rig.toml"
     config.write_text(EXAMPLE.read_text().replace(old, new, 1))
-    if key == "run.speed":
-        # Speed is checked against the map when the run starts: the key is in the message.
-        status = main(["simulate", str(config), "--out", str(tmp_path)])
-        assert status == 1
-        return
     with pytest.raises(ConfigError, match=f"^{re.escape(key)}:"):
         load_config(config)
 

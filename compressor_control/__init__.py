@@ -5,16 +5,15 @@ Built on python-control: the Greitzer compression-system model of van Helvoirt
 exact and Padé delays.
 """
 
-from .actuators import Actuator
-from .characteristic import CompressorMap, SpeedLine
-from .delay import Delay, pade_ss, pade_tf
+from .components.actuators import Actuator
+from .components.characteristic import CompressorMap, SpeedLine
+from .components.delay import Delay, pade_ss, pade_tf
+from .components.gas import Gas
+from .components.line import SwitchedCutoff, TransmissionLine, blasius_resistance
+from .components.valves import IECValve, SquareRootThrottle
 from .errors import ConvergenceError, ParameterError
-from .gas import Gas
-from .line import TransmissionLine, blasius_resistance
-from .simulate import SwitchedCutoff
-from .stability import SurgeLine
-from .system import CompressionSystem, OperatingPoint
-from .throttle import IECValve, SquareRootThrottle
+from .model.stability import SurgeLine
+from .model.system import CompressionSystem, OperatingPoint
 
 __all__ = [
     "Actuator",

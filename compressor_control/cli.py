@@ -61,7 +61,7 @@ def _paper(args):
 
 
 def _simulate(args):
-    from .analysis import surge_frequency
+    from .analysis.features import surge_frequency
     from .config import load_config
 
     system, run = load_config(args.config)

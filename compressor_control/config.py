@@ -26,13 +26,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .characteristic import CompressorMap
+from .components.characteristic import CompressorMap
+from .components.gas import Gas
+from .components.line import SwitchedCutoff, TransmissionLine
+from .components.valves import IECValve, SquareRootThrottle
 from .errors import ParameterError
-from .gas import Gas
-from .line import TransmissionLine
-from .simulate import SwitchedCutoff
-from .system import CompressionSystem
-from .throttle import IECValve, SquareRootThrottle
+from .model.system import CompressionSystem
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -25,11 +25,11 @@ import math
 
 import numpy as np
 
-from .characteristic import CompressorMap
-from .gas import Gas
-from .line import TransmissionLine
-from .system import CompressionSystem
-from .throttle import IECValve
+from .components.characteristic import CompressorMap
+from .components.gas import Gas
+from .components.line import TransmissionLine
+from .components.valves import IECValve
+from .model.system import CompressionSystem
 
 __all__ = [
     "DISCHARGE_PRESSURE",

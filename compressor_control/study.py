@@ -19,10 +19,12 @@ import control as ct
 import matplotlib.pyplot as plt
 import numpy as np
 
-from . import _atomic, analysis, plotting
+from . import _atomic
+from .analysis import features as analysis
+from .analysis import plotting
+from .components.line import SwitchedCutoff
 from .errors import ConvergenceError
 from .rigs import MEASURED_SPEEDS, van_helvoirt_2007
-from .simulate import SwitchedCutoff
 
 __all__ = ["PAPER_SPEEDS", "SurgeRun", "run_paper_study"]
 

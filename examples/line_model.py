@@ -18,7 +18,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-from compressor_control.plotting import input_impedance_plot
+from compressor_control.analysis import input_impedance_plot
 from compressor_control.rigs import van_helvoirt_2007_line
 
 

@@ -18,7 +18,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-from compressor_control.plotting import (
+from compressor_control.analysis import (
     compressor_map_plot,
     surge_line_plot,
     throttle_lines_plot,

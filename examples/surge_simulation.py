@@ -21,8 +21,7 @@ matplotlib.use("Agg")
 
 import numpy as np
 
-from compressor_control.analysis import flow_reversals, limit_cycle, surge_frequency
-from compressor_control.plotting import surge_figure
+from compressor_control.analysis import flow_reversals, limit_cycle, surge_figure, surge_frequency
 from compressor_control.rigs import van_helvoirt_2007
 
 SPEED = 15723.0

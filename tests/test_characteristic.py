@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from compressor_control import ParameterError
-from compressor_control.characteristic import CompressorMap, SpeedLine
+from compressor_control.components.characteristic import CompressorMap, SpeedLine
 from compressor_control.rigs import MEASURED_SPEEDS, van_helvoirt_2007_map_points
 
 

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from compressor_control import ParameterError, pade_ss, pade_tf
-from compressor_control.delay import Delay
+from compressor_control.components.delay import Delay
 
 TAU = 0.05  # s: the delay at which python-control's companion form reaches ~1e13 (#75)
 ORDERS = range(1, 13)

@@ -5,10 +5,9 @@ import numpy as np
 import pytest
 from scipy.integrate import simpson
 
-from compressor_control import ConvergenceError, ParameterError, SquareRootThrottle
+from compressor_control import ConvergenceError, ParameterError, SquareRootThrottle, SwitchedCutoff
 from compressor_control.analysis import flow_reversals, surge_periods
 from compressor_control.rigs import van_helvoirt_2007
-from compressor_control.simulate import SwitchedCutoff
 
 SPEED = 15723.0
 

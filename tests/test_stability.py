@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 from compressor_control import ConvergenceError, ParameterError
+from compressor_control.model.stability import spectral_abscissa
 from compressor_control.rigs import van_helvoirt_2007
-from compressor_control.stability import spectral_abscissa
 
 SPEEDS = [15723.0, 19512.0]
 

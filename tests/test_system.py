@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from compressor_control import ParameterError
+from compressor_control.model.system import CompressionSystem
 from compressor_control.rigs import van_helvoirt_2007
-from compressor_control.system import CompressionSystem
 
 SPEED = 15723.0
 

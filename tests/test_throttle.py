@@ -5,7 +5,7 @@ import pytest
 from fluids.control_valve import size_control_valve_g
 
 from compressor_control import ParameterError
-from compressor_control.throttle import IECValve, SquareRootThrottle
+from compressor_control.components.valves import IECValve, SquareRootThrottle
 
 R_UNIVERSAL = 8314.462618  # J/(kmol K)
 

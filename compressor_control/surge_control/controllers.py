@@ -22,9 +22,9 @@ import control as ct
 import numpy as np
 from scipy.optimize import brentq
 
-from . import _checks
-from .errors import ConvergenceError, ParameterError
-from .stability import SurgeLine
+from .. import _checks
+from ..errors import ConvergenceError, ParameterError
+from ..model.stability import SurgeLine
 
 __all__ = [
     "MEASUREMENTS",
@@ -198,7 +198,7 @@ class FeedbackController:
 
     def kernel_arrays(self, system, act):
         """(ctrl, KA, KB, KC, KD, meas, setpoint, scl_dp, scl_m) for the simulation kernel."""
-        from .actuators import VALVE_INPUTS
+        from ..components.actuators import VALVE_INPUTS
 
         if self.actuator not in system.valve_inputs:
             raise ParameterError("controller", f"drives {self.actuator!r}, which the system "

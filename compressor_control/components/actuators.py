@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from . import _checks
-from .errors import ParameterError
+from .. import _checks
+from ..errors import ParameterError
 
 __all__ = ["VALVE_INPUTS", "Actuator"]
 

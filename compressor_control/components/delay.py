@@ -16,7 +16,7 @@ from math import factorial
 import control as ct
 import numpy as np
 
-from . import _checks
+from .. import _checks
 
 __all__ = ["Delay", "pade_poles", "pade_ss", "pade_tf"]
 

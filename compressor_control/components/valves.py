@@ -13,8 +13,8 @@ from typing import Literal
 import numpy as np
 from scipy.optimize import brentq
 
-from . import _checks
-from .errors import ParameterError
+from .. import _checks
+from ..errors import ParameterError
 from .gas import Gas
 
 __all__ = ["IECValve", "SquareRootThrottle"]

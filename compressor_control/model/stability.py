@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from . import _checks
-from .errors import ConvergenceError, ParameterError
+from .. import _checks
+from ..errors import ConvergenceError, ParameterError
 
 __all__ = ["SurgeLine", "spectral_abscissa", "surge_line"]
 
@@ -49,7 +49,7 @@ class SurgeLine:
 
     def plot(self, ax=None, **kwargs):
         """Draw the boundary in the (ṁ, Δp_c) plane; returns the axes."""
-        from .plotting import surge_line_plot
+        from ..analysis.plotting import surge_line_plot
 
         return surge_line_plot(self, ax=ax, **kwargs)
 

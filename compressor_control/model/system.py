@@ -25,13 +25,14 @@ import control as ct
 import numpy as np
 from scipy.optimize import brentq
 
-from . import _checks, _interconnect
-from .actuators import VALVE_INPUTS, Actuator
-from .characteristic import CompressorMap
-from .errors import ConvergenceError, ParameterError
-from .gas import Gas
-from .line import TransmissionLine
-from .throttle import SquareRootThrottle
+from .. import _checks
+from ..components import interconnect as _interconnect
+from ..components.actuators import VALVE_INPUTS, Actuator
+from ..components.characteristic import CompressorMap
+from ..components.gas import Gas
+from ..components.line import TransmissionLine
+from ..components.valves import SquareRootThrottle
+from ..errors import ConvergenceError, ParameterError
 
 __all__ = ["CompressionSystem", "OperatingPoint"]
 
@@ -500,7 +501,7 @@ class CompressionSystem:
         ``ccv_opening``, ``controller``, ``pressure_dependent``,
         ``switched_cutoff``, ``progress``).
         """
-        from .simulate import simulate
+        from ..simulation.simulate import simulate
 
         return simulate(self, t_final, speed, throttle_opening, **options)
 

@@ -27,18 +27,20 @@ hysteresis.
 
 import math
 import sys
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import control as ct
 import numpy as np
 
-from . import _checks, _kernel
-from .actuators import VALVE_INPUTS
-from .errors import ConvergenceError, ParameterError
-from .system import CompressionSystem, OperatingPoint
-from .throttle import IECValve, SquareRootThrottle
+from .. import _checks
+from ..components.actuators import VALVE_INPUTS
+from ..components.line import SwitchedCutoff
+from ..components.valves import IECValve, SquareRootThrottle
+from ..errors import ConvergenceError, ParameterError
+from ..model.system import CompressionSystem, OperatingPoint
+from . import kernel as _kernel
 
-__all__ = ["SwitchedCutoff", "simulate"]
+__all__ = ["simulate"]
 
 OUTPUTS = ["m_c", "p_c", "p_2", "m_t", "m_p", "omega_l", "m_b"]
 LINE_STATES = ["G_ji_lowpass", "G_ji_leadlag", "H_i", "G_ij_lowpass", "G_ij_leadlag", "H_j"]
@@ -47,32 +49,6 @@ _STATUS = {
     _kernel.BAD_PRESSURE: "the plenum pressure p_2 fell to zero or below",
     _kernel.SHORT_DELAY: "the line's delay fell below 4 steps (lower max_step)",
 }
-
-
-@dataclass(frozen=True, kw_only=True)
-class SwitchedCutoff:
-    """ω_l switched by the sign of the line flow (paper §4, Fig. 18), with hysteresis.
-
-    Parameters
-    ----------
-    positive : float
-        ω_l·τ while the flow is positive (the paper: 1.4, i.e. 31.7 rad/s).
-    negative : float
-        ω_l·τ during reverse flow (the paper: 4.0).
-    hysteresis : float, default 0.05
-        Half-width of the relay's band in kg/s: switch to ``negative`` when
-        ṁ_c < -hysteresis, back to ``positive`` when ṁ_c > +hysteresis, so
-        the filter does not chatter around zero flow.
-    """
-
-    positive: float
-    negative: float
-    hysteresis: float = 0.05
-
-    def __post_init__(self):
-        _checks.positive("positive", self.positive)
-        _checks.positive("negative", self.negative)
-        _checks.nonnegative("hysteresis", self.hysteresis)
 
 
 def simulate(system: CompressionSystem, t_final, speed, throttle_opening, *, bleed_opening=0.0,
@@ -336,7 +312,7 @@ def _controller_arrays(system, controller, act):
         return (np.array([np.inf, 0.0, 0.0, 0.0]), np.zeros((0, 0)), np.zeros((0, 1)),
                 np.zeros((1, 0)), np.zeros((1, 1)), np.zeros(1, dtype=np.int64), np.zeros(1),
                 np.array([0.0, 1.0]), np.zeros(2))
-    from .surge_control import FeedbackController
+    from ..surge_control.controllers import FeedbackController
 
     if not isinstance(controller, FeedbackController):
         raise ParameterError("controller", "must be a FeedbackController (see "

@@ -29,8 +29,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from . import _checks
-from .errors import ParameterError
+from .. import _checks
+from ..errors import ParameterError
 
 __all__ = ["CompressorMap", "SpeedLine"]
 

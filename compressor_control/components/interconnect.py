@@ -19,8 +19,8 @@ import control as ct
 import numpy as np
 from scipy.linalg import block_diag
 
+from ..errors import ConvergenceError
 from .delay import Delay
-from .errors import ConvergenceError
 
 __all__ = ["frequency_response", "state_space"]
 

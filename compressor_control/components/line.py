@@ -33,11 +33,12 @@ import control as ct
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from . import _checks, _interconnect
+from .. import _checks
+from ..errors import ConvergenceError
+from . import interconnect as _interconnect
 from .delay import Delay, pade_tf
-from .errors import ConvergenceError
 
-__all__ = ["TransmissionLine", "blasius_resistance"]
+__all__ = ["SwitchedCutoff", "TransmissionLine", "blasius_resistance"]
 
 #: Signal names of the two-port, in order.
 TWO_PORT_INPUTS = ("q_i", "p_j")
@@ -358,3 +359,29 @@ def _static(gain, inputs, outputs, name):
     """A static gain block with named signals."""
     return ct.ss([], [], [], np.asarray(gain, dtype=float), inputs=inputs, outputs=outputs,
                  name=name)
+
+
+@dataclass(frozen=True, kw_only=True)
+class SwitchedCutoff:
+    """ω_l switched by the sign of the line flow (paper §4, Fig. 18), with hysteresis.
+
+    Parameters
+    ----------
+    positive : float
+        ω_l·τ while the flow is positive (the paper: 1.4, i.e. 31.7 rad/s).
+    negative : float
+        ω_l·τ during reverse flow (the paper: 4.0).
+    hysteresis : float, default 0.05
+        Half-width of the relay's band in kg/s: switch to ``negative`` when
+        ṁ_c < -hysteresis, back to ``positive`` when ṁ_c > +hysteresis, so
+        the filter does not chatter around zero flow.
+    """
+
+    positive: float
+    negative: float
+    hysteresis: float = 0.05
+
+    def __post_init__(self):
+        _checks.positive("positive", self.positive)
+        _checks.positive("negative", self.negative)
+        _checks.nonnegative("hysteresis", self.hysteresis)

@@ -3,8 +3,8 @@
 import math
 from dataclasses import dataclass
 
-from . import _checks
-from .errors import ParameterError
+from .. import _checks
+from ..errors import ParameterError
 
 __all__ = ["Gas"]
 

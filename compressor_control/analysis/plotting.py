@@ -9,7 +9,7 @@ from collections.abc import Mapping
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .line import TransmissionLine
+from ..components.line import TransmissionLine
 
 __all__ = [
     "compressor_map_plot",
@@ -185,7 +185,7 @@ def surge_figure(responses, *, t_window=(20.0, 30.0), t_start=None, output="p_c"
     -------
     matplotlib.figure.Figure
     """
-    from .analysis import power_spectrum
+    from .features import power_spectrum
 
     fig, (ax_t, ax_f) = plt.subplots(2, 1, figsize=(8.0, 6.0), layout="constrained")
     start = t_window[0] if t_start is None else t_start

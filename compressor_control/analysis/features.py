@@ -11,8 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import integrate, signal
 
-from . import _checks
-from .errors import ConvergenceError, ParameterError
+from .. import _checks
+from ..errors import ConvergenceError, ParameterError
 
 __all__ = [
     "FlowReversals",

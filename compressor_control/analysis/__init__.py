@@ -1,0 +1,12 @@
+"""Features of time responses (surge, flow reversals, spectra, limit cycles) and figures.
+
+:mod:`~compressor_control.analysis.features` computes; every result object has a
+``.plot()``. :mod:`~compressor_control.analysis.plotting` draws models and results.
+"""
+
+from .features import *  # noqa: F403
+from .features import __all__ as _features
+from .plotting import *  # noqa: F403
+from .plotting import __all__ as _plotting
+
+__all__ = [*_features, *_plotting]

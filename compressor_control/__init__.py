@@ -2,18 +2,28 @@
 
 Built on python-control: the Greitzer compression-system model of van Helvoirt
 & de Jager (2007) coupled to its discharge line, a Krus transmission line with
-exact and Padé delays.
+exact and Padé delays. The package is layered (``docs/architecture``): components and
+their compiled laws, the exact-delay simulation, the model, surge control, analysis, and
+the application modules (``rigs``, ``study``, ``config``, ``cli``).
 """
 
-from .components.actuators import Actuator
-from .components.characteristic import CompressorMap, SpeedLine
-from .components.delay import Delay, pade_ss, pade_tf
-from .components.gas import Gas
-from .components.line import SwitchedCutoff, TransmissionLine, blasius_resistance
-from .components.valves import IECValve, SquareRootThrottle
+from .components import (
+    Actuator,
+    CompressorMap,
+    Delay,
+    Gas,
+    IECValve,
+    SpeedLine,
+    SquareRootThrottle,
+    SwitchedCutoff,
+    TransmissionLine,
+    blasius_resistance,
+    pade_ss,
+    pade_tf,
+)
 from .errors import ConvergenceError, ParameterError
-from .model.stability import SurgeLine
-from .model.system import CompressionSystem, OperatingPoint
+from .model import CompressionSystem, OperatingPoint, SurgeLine
+from .simulation import PiecewiseLinear, piecewise_linear, simulate
 
 __all__ = [
     "Actuator",
@@ -25,6 +35,7 @@ __all__ = [
     "IECValve",
     "OperatingPoint",
     "ParameterError",
+    "PiecewiseLinear",
     "SpeedLine",
     "SquareRootThrottle",
     "SurgeLine",
@@ -33,6 +44,8 @@ __all__ = [
     "blasius_resistance",
     "pade_ss",
     "pade_tf",
+    "piecewise_linear",
+    "simulate",
 ]
 
 __version__ = "0.1.0.dev0"

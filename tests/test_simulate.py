@@ -171,9 +171,10 @@ def test_unsupported_throttle_is_named(greitzer):
 
         flow_derivatives = upstream_pressure = mass_flow
 
-    rig = dataclasses.replace(greitzer, throttle=Foreign())
+    # The compiled laws know the package's two valve kinds: anything else is refused when
+    # the system is built, for every analysis alike.
     with pytest.raises(ParameterError, match="^throttle:"):
-        rig.simulate(0.5, SPEED, 0.5, initial_state=[3.0, 1.5e5])
+        dataclasses.replace(greitzer, throttle=Foreign())
 
 
 def test_failure_raises_with_the_time(greitzer):

@@ -142,8 +142,32 @@ def test_linearisation_signal_names(coupled):
     lin = coupled.linearize(coupled.equilibrium(SPEED, 0.5), pade_order=4)
     assert lin.input_labels == ["speed", "throttle_opening"]
     assert lin.output_labels == ["m_c", "p_c", "p_2", "m_t"]
-    assert lin.state_labels[:2] == ["greitzer_m_c", "greitzer_p_2"]
-    assert lin.nstates == 2 + 14
+    assert lin.state_labels[:2] == ["m_c", "p_2"]
+    assert lin.nstates == 2 + 6 + 2 * 4  # Greitzer, the line's filters, two Padé-4 delays
+
+
+@pytest.mark.parametrize("omega_l_tau", [2.0, math.inf])
+def test_one_state_naming_and_order_in_all_three_models(omega_l_tau):
+    import dataclasses
+
+    from compressor_control import Actuator, IECValve
+
+    rig = van_helvoirt_2007(pipeline=True)
+    rig = dataclasses.replace(
+        rig, pipeline=dataclasses.replace(rig.pipeline, omega_l=omega_l_tau / rig.pipeline.tau),
+        bleed_valve=IECValve(kv=300.0, x_t=0.7, temperature=302.6),
+        actuators={"bleed_opening": Actuator(time_constant=0.02)})
+    op = rig.equilibrium(SPEED, 0.5, bleed_opening=0.1)
+    nonlinear = rig.nonlinear_system(pade_order=3).state_labels
+    linear = rig.linearize(op, pade_order=3).state_labels
+    simulated = rig.simulate(0.1, SPEED, 0.5, bleed_opening=0.1).state_labels
+    # The same names in the same order; the Padé models add their delays' states after the
+    # line's filters, and without a low-pass no model has its states.
+    assert nonlinear == linear == rig.states(pade_order=3)
+    assert simulated == rig.states()
+    assert [name for name in linear if "delay" not in name] == simulated
+    assert ("line_G_ji_lowpass" in simulated) == math.isfinite(omega_l_tau)
+    assert simulated[-1] == "bleed_position"
 
 
 @pytest.mark.parametrize(("speed", "opening", "name"), [

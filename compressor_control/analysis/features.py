@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import integrate, signal
 
-from .. import _checks
+from .. import _checks, _figures
 from ..errors import ConvergenceError, ParameterError
 
 __all__ = [
@@ -73,11 +73,15 @@ class PowerSpectrum:
                                  "two frequencies")
         return float(integrate.trapezoid(self.density[keep], self.frequency[keep]))
 
-    def plot(self, ax=None, **kwargs):
-        """Draw the PSD in dB; returns the axes."""
-        from .plotting import power_spectrum_plot
-
-        return power_spectrum_plot(self, ax=ax, **kwargs)
+    def plot(self, ax=None, *, f_max: float = 20.0, **kwargs):
+        """Draw the PSD in dB up to ``f_max`` Hz; returns the axes."""
+        ax = _figures.axes(ax, figsize=(7.0, 3.5))
+        keep = (self.frequency > 0) & (self.frequency <= f_max)
+        ax.plot(self.frequency[keep], 10 * np.log10(self.density[keep]), **kwargs)
+        ax.set_xlabel("frequency (Hz)")
+        ax.set_ylabel(f"PSD of {self.output} (dB/Hz)")
+        ax.set_xlim(0, f_max)
+        return ax
 
 
 def power_spectrum(response, output: str = "p_c", *, t_start=None,
@@ -220,10 +224,14 @@ class LimitCycle:
     label: str = ""
 
     def plot(self, ax=None, **kwargs):
-        """Draw the cycle; returns the axes."""
-        from .plotting import limit_cycle_plot
-
-        return limit_cycle_plot(self, ax=ax, **kwargs)
+        """Draw the cycle in the (ṁ, Δp_c) plane; returns the axes."""
+        ax = _figures.axes(ax, figsize=(6.0, 4.5))
+        kwargs.setdefault("label", self.label or None)
+        ax.plot(self.m_dot, self.pressure_rise / 1e3, **kwargs)
+        ax.axvline(0.0, color="0.6", lw=0.8, zorder=0)
+        ax.set_xlabel("mass flow ṁ_c (kg/s)")
+        ax.set_ylabel("pressure rise p_c - p_1 (kPa)")
+        return ax
 
 
 def limit_cycle(response, p_ambient: float, *, cycles: int = 1, label: str = "") -> LimitCycle:

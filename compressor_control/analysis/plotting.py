@@ -10,6 +10,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ..components.line import TransmissionLine
+from .features import power_spectrum
 
 __all__ = [
     "compressor_map_plot",
@@ -123,7 +124,7 @@ def throttle_lines_plot(system, openings, *, m_max=None, ax=None):
         m = np.linspace(0.0, m_max, 200)
         # upstream_pressure is scalar (it may need a root solve per flow).
         p2 = np.array([system.throttle.upstream_pressure(mi, p1, y) for mi in m])
-        dp = (p2 - p1 + np.asarray(system._line_drop(m))) / 1e3
+        dp = (p2 - p1 + np.asarray(system.line_drop(m))) / 1e3
         ax.plot(m, dp, color="0.45", lw=0.8, ls=":")
         top = ylim[1] if had_data else dp[-1]
         k = max(int(np.searchsorted(dp, 0.92 * top)) - 1, 0)
@@ -136,35 +137,18 @@ def throttle_lines_plot(system, openings, *, m_max=None, ax=None):
 
 
 def surge_line_plot(surge_line, *, ax=None, **kwargs):
-    """Plot a :class:`~compressor_control.stability.SurgeLine` in the (ṁ, Δp_c) plane."""
-    if ax is None:
-        _, ax = plt.subplots(figsize=(8.0, 5.0), layout="constrained")
-    style = {"marker": "s", "lw": 2.0, "label": f"surge line, {surge_line.label}", **kwargs}
-    ax.plot(surge_line.m_dot, surge_line.pressure_rise / 1e3, **style)
-    return ax
+    """Plot a :class:`~compressor_control.SurgeLine` in the (ṁ, Δp_c) plane (its ``.plot``)."""
+    return surge_line.plot(ax=ax, **kwargs)
 
 
 def power_spectrum_plot(spectrum, *, ax=None, f_max: float = 20.0, **kwargs):
     """Plot a :class:`~compressor_control.analysis.PowerSpectrum` in dB up to ``f_max`` Hz."""
-    if ax is None:
-        _, ax = plt.subplots(figsize=(7.0, 3.5), layout="constrained")
-    keep = (spectrum.frequency > 0) & (spectrum.frequency <= f_max)
-    ax.plot(spectrum.frequency[keep], 10 * np.log10(spectrum.density[keep]), **kwargs)
-    ax.set_xlabel("frequency (Hz)")
-    ax.set_ylabel(f"PSD of {spectrum.output} (dB/Hz)")
-    ax.set_xlim(0, f_max)
-    return ax
+    return spectrum.plot(ax=ax, f_max=f_max, **kwargs)
 
 
 def limit_cycle_plot(cycle, *, ax=None, **kwargs):
     """Plot a :class:`~compressor_control.analysis.LimitCycle` in the (ṁ, Δp_c) plane."""
-    if ax is None:
-        _, ax = plt.subplots(figsize=(6.0, 4.5), layout="constrained")
-    ax.plot(cycle.m_dot, cycle.pressure_rise / 1e3, label=cycle.label or None, **kwargs)
-    ax.axvline(0.0, color="0.6", lw=0.8, zorder=0)
-    ax.set_xlabel("mass flow ṁ_c (kg/s)")
-    ax.set_ylabel("pressure rise p_c - p_1 (kPa)")
-    return ax
+    return cycle.plot(ax=ax, **kwargs)
 
 
 def surge_figure(responses, *, t_window=(20.0, 30.0), t_start=None, output="p_c"):
@@ -185,8 +169,6 @@ def surge_figure(responses, *, t_window=(20.0, 30.0), t_start=None, output="p_c"
     -------
     matplotlib.figure.Figure
     """
-    from .features import power_spectrum
-
     fig, (ax_t, ax_f) = plt.subplots(2, 1, figsize=(8.0, 6.0), layout="constrained")
     start = t_window[0] if t_start is None else t_start
     for label, response in responses.items():

@@ -31,6 +31,7 @@ from scipy.optimize import brentq
 
 from .. import _checks
 from ..errors import ParameterError
+from .map_law import MapTable, map_points, map_table, map_weights, speed_line_points
 
 __all__ = ["CompressorMap", "SpeedLine"]
 
@@ -155,64 +156,27 @@ class SpeedLine:
         return cls(speed, coeffs, 2.0 * w, dp0 + 2.0 * h, dp0, np.inf, 0.0, cubic_stable=True)
 
     def __post_init__(self):
-        # Derived once: the stable branch's derivative and its end value and slope.
-        derivative = np.polyder(self.stable)
-        object.__setattr__(self, "_derivative", derivative)
-        end = self.max_flow if np.isfinite(self.max_flow) else 0.0
-        object.__setattr__(self, "_end", (_horner(self.stable, end), _horner(derivative, end)))
+        for name in ("stable", "points"):
+            array = np.array(getattr(self, name), dtype=float)
+            array.setflags(write=False)
+            object.__setattr__(self, name, array)
+        object.__setattr__(self, "_table", map_table([self]))
 
     def pressure_rise(self, m_dot):
         """Δp_c in Pa at mass flows ``m_dot`` (kg/s), vectorised (a float for a float)."""
-        return self._evaluate(m_dot, slope=False)
+        return self._evaluate(m_dot)[0]
 
     def slope(self, m_dot):
         """∂Δp_c/∂ṁ in Pa/(kg/s) at ``m_dot`` (kg/s), vectorised (a float for a float)."""
-        return self._evaluate(m_dot, slope=True)
+        return self._evaluate(m_dot)[1]
 
-    def _evaluate(self, m_dot, *, slope):
-        if np.ndim(m_dot) == 0:  # scalar fast path for ODE right-hand sides
-            m = float(m_dot)
-            return self._branch(self._region(m), m, slope)
+    def _evaluate(self, m_dot):
         m = np.asarray(m_dot, dtype=float)
-        if self.cubic_stable:
-            return self._branch(2, m, slope)
-        return np.select([m < 0.0, m < self.peak_flow, m <= self.max_flow],
-                         [self._branch(k, m, slope) for k in range(3)],
-                         self._branch(3, m, slope))
-
-    def _region(self, m):
-        """0 reverse flow, 1 positive-slope cubic, 2 fitted polynomial, 3 linear beyond data."""
-        if self.cubic_stable:
-            return 2
-        if m < 0.0:
-            return 0
-        if m < self.peak_flow:
-            return 1
-        return 2 if m <= self.max_flow else 3
-
-    def _branch(self, region, m, slope):
-        """The formula of one region at m (float or array), or its slope."""
-        if region == 0:
-            k = self.reverse_coefficient
-            return 2.0 * k * m if slope else self.shutoff_pressure + k * m * m
-        if region == 1:
-            x = m / self.peak_flow
-            rise = self.peak_pressure - self.shutoff_pressure
-            if slope:
-                return rise * 6.0 * x * (1.0 - x) / self.peak_flow
-            return self.shutoff_pressure + rise * x * x * (3.0 - 2.0 * x)
-        if region == 2:
-            return _horner(self._derivative if slope else self.stable, m)
-        value, end_slope = self._end
-        return end_slope + 0.0 * m if slope else value + end_slope * (m - self.max_flow)
-
-
-def _horner(coeffs, x):
-    """Polynomial (highest power first) at x, for floats and arrays alike."""
-    y = 0.0 * x
-    for c in coeffs:
-        y = y * x + c
-    return y
+        if not np.all(np.isfinite(m)):
+            raise ParameterError("m_dot", "must be finite")
+        out = np.empty((2, m.size))
+        speed_line_points(self._table, 0, np.ascontiguousarray(m).ravel(), out)
+        return tuple(float(r[0]) if m.ndim == 0 else r.reshape(m.shape) for r in out)
 
 
 def _peak(coeffs, smallest_flow, speed):
@@ -263,7 +227,12 @@ class CompressorMap:
         if len(set(speeds)) != len(speeds):
             raise ParameterError("lines", f"speeds must be distinct, got {speeds}")
         object.__setattr__(self, "lines", lines)
-        object.__setattr__(self, "_slopes", self._node_slopes())
+        object.__setattr__(self, "_table", map_table(lines))
+
+    @property
+    def table(self) -> MapTable:
+        """The map as the compiled law takes it (a :class:`~.map_law.MapTable`)."""
+        return self._table
 
     @classmethod
     def from_points(cls, points, *, shutoff_pressure, degree: int = 3,
@@ -363,76 +332,18 @@ class CompressorMap:
 
     def _weights(self, speed):
         """Interpolation weights c_k(N) over the lines and their derivatives dc_k/dN."""
-        n = len(self.lines)
-        c, dc = np.zeros(n), np.zeros(n)
-        nodes = self.speeds
-        if n == 1 or speed < nodes[0] or speed > nodes[-1]:  # fan-law scaled nearest line
-            c[0 if speed < nodes[0] else -1] = 1.0
-            return c, dc
-        j = min(int(np.searchsorted(nodes, speed, side="right")) - 1, n - 2)
-        h = nodes[j + 1] - nodes[j]
-        t = (speed - nodes[j]) / h
-        # Cubic Hermite basis on [N_j, N_j+1] and its t-derivatives.
-        h00, h10 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t
-        h01, h11 = -2 * t**3 + 3 * t**2, t**3 - t**2
-        d00, d10 = 6 * t**2 - 6 * t, 3 * t**2 - 4 * t + 1
-        d01, d11 = -6 * t**2 + 6 * t, 3 * t**2 - 2 * t
-        slopes = self._slopes
-        c[j] += h00
-        c[j + 1] += h01
-        c += h * (h10 * slopes[j] + h11 * slopes[j + 1])
-        dc[j] += d00 / h
-        dc[j + 1] += d01 / h
-        dc += d10 * slopes[j] + d11 * slopes[j + 1]
+        c, dc = np.empty(len(self.lines)), np.empty(len(self.lines))
+        map_weights(self._table, float(speed), c, dc)
         return c, dc
 
-    def _node_slopes(self):
-        """Matrix D with dF/dN at node k = Σ_m D[k, m] F_m: parabolic three-point slopes."""
-        x = self.speeds
-        n = len(x)
-        D = np.zeros((n, n))
-        if n == 1:
-            return D
-        D[0, :2] = [-1.0 / (x[1] - x[0]), 1.0 / (x[1] - x[0])]
-        D[-1, -2:] = [-1.0 / (x[-1] - x[-2]), 1.0 / (x[-1] - x[-2])]
-        for k in range(1, n - 1):
-            h0, h1 = x[k] - x[k - 1], x[k + 1] - x[k]
-            # Derivative at x_k of the parabola through the three nodes.
-            D[k, k - 1] = -h1 / (h0 * (h0 + h1))
-            D[k, k] = (h1 - h0) / (h0 * h1)
-            D[k, k + 1] = h0 / (h1 * (h0 + h1))
-        return D
-
     def _evaluate(self, m_dot, speed, *, derivative):
-        if np.ndim(m_dot) == 0 and np.ndim(speed) == 0:  # scalar fast path
-            if not np.isfinite(m_dot):
-                raise ParameterError("m_dot", "must be finite")
-            return self._at_speed(float(m_dot), self._check_speed(float(speed)), derivative)
+        which = {None: 0, "flow": 1, "speed": 2}[derivative]
         m, n = np.broadcast_arrays(np.asarray(m_dot, dtype=float), np.asarray(speed, dtype=float))
         if np.any(~np.isfinite(m)):
             raise ParameterError("m_dot", "must be finite")
-        out = np.empty(m.shape)
         for value in np.unique(n):
-            mask = n == value
-            out[mask] = self._at_speed(m[mask], self._check_speed(float(value)), derivative)
-        return out if out.ndim else float(out)
-
-    def _at_speed(self, m, speed, derivative):
-        """Δp_c, ∂Δp_c/∂ṁ or ∂Δp_c/∂N of N² Σ c_k F_k(ṁ/N) at one speed."""
-        mu = m / speed
-        c, dc = self._weights(speed)
-        f = fp = df = 0.0
-        for line, ck, dck in zip(self.lines, c, dc, strict=True):
-            if ck == 0.0 and dck == 0.0:
-                continue
-            # Fan-law variables of line k: F_k(μ) = Δp_k(μ N_k)/N_k², F_k' = Δp_k'(μ N_k)/N_k.
-            if derivative != "flow":
-                fk = line.pressure_rise(mu * line.speed) / line.speed**2
-                f, df = f + ck * fk, df + dck * fk
-            if derivative is not None:
-                fp = fp + ck * line.slope(mu * line.speed) / line.speed
-        if derivative is None:
-            return speed**2 * f
-        if derivative == "flow":
-            return speed * fp
-        return 2.0 * speed * f + speed**2 * df - m * fp  # ∂/∂N of N² F(ṁ/N, N)
+            self._check_speed(float(value))
+        out = np.empty((3, m.size))
+        map_points(self._table, np.ascontiguousarray(m).ravel(),
+                   np.ascontiguousarray(n).ravel(), out)
+        return float(out[which, 0]) if m.ndim == 0 else out[which].reshape(m.shape)

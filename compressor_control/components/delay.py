@@ -153,7 +153,7 @@ class Delay:
     input, output : str
         Signal names.
     name : str
-        Block name, used to prefix the Padé states.
+        Block name; the Padé states are named ``<name>_x0``, ``<name>_x1``, ...
     """
 
     tau: float
@@ -170,4 +170,5 @@ class Delay:
 
     def pade(self, order: int) -> ct.StateSpace:
         """The block as a :func:`pade_ss` realisation with the block's signal names."""
-        return pade_ss(self.tau, order, inputs=self.input, outputs=self.output, name=self.name)
+        return pade_ss(self.tau, order, inputs=self.input, outputs=self.output, name=self.name,
+                       states=[f"{self.name}_x{k}" for k in range(order)])

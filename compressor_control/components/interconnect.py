@@ -22,7 +22,7 @@ from scipy.linalg import block_diag
 from ..errors import ConvergenceError
 from .delay import Delay
 
-__all__ = ["frequency_response", "state_space"]
+__all__ = ["frequency_response", "linear_law_matrices", "state_space"]
 
 
 def state_space(blocks: Sequence, inputs: Sequence[str], outputs: Sequence[str], *,
@@ -44,7 +44,7 @@ def state_space(blocks: Sequence, inputs: Sequence[str], outputs: Sequence[str],
     Returns
     -------
     control.StateSpace
-        States named ``<block>_<state>``.
+        States named as in the blocks, in block order (names must be unique).
     """
     systems = [b.pade(pade_order) if isinstance(b, Delay) else b for b in blocks]
     M, N, out_index = _wiring(systems, inputs, outputs)
@@ -57,7 +57,9 @@ def state_space(blocks: Sequence, inputs: Sequence[str], outputs: Sequence[str],
     Dy = E @ D @ N
     Au = A + B @ M @ Cy
     Bu = B @ (M @ Dy + N)
-    states = [f"{s.name}_{x}" for s in systems for x in s.state_labels]
+    states = [x for s in systems for x in s.state_labels]
+    if len(set(states)) != len(states):
+        raise ValueError(f"state names must be unique across blocks, got {states}")
     kwargs = {"name": name} if name is not None else {}
     return ct.ss(Au, Bu, Cy[out_index], Dy[out_index], 0, inputs=list(inputs),
                  outputs=list(outputs), states=states, **kwargs)
@@ -142,3 +144,23 @@ def _loop_inverse(DM):
     if np.linalg.cond(lhs) > 1e12:
         raise ConvergenceError("the interconnection's static loop is singular")
     return np.linalg.inv(lhs)
+
+
+def linear_law_matrices(evaluate, n_states, n_inputs):
+    """(A, B, C, D) of a linear law ``evaluate(x, u) -> (dx/dt, y)`` at unit vectors.
+
+    Exact for a law that is linear in (x, u), as the line's and Greitzer's laws are: each
+    column is the law's response to one unit state or input, so a block built this way has
+    the law's own coefficients and no second copy of them.
+    """
+    eye_x, eye_u = np.eye(n_states), np.eye(n_inputs)
+    zero_x, zero_u = np.zeros(n_states), np.zeros(n_inputs)
+    columns_x = [evaluate(eye_x[k], zero_u) for k in range(n_states)]
+    columns_u = [evaluate(zero_x, eye_u[k]) for k in range(n_inputs)]
+    n_out = len(evaluate(zero_x, zero_u)[1])
+
+    def stack(columns, part, rows):
+        return np.array([c[part] for c in columns]).T.reshape(rows, len(columns))
+
+    return (stack(columns_x, 0, n_states), stack(columns_u, 0, n_states),
+            stack(columns_x, 1, n_out), stack(columns_u, 1, n_out))

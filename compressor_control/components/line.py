@@ -35,8 +35,10 @@ from scipy.optimize import minimize_scalar
 
 from .. import _checks
 from ..errors import ConvergenceError
+from ..signals import line_states
 from . import interconnect as _interconnect
 from .delay import Delay, pade_tf
+from .line_law import LineLaw, LineState, arriving, filter_rates, line_body, line_state, rescaled
 
 __all__ = ["SwitchedCutoff", "TransmissionLine", "blasius_resistance"]
 
@@ -141,8 +143,22 @@ class TransmissionLine:
         for name in ("length", "area", "density", "speed_of_sound", "kappa"):
             object.__setattr__(self, name, _checks.positive(name, getattr(self, name)))
         object.__setattr__(self, "resistance", _checks.nonnegative("resistance", self.resistance))
-        omega_l = 2.0 / self.tau if self.omega_l is None else self.omega_l
+        tau = line_state(self.law(), 0.0, math.inf).tau
+        omega_l = 2.0 / tau if self.omega_l is None else self.omega_l
         object.__setattr__(self, "omega_l", _checks.positive_or_inf("omega_l", omega_l))
+        object.__setattr__(self, "_state", line_state(self.law(), 0.0, self.omega_l * tau))
+
+    def law(self, *, gamma: float = 1.4, pressure_dependent: bool = False) -> LineLaw:
+        """The parameters of the compiled line laws (:mod:`~.line_law`); ``gamma`` and
+        ``pressure_dependent`` for the paper's §4 line that follows the pressure."""
+        return LineLaw(float(self.density), float(self.speed_of_sound), float(self.area),
+                       float(self.length), float(self.resistance), float(self.kappa),
+                       float(gamma), bool(pressure_dependent))
+
+    @property
+    def state(self) -> LineState:
+        """The derived parameters (Z0, τ, ω_d, ω_d/ω_n, ω_l, ...) as the kernel uses them."""
+        return self._state
 
     @classmethod
     def from_blasius(cls, *, length: float, area: float, resistance_per_length: float,
@@ -158,24 +174,24 @@ class TransmissionLine:
 
     @property
     def tau(self) -> float:
-        return self.length / self.speed_of_sound
+        return self._state.tau
 
     @property
     def Z0(self) -> float:
-        return self.density * self.speed_of_sound / self.area
+        return self._state.z0
 
     @property
     def omega_d(self) -> float:
-        return 1.0 / (self.kappa * self.tau)
+        return self._state.omega_d
 
     @property
     def omega_n(self) -> float:
-        return self.omega_d * math.exp(self.resistance / (2.0 * self.Z0))
+        return self._state.omega_d / self._state.ratio
 
     # -- the Krus filters (Eqs. 12-14) -------------------------------------------------
     def H(self) -> ct.TransferFunction:
         """H(s) = R/(κτs + 1), Eq. 12, from volume flow (m³/s) to pressure (Pa)."""
-        return ct.tf([self.resistance], [self.kappa * self.tau, 1.0])
+        return self._end_filter("H")
 
     def K(self) -> ct.TransferFunction:
         """K(s) = Z0, Eq. 13, in Pa·s/m³."""
@@ -183,10 +199,26 @@ class TransmissionLine:
 
     def G(self) -> ct.TransferFunction:
         """G(s) = (s/ω_n + 1)/((s/ω_l + 1)(s/ω_d + 1)), Eq. 14 (dimensionless)."""
-        den = [1.0 / self.omega_d, 1.0]
-        if math.isfinite(self.omega_l):
-            den = np.polymul([1.0 / self.omega_l, 1.0], den)
-        return ct.tf([1.0 / self.omega_n, 1.0], den)
+        return self._end_filter("G")
+
+    def _end_filter(self, which):
+        """G (delayed wave -> ψ) or H (flow -> ψ) of one end, from the compiled end law."""
+        st = self._state
+
+        def end(x, u):  # states (low-pass, lead-lag, H); inputs (delayed wave, flow)
+            psi, y_lowpass = arriving(st, x[0], x[1], x[2], u[0])
+            return np.array(filter_rates(st, x[0], x[1], x[2], u[0], y_lowpass, u[1])), [psi]
+
+        A, B, C, D = _interconnect.linear_law_matrices(end, 3, 2)
+        keep = [2] if which == "H" else [k for k in (0, 1) if self._has_lowpass or k == 1]
+        column = 1 if which == "H" else 0
+        sys = ct.ss(A[np.ix_(keep, keep)], B[keep, column:column + 1], C[:, keep],
+                    D[:, column:column + 1])
+        return ct.tf(sys)
+
+    @property
+    def _has_lowpass(self) -> bool:
+        return math.isfinite(self.omega_l)
 
     def delay(self, order: int) -> ct.TransferFunction:
         """Padé approximant of e^{-τs} of the given order, as a TransferFunction."""
@@ -202,7 +234,8 @@ class TransmissionLine:
             Order of each of the two Padé delays (see ``docs/line_model``
             for the error per order).
         name : str, default "line"
-            System name; states are named ``<block>_<state>``.
+            System name and prefix of the state names (``line_G_ji_lowpass``, ...,
+            ``line_delay_ij_x0``, ...; see :mod:`compressor_control.signals`).
 
         Returns
         -------
@@ -211,7 +244,7 @@ class TransmissionLine:
             (Pa, m³/s); DC gain [[R, 1], [-1, 0]].
         """
         _checks.integer("pade_order", pade_order, 1)
-        return _interconnect.state_space(self.blocks(), TWO_PORT_INPUTS, TWO_PORT_OUTPUTS,
+        return _interconnect.state_space(self.blocks(name), TWO_PORT_INPUTS, TWO_PORT_OUTPUTS,
                                          pade_order=pade_order, name=name)
 
     def frequency_response(self, omega, model: str = "krus", *,
@@ -235,7 +268,7 @@ class TransmissionLine:
         omega = _checks.frequencies("omega", omega)
         _checks.choice("model", model, {"krus", "exact"})
         if model == "krus":
-            return _interconnect.frequency_response(self.blocks(), TWO_PORT_INPUTS,
+            return _interconnect.frequency_response(self.blocks(name), TWO_PORT_INPUTS,
                                                     TWO_PORT_OUTPUTS, omega, name=name)
         return ct.frd(self._eq8(omega), omega, inputs=list(TWO_PORT_INPUTS),
                       outputs=list(TWO_PORT_OUTPUTS), name=name)
@@ -246,18 +279,46 @@ class TransmissionLine:
         With this line's state as reference, p_ref = ρ0 c0²/γ (ideal gas),
         ρ = ρ0 (p/p_ref)^{1/γ}, c = c0 (p/p_ref)^{(γ-1)/(2γ)}, and R ∝ ρ^{3/4}
         (Blasius' law at fixed velocity); ω_l keeps its value of ω_l·τ. This
-        is the paper's §4 pressure-dependent line, frozen at one pressure.
+        is the paper's §4 pressure-dependent line, frozen at one pressure (the
+        simulator follows p_c(t) with the same law).
         """
         p = _checks.positive("p", p)
         gamma = _checks.positive("gamma", gamma)
-        ratio = p / (self.density * self.speed_of_sound**2 / gamma)
-        density = self.density * ratio ** (1.0 / gamma)
-        speed = self.speed_of_sound * ratio ** ((gamma - 1.0) / (2.0 * gamma))
-        tau = self.length / speed
-        return dataclasses.replace(
-            self, density=density, speed_of_sound=speed,
-            resistance=self.resistance * (density / self.density) ** 0.75,
-            omega_l=self.omega_l * self.tau / tau)
+        density, speed, resistance = rescaled(self.law(gamma=gamma), p)
+        return dataclasses.replace(self, density=density, speed_of_sound=speed,
+                                   resistance=resistance,
+                                   omega_l=self.omega_l * self.tau * speed / self.length)
+
+    def steady_state(self, q_i: float, p_j: float):
+        """The line in steady flow ``q_i`` (m³/s) into end i against pressure ``p_j`` (Pa).
+
+        Solved from the compiled law's DC equations (delays at their DC gain of one).
+
+        Returns
+        -------
+        (numpy.ndarray, float, float, float)
+            The six filter states in the order of :func:`compressor_control.signals.line_states`
+            (without a low-pass its states hold the arriving wave), the waves c_i and c_j
+            leaving the ends, and p_i.
+        """
+        A, B, C, D = self._body_matrices()
+        n = A.shape[0]
+        # Unknowns [x, c_i, c_j]; inputs [q_i, p_j, c_j_delayed, c_i_delayed] with the delayed
+        # waves equal to the waves at DC.
+        lhs = np.zeros((n + 2, n + 2))
+        lhs[:n, :n] = A
+        lhs[:n, n] = B[:, 3]
+        lhs[:n, n + 1] = B[:, 2]
+        lhs[n:, :n] = C[2:4]
+        lhs[n:, n] = D[2:4, 3]
+        lhs[n:, n + 1] = D[2:4, 2]
+        lhs[n:, n:] -= np.eye(2)
+        rhs = -np.concatenate([B[:, :2] @ [q_i, p_j], D[2:4, :2] @ [q_i, p_j]])
+        solution = np.linalg.solve(lhs, rhs)
+        x, c_i, c_j = solution[:n], solution[n], solution[n + 1]
+        p_i = float(C[0] @ x + D[0] @ [q_i, p_j, c_j, c_i])
+        full = x if self._has_lowpass else np.array([c_j, x[0], x[1], c_i, x[2], x[3]])
+        return full, float(c_i), float(c_j), p_i
 
     def input_impedance(self, omega, model: str = "krus"):
         """p_i/q_i in Pa·s/m³ with the far end at constant pressure (p_j = 0), complex array."""
@@ -306,59 +367,34 @@ class TransmissionLine:
         resp[:, :, omega > 0] = np.array([[zc * tanh, sech], [-sech, tanh / zc]])
         return resp
 
-    def blocks(self):
+    def blocks(self, name: str = "line"):
         """The named blocks of Fig. 8, for exact interconnection with other linear blocks.
 
-        Static gains and first-order filters as ``control.StateSpace`` and the
-        two delays as :class:`~compressor_control.delay.Delay`; the external
-        signals are ``q_i``, ``p_j`` (inputs) and ``p_i``, ``q_j`` (outputs).
-        Waves and filter states are in Pa, which keeps the realisation well scaled.
+        The line between its delays as one ``control.StateSpace`` (the compiled law at unit
+        vectors; states ``<name>_G_ji_lowpass`` ... in Pa, see
+        :func:`compressor_control.signals.line_states`) and the two delays as
+        :class:`~compressor_control.components.delay.Delay`; the external signals are
+        ``q_i``, ``p_j`` (inputs) and ``p_i``, ``q_j`` (outputs).
         """
-        z0 = self.Z0
-        blocks = [
-            _static([[1.0, z0]], ["p_i", "q_i"], ["c_i"], "wave_i"),   # wave leaving end i
-            _static([[1.0, z0]], ["p_j", "q_j"], ["c_j"], "wave_j"),   # wave leaving end j
-            Delay(self.tau, "c_i", "c_i_delayed", "delay_ij"),
-            Delay(self.tau, "c_j", "c_j_delayed", "delay_ji"),
-            *self._g_blocks("c_i_delayed", "g_j", "G_ij"),
-            *self._g_blocks("c_j_delayed", "g_i", "G_ji"),
-            self._h_block("q_i", "h_i", "H_i"),
-            self._h_block("q_j", "h_j", "H_j"),
-            # P_i = Z0 Q_i + Ψ_i and Q_j = (P_j - Φ_j)/Z0, with Ψ_i = g_i + h_i, Φ_j = g_j + h_j
-            _static([[z0, 1.0, 1.0]], ["q_i", "g_i", "h_i"], ["p_i"], "end_i"),
-            _static([[1.0 / z0, -1.0 / z0, -1.0 / z0]], ["p_j", "g_j", "h_j"], ["q_j"], "end_j"),
-        ]
-        return blocks
+        A, B, C, D = self._body_matrices()
+        body = ct.ss(A, B, C, D, inputs=["q_i", "p_j", "c_j_delayed", "c_i_delayed"],
+                     outputs=["p_i", "q_j", "c_i", "c_j"],
+                     states=list(line_states(name, lowpass=self._has_lowpass)), name=name)
+        return [body, Delay(self.tau, "c_i", "c_i_delayed", f"{name}_delay_ij"),
+                Delay(self.tau, "c_j", "c_j_delayed", f"{name}_delay_ji")]
 
-    def _g_blocks(self, inp, out, name):
-        """G as a low-pass (if ω_l is finite) followed by the lead-lag (s/ω_n + 1)/(s/ω_d + 1)."""
-        wd, wn, wl = self.omega_d, self.omega_n, self.omega_l
-        blocks = []
-        if math.isfinite(wl):
-            blocks.append(ct.ss([[-wl]], [[wl]], [[1.0]], [[0.0]], inputs=inp,
-                                outputs=f"{out}_lp", states="x", name=f"{name}_lowpass"))
-            inp = f"{out}_lp"
-        if wn == wd:  # lossless: the lead-lag is exactly 1
-            blocks.append(_static([[1.0]], [inp], [out], f"{name}_leadlag"))
-        else:
-            ratio = wd / wn
-            blocks.append(ct.ss([[-wd]], [[wd]], [[1.0 - ratio]], [[ratio]], inputs=inp,
-                                outputs=out, states="x", name=f"{name}_leadlag"))
-        return blocks
+    def _body_matrices(self):
+        """(A, B, C, D) of :func:`~.line_law.line_body` over its active states."""
+        st = self._state
+        active = [k for k in range(6) if self._has_lowpass or k not in (0, 3)]
 
-    def _h_block(self, inp, out, name):
-        """H = R/(κτs + 1) with its state in Pa; a zero gain when R = 0."""
-        if self.resistance == 0.0:
-            return _static([[0.0]], [inp], [out], name)
-        a = 1.0 / (self.kappa * self.tau)
-        return ct.ss([[-a]], [[a * self.resistance]], [[1.0]], [[0.0]], inputs=inp, outputs=out,
-                     states="x", name=name)
+        def body(x, u):
+            full, dx = np.zeros(6), np.zeros(6)
+            full[active] = x
+            y = line_body(st, full, u[0], u[1], u[2], u[3], dx)
+            return dx[active], np.array(y)
 
-
-def _static(gain, inputs, outputs, name):
-    """A static gain block with named signals."""
-    return ct.ss([], [], [], np.asarray(gain, dtype=float), inputs=inputs, outputs=outputs,
-                 name=name)
+        return _interconnect.linear_law_matrices(body, len(active), 4)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -1,19 +1,24 @@
-"""Throttles: static mass-flow laws ṁ(p_up, p_down, opening) in kg/s.
+"""Valves: static mass-flow laws ṁ(p_up, p_down, opening) in kg/s, written once.
 
-Each throttle offers :meth:`mass_flow`, its partial derivatives
-:meth:`flow_derivatives` (for the analytic linearisation) and the inverse
-:meth:`upstream_pressure` (for equilibria). Flow from ``p_up`` to ``p_down``
-is positive; reverse flow is handled symmetrically.
+The laws are compiled functions (:func:`valve_flow`, :func:`series_loss`) that the
+simulator's kernel calls; the classes below validate their arguments and call the same
+functions for the Python model (equilibria, linearisation, plots). Each valve offers
+:meth:`mass_flow`, its partial derivatives :meth:`flow_derivatives` (for the analytic
+linearisation) and the inverse :meth:`upstream_pressure` (for equilibria). Flow from
+``p_up`` to ``p_down`` is positive; reverse flow is the same law with the ends exchanged.
 """
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
+from numba import njit
+from numba.extending import overload
 from scipy.optimize import brentq
 
 from .. import _checks
+from .._jit import INLINE, LAW
 from ..errors import ParameterError
 from .gas import Gas
 
@@ -21,6 +26,132 @@ __all__ = ["IECValve", "SquareRootThrottle"]
 
 #: N6 of IEC 60534-2-1 for Kv, kg/h, kPa and kg/m³, converted to kg/s and Pa.
 N6_SI = 3.16 / 3600.0 / math.sqrt(1000.0)
+
+class SquareRootLaw(NamedTuple):
+    """The square-root law's parameter, as the compiled law takes it."""
+
+    gain: float              #: k in kg/(s √Pa)
+
+
+class IECLaw(NamedTuple):
+    """An IEC 60534-2-1 valve's parameters, as the compiled law takes them."""
+
+    kv: float                #: rated Kv in m³/h
+    choked_ratio: float      #: F_γ x_T
+    flow_constant: float     #: N6/√(R T) of the inlet gas, kg/s per (m³/h · Pa)
+    equal_percentage: bool   #: trim Kv R^(y - 1) instead of Kv y
+    log_rangeability: float  #: ln R of the equal-percentage trim
+
+
+class NoValveLaw(NamedTuple):
+    """The law of a valve a system does not have: no flow."""
+
+    present: bool = False
+
+
+#: The law of a valve a system does not have.
+NO_VALVE = NoValveLaw()
+
+# The valve laws are told apart by their type, when the kernel is compiled: each system's
+# kernel holds only its own valves' laws. (Told apart at run time, the compiler evaluates
+# every law and selects the result, for every valve at every step.)
+
+
+@njit(**INLINE)
+def _square_root_flow(v, p_up, p_down, opening):
+    dp = p_up - p_down
+    root = math.sqrt(abs(dp))
+    slope = v.gain * opening / (2.0 * root) if root > 0.0 else math.inf
+    return (v.gain * opening * math.copysign(root, dp), slope, -slope,
+            v.gain * math.copysign(root, dp))
+
+
+@njit(**LAW)
+def _iec_flow(v, p_up, p_down, opening):
+    """IEC 60534-2-1: ṁ = c Kv(y) p_hi g(x), g = Y(x) √x, x = 1 - p_lo/p_hi, c = N6/√(R T).
+
+    A function of its own (its arguments are scalars, so the call is cheap): inlined, it
+    would be evaluated speculatively beside other code.
+    """
+    trim = math.exp((opening - 1.0) * v.log_rangeability) if v.equal_percentage else opening
+    kv = v.kv * trim
+    dkv = kv * v.log_rangeability if v.equal_percentage else v.kv
+    direction = 1.0 if p_up >= p_down else -1.0
+    hi = max(p_up, p_down)
+    lo = min(p_up, p_down)
+    fx = v.choked_ratio
+    xs = min((hi - lo) / hi, fx)
+    root = math.sqrt(xs)
+    g = (1.0 - xs / (3.0 * fx)) * root
+    # g'(x), zero once choked; infinite at zero drop.
+    dg = 0.0 if xs >= fx else (1.0 / (2.0 * root) - root / (2.0 * fx) if root > 0.0
+                               else math.inf)
+    c = v.flow_constant
+    d_hi = c * kv * (g + dg * lo / hi)  # ∂x/∂p_hi = p_lo/p_hi², ∂x/∂p_lo = -1/p_hi
+    d_lo = -c * kv * dg
+    d_up = d_hi if direction > 0.0 else -d_lo
+    d_down = d_lo if direction > 0.0 else -d_hi
+    return direction * c * kv * hi * g, d_up, d_down, direction * c * dkv * hi * g
+
+
+@njit(**INLINE)
+def _no_flow(v, p_up, p_down, opening):
+    return 0.0, 0.0, 0.0, 0.0
+
+
+def _call_iec_flow(v, p_up, p_down, opening):
+    return _iec_flow(v, p_up, p_down, opening)
+
+
+_FLOWS = {SquareRootLaw: _square_root_flow, IECLaw: _iec_flow, NoValveLaw: _no_flow}
+_COMPILED = {SquareRootLaw: _square_root_flow.py_func, IECLaw: _call_iec_flow,
+             NoValveLaw: _no_flow.py_func}
+
+
+def valve_flow(v, p_up, p_down, opening):
+    """(ṁ, ∂ṁ/∂p_up, ∂ṁ/∂p_down, ∂ṁ/∂opening) of the valve with law ``v`` (kg/s,
+    kg/(s Pa), kg/s), in either flow direction. The pressure derivatives are infinite at
+    zero drop (both laws go as √Δp there). Compiled callers get the law of ``v``'s type.
+    """
+    return _FLOWS[type(v)](v, p_up, p_down, opening)
+
+
+@overload(valve_flow, inline="always")
+def _valve_flow(v, p_up, p_down, opening):
+    return _COMPILED.get(getattr(v, "instance_class", None))
+
+
+def valve_present(v) -> bool:
+    """Whether ``v`` is the law of an actual valve (known when compiled)."""
+    return not isinstance(v, NoValveLaw)
+
+
+@overload(valve_present, inline="always")
+def _valve_present(v):
+    present = getattr(v, "instance_class", None) is not NoValveLaw
+    return lambda v: present
+
+
+@njit(**INLINE)
+def series_loss(gain, m_dot, opening):
+    """(Δp, ∂Δp/∂ṁ, ∂Δp/∂opening) of a square-root valve passing ``m_dot`` (kg/s): the loss
+    sign(ṁ) (ṁ/(k y))² in Pa, and its inverse flow law."""
+    ky = gain * opening
+    dp = math.copysign((m_dot / ky) ** 2, m_dot)
+    return dp, 2.0 * abs(m_dot) / ky**2, -2.0 * dp / opening
+
+
+@njit(**LAW)
+def _valve_flows(v, p_up, p_down, opening, out):
+    for i in range(p_up.size):
+        out[0, i], out[1, i], out[2, i], out[3, i] = valve_flow(v, p_up[i], p_down[i],
+                                                                opening[i])
+
+
+@njit(**LAW)
+def _series_losses(gain, m_dot, opening, out):
+    for i in range(m_dot.size):
+        out[0, i], out[1, i], out[2, i] = series_loss(gain, m_dot[i], opening[i])
 
 
 def _opening(opening):
@@ -40,12 +171,43 @@ def _pressures(p_up, p_down):
     return up, down
 
 
-def _scalar_or_array(x):
-    return float(x) if np.ndim(x) == 0 else x
+def _apply(kernel, rows, first, *args):
+    """Run a compiled array law over broadcast arguments; floats for scalar arguments."""
+    arrays = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in args))
+    shape = arrays[0].shape
+    out = np.empty((rows, arrays[0].size))
+    kernel(first, *(np.ascontiguousarray(a).ravel() for a in arrays), out)
+    return tuple(float(r[0]) if not shape else r.reshape(shape) for r in out)
+
+
+class _Valve:
+    """The flow law of a valve from its :class:`ValveLaw` (shared by both kinds)."""
+
+    def law(self):
+        """The parameters of the compiled flow law (a law type per valve kind)."""
+        raise NotImplementedError
+
+    def _flow(self, p_up, p_down, opening):
+        up, down = _pressures(p_up, p_down)
+        return _apply(_valve_flows, 4, self.law(), up, down, _opening(opening))
+
+    def mass_flow(self, p_up, p_down, opening):
+        """Mass flow in kg/s from ``p_up`` to ``p_down`` (Pa) at ``opening`` in [0, 1]."""
+        return self._flow(p_up, p_down, opening)[0]
+
+    def flow_derivatives(self, p_up, p_down, opening):
+        """(∂ṁ/∂p_up, ∂ṁ/∂p_down, ∂ṁ/∂opening) in kg/(s Pa), kg/(s Pa), kg/s.
+
+        Analytic, from the same law as :meth:`mass_flow`, in either flow direction; the
+        pressure derivatives are infinite at zero drop, so that is refused.
+        """
+        if np.any(np.asarray(p_up, dtype=float) == np.asarray(p_down, dtype=float)):
+            raise ParameterError("p_up", "the flow law has no derivative at zero drop")
+        return self._flow(p_up, p_down, opening)[1:]
 
 
 @dataclass(frozen=True)
-class SquareRootThrottle:
+class SquareRootThrottle(_Valve):
     """The square-root law ṁ = k·y·sign(Δp)·√|Δp|, Δp = p_up - p_down.
 
     Parameters
@@ -64,22 +226,14 @@ class SquareRootThrottle:
     def __post_init__(self):
         _checks.positive("gain", self.gain)
 
-    def mass_flow(self, p_up, p_down, opening):
-        """Mass flow in kg/s from ``p_up`` to ``p_down`` (Pa) at ``opening`` in [0, 1]."""
-        up, down = _pressures(p_up, p_down)
-        dp = up - down
-        return _scalar_or_array(self.gain * _opening(opening) * np.sign(dp) * np.sqrt(np.abs(dp)))
+    def law(self):
+        return SquareRootLaw(float(self.gain))
 
-    def flow_derivatives(self, p_up, p_down, opening):
-        """(∂ṁ/∂p_up, ∂ṁ/∂p_down, ∂ṁ/∂opening) in kg/(s Pa), kg/(s Pa), kg/s."""
-        up, down = _pressures(p_up, p_down)
+    def _loss(self, m_dot, opening):
         y = _opening(opening)
-        dp = up - down
-        if np.any(dp == 0.0):
-            raise ParameterError("p_up", "the square-root law has no derivative at zero drop")
-        d_up = self.gain * y / (2.0 * np.sqrt(np.abs(dp)))
-        return (_scalar_or_array(d_up), _scalar_or_array(-d_up),
-                _scalar_or_array(self.gain * np.sign(dp) * np.sqrt(np.abs(dp))))
+        if np.any(y <= 0.0):
+            raise ParameterError("opening", "a valve in series needs an opening > 0")
+        return _apply(_series_losses, 3, float(self.gain), m_dot, y)
 
     def pressure_drop(self, m_dot, opening):
         """Δp = sign(ṁ) (ṁ/(k y))² in Pa that passes ``m_dot`` (kg/s): the valve as a loss.
@@ -87,20 +241,11 @@ class SquareRootThrottle:
         Used for a close-coupled valve in series with the compressor; the opening
         must be > 0 (a closed valve in series blocks the flow).
         """
-        y = _opening(opening)
-        if np.any(y <= 0.0):
-            raise ParameterError("opening", "a valve in series needs an opening > 0")
-        m = np.asarray(m_dot, dtype=float)
-        return _scalar_or_array(np.sign(m) * (m / (self.gain * y)) ** 2)
+        return self._loss(m_dot, opening)[0]
 
     def pressure_drop_derivatives(self, m_dot, opening):
         """(∂Δp/∂ṁ, ∂Δp/∂opening) of :meth:`pressure_drop`: 2|ṁ|/(k y)², -2 ṁ|ṁ|/(k² y³)."""
-        y = _opening(opening)
-        if np.any(y <= 0.0):
-            raise ParameterError("opening", "a valve in series needs an opening > 0")
-        m = np.asarray(m_dot, dtype=float)
-        return (_scalar_or_array(2.0 * np.abs(m) / (self.gain * y) ** 2),
-                _scalar_or_array(-2.0 * m * np.abs(m) / (self.gain**2 * y**3)))
+        return self._loss(m_dot, opening)[1:]
 
     def upstream_pressure(self, m_dot, p_down, opening):
         """p_up in Pa that passes ``m_dot`` (kg/s) at ``opening`` into ``p_down``."""
@@ -110,11 +255,11 @@ class SquareRootThrottle:
             if m != 0.0:
                 raise ParameterError("opening", "a closed throttle passes no flow")
             return float(p_down)
-        return float(p_down) + math.copysign((m / (self.gain * y)) ** 2, m)
+        return float(p_down) + self.pressure_drop(m, y)
 
 
 @dataclass(frozen=True)
-class IECValve:
+class IECValve(_Valve):
     """A control valve for compressible flow after IEC 60534-2-1.
 
     ṁ = N6 · Kv(y) · Y · √(x · p_up · ρ_up) with N6 = 3.16 (ṁ in kg/h, p in
@@ -145,7 +290,6 @@ class IECValve:
     rangeability: float = 50.0
     gas: Gas = field(default_factory=Gas)
 
-
     def __post_init__(self):
         _checks.positive("kv", self.kv)
         if not 0.0 < _checks.real("x_t", self.x_t) <= 1.0:
@@ -160,53 +304,17 @@ class IECValve:
         """F_γ x_T: the pressure-drop ratio x at which the flow chokes."""
         return self.gas.gamma / 1.4 * self.x_t
 
+    def law(self):
+        return IECLaw(float(self.kv), self.choked_ratio,
+                      N6_SI / math.sqrt(self.gas.gas_constant * self.temperature),
+                      self.characteristic == "equal_percentage", math.log(self.rangeability))
+
     def flow_coefficient(self, opening):
         """Kv(y) in m³/h of the inherent trim."""
         y = _opening(opening)
         if self.characteristic == "linear":
             return self.kv * y
-        return self.kv * self.rangeability ** (y - 1.0)
-
-    def mass_flow(self, p_up, p_down, opening):
-        """Mass flow in kg/s from ``p_up`` to ``p_down`` (Pa) at ``opening`` in [0, 1]."""
-        up, down = _pressures(p_up, p_down)
-        kv = self.flow_coefficient(opening)
-        hi, lo = np.maximum(up, down), np.minimum(up, down)
-        x = np.minimum((hi - lo) / hi, self.choked_ratio)
-        y_exp = 1.0 - x / (3.0 * self.choked_ratio)
-        rho = hi / (self.gas.gas_constant * self.temperature)
-        flow = N6_SI * kv * y_exp * np.sqrt(x * hi * rho)
-        return _scalar_or_array(np.where(up >= down, flow, -flow))
-
-    def flow_derivatives(self, p_up, p_down, opening):
-        """(∂ṁ/∂p_up, ∂ṁ/∂p_down, ∂ṁ/∂opening), analytic, for forward flow p_up > p_down.
-
-        Sub-critical: ṁ = c Kv Y(x) p_up √x with c = N6/√(R T) and x = 1 - p_down/p_up.
-        Choked: ṁ = c Kv (2/3) p_up √(F_γ x_T), independent of p_down.
-        """
-        up, down = _pressures(p_up, p_down)
-        if np.any(up <= down):
-            raise ParameterError("p_up", "derivatives are given for forward flow p_up > p_down")
-        y = _opening(opening)
-        c = N6_SI / math.sqrt(self.gas.gas_constant * self.temperature)
-        kv = self.flow_coefficient(y)
-        if self.characteristic == "linear":
-            dkv = self.kv * np.ones_like(y)
-        else:
-            dkv = kv * math.log(self.rangeability)
-        fx = self.choked_ratio
-        x = 1.0 - down / up
-        choked = x >= fx
-        xs = np.minimum(x, fx)
-        y_exp = 1.0 - xs / (3.0 * fx)
-        # g(x) = Y(x) √x and its derivative, zero once choked.
-        g = y_exp * np.sqrt(xs)
-        dg = np.where(choked, 0.0, 1.0 / (2.0 * np.sqrt(xs)) - np.sqrt(xs) / (2.0 * fx))
-        # ṁ = c Kv p_up g(x), ∂x/∂p_up = p_down/p_up², ∂x/∂p_down = -1/p_up.
-        d_up = c * kv * (g + up * dg * down / up**2)
-        d_down = -c * kv * dg
-        d_y = c * dkv * up * g
-        return _scalar_or_array(d_up), _scalar_or_array(d_down), _scalar_or_array(d_y)
+        return self.kv * np.exp((y - 1.0) * math.log(self.rangeability))
 
     def upstream_pressure(self, m_dot, p_down, opening):
         """p_up in Pa that passes ``m_dot`` >= 0 (kg/s) at ``opening`` into ``p_down``."""

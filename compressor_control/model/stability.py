@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from .. import _checks
+from .. import _checks, _figures
 from ..errors import ConvergenceError, ParameterError
 
 __all__ = ["SurgeLine", "spectral_abscissa", "surge_line"]
@@ -49,9 +49,10 @@ class SurgeLine:
 
     def plot(self, ax=None, **kwargs):
         """Draw the boundary in the (ṁ, Δp_c) plane; returns the axes."""
-        from ..analysis.plotting import surge_line_plot
-
-        return surge_line_plot(self, ax=ax, **kwargs)
+        ax = _figures.axes(ax)
+        style = {"marker": "s", "lw": 2.0, "label": f"surge line, {self.label}", **kwargs}
+        ax.plot(self.m_dot, self.pressure_rise / 1e3, **style)
+        return ax
 
 
 def spectral_abscissa(system, speed, throttle_opening, pade_order=8) -> float:

@@ -1,6 +1,7 @@
 """The Greitzer compression system, optionally coupled to a discharge line (§2.2, §3.2).
 
-Greitzer model (Eqs. 1-2), in full dimensions::
+Greitzer model (Eqs. 1-2, :mod:`compressor_control.components.greitzer`), in full
+dimensions::
 
     (L_c/A_c) dṁ_c/dt = Δp_c(ṁ_c, N) - Δp_ccv(ṁ_c, u_ccv) - (p_c - p_1)
     (V_2/c_2²) dp_2/dt = ṁ_p - ṁ_t(p_2, p_1, y)
@@ -12,29 +13,38 @@ flow delivered into the plenum is ṁ_p = -ρ_2 q_j (flows entering the line are
 positive). ṁ_b is the optional blow-off (bleed) valve at the compressor outlet,
 Δp_ccv the optional close-coupled valve in series with the compressor.
 
-The nonlinear block is the Greitzer part only; the line stays linear. The
-linearisation uses the analytic Jacobian of the Greitzer block and
-interconnects it exactly with the line (:mod:`compressor_control._interconnect`).
+:class:`CompressionSystem` holds the parts and finds equilibria; the nonlinear I/O system
+(:mod:`~compressor_control.model.nonlinear`), the linearisation and its frequency responses
+(:mod:`~compressor_control.model.linear`), the surge line
+(:mod:`~compressor_control.model.stability`) and the exact-delay simulation
+(:mod:`compressor_control.simulation`) are reached through its methods. Every one of them
+evaluates the same compiled laws.
 """
 
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import control as ct
 import numpy as np
 from scipy.optimize import brentq
 
-from .. import _checks
-from ..components import interconnect as _interconnect
-from ..components.actuators import VALVE_INPUTS, Actuator
+from .. import _checks, simulation
+from ..components.actuators import Actuator, position_state
 from ..components.characteristic import CompressorMap
 from ..components.gas import Gas
+from ..components.greitzer import GreitzerLaw
 from ..components.line import TransmissionLine
-from ..components.valves import SquareRootThrottle
+from ..components.valves import NO_VALVE, IECValve, SquareRootThrottle
 from ..errors import ConvergenceError, ParameterError
+from ..signals import GREITZER_STATES, VALVE_INPUTS, line_states
+from . import linear, nonlinear, stability
 
 __all__ = ["CompressionSystem", "OperatingPoint"]
+
+#: Valve types every analysis (the compiled laws) supports.
+VALVE_TYPES = (SquareRootThrottle, IECValve)
 
 
 @dataclass(frozen=True)
@@ -98,7 +108,7 @@ class CompressionSystem:
     compressor : CompressorMap
         Δp_c(ṁ, N).
     throttle : SquareRootThrottle or IECValve
-        Anything with ``mass_flow``, ``flow_derivatives`` and ``upstream_pressure``.
+        Plenum to ambient (subclasses too; the compiled laws know these two kinds).
     pipeline : TransmissionLine, optional
         Discharge line between compressor and plenum; ``None`` for the Greitzer model.
     impeller_diameter : float, optional
@@ -139,9 +149,9 @@ class CompressionSystem:
             valve = getattr(self, name)
             if valve is None and name == "bleed_valve":
                 continue
-            for method in ("mass_flow", "flow_derivatives", "upstream_pressure"):
-                if not callable(getattr(valve, method, None)):
-                    raise ParameterError(name, f"needs a {method}() method")
+            if not isinstance(valve, VALVE_TYPES):
+                raise ParameterError(name, f"must be a SquareRootThrottle or an IECValve, got "
+                                     f"{type(valve).__name__}")
         if self.close_coupled_valve is not None and not isinstance(self.close_coupled_valve,
                                                                    SquareRootThrottle):
             raise ParameterError("close_coupled_valve", "must be a SquareRootThrottle or None")
@@ -155,7 +165,7 @@ class CompressionSystem:
                                      f"system ({list(self.valve_inputs)})")
             if not isinstance(actuator, Actuator):
                 raise ParameterError("actuators", f"{name!r} must map to an Actuator")
-        object.__setattr__(self, "actuators", dict(self.actuators))
+        object.__setattr__(self, "actuators", MappingProxyType(dict(self.actuators)))
 
     # -- signals and parameters ---------------------------------------------------------
     @property
@@ -174,9 +184,34 @@ class CompressionSystem:
         """Output names of :meth:`nonlinear_system` and :meth:`linearize`."""
         return ["m_c", "p_c", "p_2", "m_t", *(["m_b"] if self.bleed_valve is not None else [])]
 
+    def states(self, pade_order: int | None = None) -> list:
+        """State names of the models, in their order (:mod:`compressor_control.signals`).
+
+        With ``pade_order`` those of :meth:`nonlinear_system` and :meth:`linearize` (the
+        line's Padé delay states included); without, those :meth:`simulate` shares with
+        them (it adds its controller's states after these).
+        """
+        names = list(GREITZER_STATES)
+        if self.pipeline is not None:
+            names += line_states("line", lowpass=math.isfinite(self.pipeline.omega_l))
+            if pade_order is not None:
+                order = _checks.integer("pade_order", pade_order, 1)
+                names += [f"line_delay_{d}_x{k}" for d in ("ij", "ji") for k in range(order)]
+        return names + [position_state(name) for name in self.valve_inputs
+                        if self.actuator(name).is_dynamic]
+
     def actuator(self, name: str) -> Actuator:
         """The actuator of valve input ``name`` (an instantaneous one if none was given)."""
         return self.actuators.get(name, Actuator())
+
+    def law(self) -> GreitzerLaw:
+        """The Greitzer block's parameters as the compiled laws take them."""
+        ccv = self.close_coupled_valve
+        return GreitzerLaw(self.duct_area / self.duct_length,
+                           self.sound_speed**2 / self.plenum_volume, float(self.p_ambient),
+                           self.compressor.table, self.throttle.law(),
+                           NO_VALVE if self.bleed_valve is None else self.bleed_valve.law(),
+                           0.0 if ccv is None else float(ccv.gain))
 
     @property
     def helmholtz_frequency(self) -> float:
@@ -191,15 +226,11 @@ class CompressionSystem:
         tip = math.pi * self.impeller_diameter * _checks.positive("speed", speed) / 60.0
         return tip / (2.0 * self.helmholtz_frequency * self.duct_length)
 
-    @property
-    def _line_density(self) -> float:
-        return self.pipeline.density
-
-    def _line_drop(self, m_dot):
-        """Steady pressure drop over the line in Pa at mass flow ``m_dot``."""
+    def line_drop(self, m_dot):
+        """Steady pressure drop over the line in Pa at mass flow ``m_dot`` (kg/s): R ṁ/ρ."""
         if self.pipeline is None:
-            return 0.0 * m_dot
-        return self.pipeline.resistance * m_dot / self._line_density
+            return 0.0 * np.asarray(m_dot, dtype=float)
+        return self.pipeline.resistance * np.asarray(m_dot, dtype=float) / self.pipeline.density
 
     def _ccv_drop(self, m_dot, opening):
         if self.close_coupled_valve is None:
@@ -246,7 +277,7 @@ class CompressionSystem:
 
         def state(p2):
             m_t = self.throttle.mass_flow(p2, p1, y)
-            p_c = p2 + self._line_drop(m_t)
+            p_c = p2 + self.line_drop(m_t)
             return m_t, p_c, m_t + self._bleed_flow(p_c, y_b)
 
         def residual(p2):
@@ -270,223 +301,39 @@ class CompressionSystem:
         return OperatingPoint(speed, y, m_c, p_c, p2, p1, float(self.compressor.slope(m_c, speed)),
                               float(g), y_b, y_c, m_c - m_t)
 
-    # -- nonlinear model ------------------------------------------------------------------
-    def _outlet(self, m_c, psi, inlet_impedance, bleed_opening):
-        """(p_c, ṁ_b) at the compressor outlet, where the line's inlet sees ṁ_c - ṁ_b.
-
-        Solves p_c = ψ + Z (ṁ_c - ṁ_b(p_c))/ρ by Newton's method (monotone in p_c);
-        without a bleed valve the solution is explicit.
-        """
-        k = inlet_impedance / self._line_density
-        p = psi + k * m_c
-        if self.bleed_valve is None:
-            return p, 0.0
-        for _ in range(20):
-            m_b = self._bleed_flow(p, bleed_opening)
-            slope = self.bleed_valve.flow_derivatives(p, self.p_ambient, bleed_opening)[0] \
-                if p > self.p_ambient else 0.0
-            step = (p - psi - k * (m_c - m_b)) / (1.0 + k * slope)
-            p -= step
-            if abs(step) < 1e-10 * abs(p):
-                return p, float(self._bleed_flow(p, bleed_opening))
-        raise ConvergenceError("the compressor-outlet junction (bleed valve) did not converge")
-
+    # -- models ---------------------------------------------------------------------------
     def greitzer_block(self, inlet_impedance: float | None = None) -> ct.NonlinearIOSystem:
         """The nonlinear Greitzer block (Eqs. 1-2) as a ``control.NonlinearIOSystem``.
 
-        States ``['m_c', 'p_2']`` (kg/s, Pa); inputs ``speed`` and the valve
-        positions ``<valve>_actual``. Without a line the outputs are
-        :attr:`outputs`. With a line the block also takes ``psi_i`` (the line's
-        inlet pressure less its instantaneous part Z q_i, Z = ``inlet_impedance``)
-        and ``m_p`` (flow delivered into the plenum), and outputs ``q_i`` for the
-        line as well; it solves the outlet junction with the bleed valve itself.
+        See :func:`compressor_control.model.nonlinear.greitzer_block`.
         """
-        k_duct = self.duct_area / self.duct_length
-        k_plenum = self.sound_speed**2 / self.plenum_volume
-        p1, cmap, throttle = self.p_ambient, self.compressor, self.throttle
-        coupled = self.pipeline is not None
-        valves = self.valve_inputs
-        slot = {name: 1 + k for k, name in enumerate(valves)}
-        n_in = 1 + len(valves)
-
-        def openings(u):
-            y_b = u[slot["bleed_opening"]] if "bleed_opening" in slot else 0.0
-            y_c = u[slot["ccv_opening"]] if "ccv_opening" in slot else 1.0
-            return u[1], y_b, y_c
-
-        def algebraic(x, u):
-            m_c, p_2 = x
-            y, y_b, y_c = openings(u)
-            if coupled:
-                p_c, m_b = self._outlet(m_c, u[n_in], inlet_impedance, y_b)
-            else:
-                p_c, m_b = p_2, float(self._bleed_flow(p_2, y_b))
-            return p_c, m_b, throttle.mass_flow(p_2, p1, y), y_c
-
-        def rhs(t, x, u, params):
-            m_c = x[0]
-            p_c, m_b, m_t, y_c = algebraic(x, u)
-            m_p = u[n_in + 1] if coupled else m_c - m_b
-            rise = cmap.pressure_rise(m_c, u[0]) - self._ccv_drop(m_c, y_c)
-            return np.array([k_duct * (rise - (p_c - p1)), k_plenum * (m_p - m_t)])
-
-        def out(t, x, u, params):
-            p_c, m_b, m_t, _ = algebraic(x, u)
-            values = [x[0], p_c, x[1], m_t, *([m_b] if self.bleed_valve is not None else [])]
-            if coupled:
-                values.append((x[0] - m_b) / self._line_density)
-            return np.array(values)
-
-        inputs = ["speed", *(f"{name}_actual" for name in valves)]
-        outputs = list(self.outputs)
-        if coupled:
-            inputs += ["psi_i", "m_p"]
-            outputs.append("q_i")
-        return ct.nlsys(rhs, out, inputs=inputs, outputs=outputs, states=["m_c", "p_2"],
-                        name="greitzer")
+        return nonlinear.greitzer_block(self, inlet_impedance)
 
     def nonlinear_system(self, pade_order: int = 8):
-        """The whole system as a python-control I/O system.
+        """The whole system as a python-control I/O system (Padé delays of ``pade_order``).
 
-        Inputs :attr:`inputs` (``speed`` in rev/min, then the valve openings),
-        outputs :attr:`outputs` (``m_c``, ``p_c``, ``p_2``, ``m_t`` and ``m_b``
-        with a bleed valve; kg/s and Pa). ``ct.interconnect`` of the actuators,
-        the Greitzer block and — with a line — the line two-port with Padé delays
-        of ``pade_order``, whose inlet feedthrough is moved into the Greitzer
-        block so that the bleed junction has no algebraic loop. States: the
-        Greitzer block's ``m_c, p_2``, the line's, then the actuators';
-        :meth:`steady_state` gives the consistent initial state.
+        See :func:`compressor_control.model.nonlinear.nonlinear_system`.
         """
-        valves = self.valve_inputs
-        actuators = [self.actuator(name).nonlinear_block(name) for name in valves]
-        blocks, connections = [], []
-        if self.pipeline is not None:
-            _checks.integer("pade_order", pade_order, 1)
-            line, z_ii = _split_inlet(self.pipeline.two_port(pade_order=pade_order, name="line"))
-            greitzer = self.greitzer_block(inlet_impedance=z_ii)
-            rho = self._line_density
-            blocks = [greitzer, line]
-            connections = [["line.q_i", "greitzer.q_i"], ["line.p_j", "greitzer.p_2"],
-                           ["greitzer.psi_i", "line.psi_i"],
-                           ["greitzer.m_p", ("line", "q_j", -rho)]]
-        else:
-            blocks = [self.greitzer_block()]
-        connections += [[f"greitzer.{name}_actual", f"{name}_actuator.{name}_actual"]
-                        for name in valves]
-        return ct.interconnect(
-            [*blocks, *actuators], connections=connections,
-            inplist=["greitzer.speed", *(f"{name}_actuator.{name}" for name in valves)],
-            inputs=self.inputs, outlist=[f"greitzer.{name}" for name in self.outputs],
-            outputs=self.outputs, name="compression_system")
+        return nonlinear.nonlinear_system(self, pade_order)
 
     def steady_state(self, op: OperatingPoint, pade_order: int = 8) -> np.ndarray:
-        """State vector of :meth:`nonlinear_system` at the equilibrium ``op``.
-
-        The line's Padé states are set to their steady values for the constant
-        inputs q_i = (ṁ - ṁ_b)/ρ_2, p_j = p_2, and dynamic actuators to their
-        openings, so no start-up transient appears.
-        """
-        parts = [np.array([op.m_dot, op.p_2])]
-        if self.pipeline is not None:
-            line = self.pipeline.two_port(pade_order=pade_order)
-            u = np.array([(op.m_dot - op.m_bleed) / self._line_density, op.p_2])
-            parts.append(-np.linalg.solve(line.A, line.B @ u))
-        positions = {"throttle_opening": op.throttle_opening, "bleed_opening": op.bleed_opening,
-                     "ccv_opening": op.ccv_opening}
-        parts += [np.array([positions[name]]) for name in self.valve_inputs
-                  if self.actuator(name).is_dynamic]
-        return np.concatenate(parts)
-
-    # -- linearisation --------------------------------------------------------------------
-    def _linear_blocks(self, op: OperatingPoint):
-        """Analytic Jacobian blocks of the Greitzer part, actuators, valves and line."""
-        k_duct = self.duct_area / self.duct_length
-        k_plenum = self.sound_speed**2 / self.plenum_volume
-        a, g = op.compressor_slope, op.throttle_slope
-        if not math.isfinite(g):
-            raise ParameterError("op", "the throttle has no finite slope at zero pressure drop")
-        b_speed = float(self.compressor.speed_derivative(op.m_dot, op.speed))
-        g_opening = float(self.throttle.flow_derivatives(op.p_2, self.p_ambient,
-                                                         op.throttle_opening)[2])
-        c_m = c_u = 0.0
-        if self.close_coupled_valve is not None:
-            c_m, c_u = self.close_coupled_valve.pressure_drop_derivatives(op.m_dot, op.ccv_opening)
-        valves = self.valve_inputs
-        # Core: x = [m_c, p_2]; u = [speed, throttle, (ccv), p_c, m_p]; y = [m_c, p_2, m_t].
-        core_inputs = ["speed", "throttle_opening_actual",
-                       *(["ccv_opening_actual"] if "ccv_opening" in valves else []), "p_c", "m_p"]
-        B = np.zeros((2, len(core_inputs)))
-        B[0, 0], B[1, 1] = k_duct * b_speed, -k_plenum * g_opening
-        if "ccv_opening" in valves:
-            B[0, 2] = -k_duct * c_u
-        B[0, -2], B[1, -1] = -k_duct, k_plenum
-        D = np.zeros((3, len(core_inputs)))
-        D[2, 1] = g_opening
-        core = ct.ss([[k_duct * (a - c_m), 0.0], [0.0, -k_plenum * g]], B,
-                     [[1.0, 0.0], [0.0, 1.0], [0.0, g]], D, inputs=core_inputs,
-                     outputs=["m_c", "p_2", "m_t"], states=["m_c", "p_2"], name="greitzer")
-        blocks = [core, *(self.actuator(name).linear_block(name) for name in valves)]
-        if self.bleed_valve is not None:
-            b_p, _, b_u = (float(v) for v in self.bleed_valve.flow_derivatives(
-                op.p_c, self.p_ambient, op.bleed_opening)) if op.p_c > self.p_ambient else (
-                0.0, 0.0, 0.0)
-            blocks.append(_static([[b_p, b_u]], ["p_c", "bleed_opening_actual"], ["m_b"],
-                                  "bleed"))
-        bleed = ["m_b"] if self.bleed_valve is not None else []
-        if self.pipeline is None:
-            blocks += [_static([[1.0]], ["p_2"], ["p_c"], "compressor_end"),
-                       _static([[1.0, *(-1.0 for _ in bleed)]], ["m_c", *bleed], ["m_p"],
-                               "plenum_inflow")]
-            return blocks
-        rho = self._line_density
-        return [*blocks,
-                _static([[1.0 / rho, *(-1.0 / rho for _ in bleed)]], ["m_c", *bleed], ["q_i"],
-                        "to_line"),
-                _static([[1.0]], ["p_2"], ["p_j"], "plenum_end"),
-                _static([[1.0]], ["p_i"], ["p_c"], "compressor_end"),
-                _static([[-rho]], ["q_j"], ["m_p"], "from_line"),
-                *self.pipeline.blocks()]
+        """State vector of :meth:`nonlinear_system` at the equilibrium ``op``."""
+        return nonlinear.steady_state(self, op, pade_order)
 
     def linearize(self, op: OperatingPoint, pade_order: int = 8) -> ct.StateSpace:
         """Linearisation around ``op`` as a ``control.StateSpace``.
 
-        Inputs :attr:`inputs`, outputs :attr:`outputs`, all deviations from
-        ``op``; states ``greitzer_m_c``, ``greitzer_p_2``, the actuator lags'
-        and the line's (Padé order ``pade_order``).
+        See :func:`compressor_control.model.linear.linearize`.
         """
-        _checks.integer("pade_order", pade_order, 1)
-        return _interconnect.state_space(self._linear_blocks(op), self.inputs, self.outputs,
-                                         pade_order=pade_order, name="linearized")
+        return linear.linearize(self, op, pade_order)
 
     def frequency_response(self, op: OperatingPoint, omega, *, delay: str = "exact",
                            pade_order: int = 8) -> ct.FrequencyResponseData:
-        """Frequency response of the linearisation around ``op``.
+        """Frequency response of the linearisation around ``op``, delays exact by default.
 
-        Parameters
-        ----------
-        op : OperatingPoint
-            Linearisation point.
-        omega : array_like
-            Angular frequencies in rad/s.
-        delay : {"exact", "pade"}
-            Evaluate the line's delays exactly, or through the Padé model of
-            :meth:`linearize`.
-        pade_order : int, default 8
-            Padé order for ``delay="pade"``.
-
-        Returns
-        -------
-        control.FrequencyResponseData
-            From :attr:`inputs` to :attr:`outputs`.
+        See :func:`compressor_control.model.linear.frequency_response`.
         """
-        omega = _checks.frequencies("omega", omega)
-        _checks.choice("delay", delay, {"exact", "pade"})
-        if delay == "pade":
-            sys = self.linearize(op, pade_order=pade_order)
-            return ct.frd(sys(1j * omega, squeeze=False), omega, inputs=self.inputs,
-                          outputs=self.outputs, name="linearized")
-        return _interconnect.frequency_response(self._linear_blocks(op), self.inputs,
-                                                self.outputs, omega, name="linearized")
+        return linear.frequency_response(self, op, omega, delay=delay, pade_order=pade_order)
 
     def poles(self, op: OperatingPoint, pade_order: int = 8) -> np.ndarray:
         """Poles of the linearisation around ``op`` in rad/s, sorted by real part (descending)."""
@@ -496,35 +343,13 @@ class CompressionSystem:
     def simulate(self, t_final, speed, throttle_opening, **options) -> ct.TimeResponseData:
         """Time simulation with the line's delays exact (no Padé).
 
-        See :func:`compressor_control.simulate.simulate` for the options
-        (``initial_state``, ``output_rate``, ``max_step``, ``bleed_opening``,
-        ``ccv_opening``, ``controller``, ``pressure_dependent``,
-        ``switched_cutoff``, ``progress``).
+        See :func:`compressor_control.simulate` for the options.
         """
-        from ..simulation.simulate import simulate
-
-        return simulate(self, t_final, speed, throttle_opening, **options)
+        return simulation.simulate(self, t_final, speed, throttle_opening, **options)
 
     def surge_line(self, speeds, pade_order: int = 8, **kwargs):
         """The stability boundary over ``speeds``.
 
-        See :func:`compressor_control.stability.surge_line` for the method and options.
+        See :func:`compressor_control.model.stability.surge_line` for the method and options.
         """
-        from .stability import surge_line
-
-        return surge_line(self, speeds, pade_order=pade_order, **kwargs)
-
-
-def _static(gain, inputs, outputs, name):
-    return ct.ss([], [], [], np.asarray(gain, dtype=float), inputs=inputs, outputs=outputs,
-                 name=name)
-
-
-def _split_inlet(two_port):
-    """The two-port with output ψ_i = p_i - Z q_i instead of p_i, and Z = ∂p_i/∂q_i at s → ∞."""
-    z = float(two_port.D[0, 0])
-    D = two_port.D.copy()
-    D[0, 0] = 0.0
-    line = ct.ss(two_port.A, two_port.B, two_port.C, D, inputs=two_port.input_labels,
-                 outputs=["psi_i", "q_j"], states=two_port.state_labels, name="line")
-    return line, z
+        return stability.surge_line(self, speeds, pade_order=pade_order, **kwargs)

@@ -1,5 +1,10 @@
-"""Exact-delay time simulation: packing of named parameters, the compiled kernel, results."""
+"""Exact-delay time simulation: packing of named parameters, the compiled kernel, results.
 
-from .simulate import simulate
+:func:`simulate` (:mod:`~compressor_control.simulation.simulator`) is the entry point;
+:func:`piecewise_linear` makes inputs whose corners the kernel steps onto.
+"""
 
-__all__ = ["simulate"]
+from .pack import PiecewiseLinear, piecewise_linear
+from .simulator import simulate
+
+__all__ = ["PiecewiseLinear", "piecewise_linear", "simulate"]

@@ -1,359 +1,675 @@
-"""Compiled time-stepping kernel of :mod:`compressor_control.simulate` (numba).
+"""The compiled stepping kernel of :func:`~compressor_control.simulate` (numba, no GIL).
 
-Fixed-step classical Runge–Kutta (RK4) for the Greitzer states and the line's
-filter states, with the line's delays exact: the waves leaving each end are
-stored at every step and read back τ later by 4-point (cubic) Lagrange
-interpolation, which is exact at full steps when the step divides τ. Only the
-simulate module calls this; everything here is scalar code for numba.
+Classical Runge–Kutta (RK4) for the Greitzer, line-filter, actuator and controller states,
+with the line's delays exact: the waves leaving both ends are samples of the history
+(:mod:`~compressor_control.simulation.history`) and are read back τ later, exactly at
+samples and by kink-aware cubic interpolation between them. The physics is the compiled
+laws of :mod:`compressor_control.components`; this module only steps them.
 
-State vector: ``[m_c, p_2]``; with a line then ``[lp_i, ll_i, h_i, lp_j, ll_j,
-h_j]`` (the low-pass and lead-lag states of G and the state of H, for the wave
-arriving at each end); then one position per dynamic valve actuator; then the
-feedback controller's states.
+Time runs in step units u = t/h on the grid of integers. Kinks — derivative jumps of the
+solution: the start, declared input corners, the controller's start, relay switches and
+actuator saturation — are steps' ends: a declared kink is stepped to, an event is located
+inside the step that crossed it (cubic Hermite of the states, Illinois iteration) and the
+step is redone to end there. Each kink is flagged in the history and echoed τ later, where
+the delayed waves carry it: for ever without a low-pass (the line is then a neutral delay
+equation, a jump stays a jump), otherwise while the jump is in the first to third derivative
+(each pass through the low-pass smooths it by one; a jump in the fourth costs RK4 nothing).
 
-Packed parameter vectors (built by :mod:`compressor_control.simulate`):
-
-* ``g = [A_c/L_c, c_2²/V_2, p_1]``;
-* ``valves``: rows throttle, bleed of ``[kind, a, F_γ x_T, R T, trim,
-  rangeability]`` (kind 0 square root, 1 IEC, -1 absent; a the gain or Kv);
-  the close-coupled valve is its square-root gain (0 when absent);
-* ``lp = [ρ0, c0, A, L, R0, κ, γ, p0, pressure-dependent]`` of the line;
-* ``act``: rows throttle, bleed, ccv of ``[state index or -1, T, opening rate,
-  closing rate]``;
-* controller: ``ctrl = [start time, output slot, bias, anti-windup]``, matrices
-  ``KA, KB, KC, KD``, measurement codes (0 m_c, 1 p_c, 2 p_2, 3 m_t, 4 m_b,
-  5 control-line deviation) with set-points, and the control-line table
-  (Δp_c, ṁ) for code 5.
+Speed (``docs/performance.md``): the functions here are compiled without reference counting
+and inline the laws they call (:mod:`compressor_control._jit`); the right-hand side is
+called at one place, so that it is compiled once.
 """
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-N_OUT = 10  # m_c, p_c, p_2, m_t, m_p, omega_l, m_b, three valve positions
-OK, NONFINITE, BAD_PRESSURE, SHORT_DELAY = 0, 1, 2, 3
+from .._jit import KERNEL, KERNEL_INLINE
+from ..components.actuators import ActuatorLaw, actuator_rate, actuator_switching
+from ..components.feedback import FeedbackLaw, feedback, feedback_errors
+from ..components.greitzer import CONVERGED, GreitzerLaw, greitzer_rates
+from ..components.line_law import (
+    LineLaw,
+    LineState,
+    leaving,
+    line_ends,
+    line_rates,
+    line_state,
+    with_cutoff,
+)
+from ..components.map_law import map_weights
+from ..signals import (
+    N_OUTPUTS,
+    OUT_M_B,
+    OUT_M_C,
+    OUT_M_P,
+    OUT_M_T,
+    OUT_OMEGA_L,
+    OUT_P_2,
+    OUT_P_C,
+    OUT_POSITION,
+)
+from .history import MIN_GAP, interpolate, locate, stencil
+
+# Status codes returned by run().
+OK, NONFINITE, BAD_PRESSURE, SHORT_DELAY, JUNCTION, LONG_DELAY, TOO_MANY_KINKS = range(7)
+
+#: Columns of the sample rows: the outputs, then the waves leaving ends i and j.
+WAVE_I, WAVE_J = N_OUTPUTS, N_OUTPUTS + 1
+N_COLUMNS = N_OUTPUTS + 2
+#: Event functions: the relay, then four per actuator slot.
+N_EVENTS = 13
+#: Kinks are echoed while their order (the derivative that jumps) is at most this.
+MAX_KINK_ORDER = 3
+#: Fields of Progress.ints.
+LAST, HEAD, TAIL, MODE, DECLARED, K1_VALID, NEXT_ROW, ROW_CURSOR, SAMPLES, KINKS = range(10)
+#: Steps of history kept behind the last sample (twice the delay, for a line that follows the
+#: pressure, and the stencils' reach).
+KEEP_DELAYS, KEEP_MARGIN = 2.0, 16.0
 
 
-@njit(cache=True)
-def _polyval(coeffs, x):
-    y = 0.0
-    for c in coeffs:
-        y = y * x + c
-    return y
+class Relay(NamedTuple):
+    """ω_l·τ switched by the sign of the compressor flow, with hysteresis (paper §4)."""
+
+    enabled: bool
+    positive: float
+    negative: float
+    hysteresis: float
 
 
-@njit(cache=True)
-def _speed_line(k, m, coeffs, peak_flow, peak_dp, shutoff, max_flow, reverse, cubic):
-    """Δp of speed line k at mass flow m (the piecewise line of characteristic.SpeedLine)."""
-    if cubic[k]:
-        return _polyval(coeffs[k], m)
-    if m < 0.0:
-        return shutoff[k] + reverse[k] * m * m
-    if m < peak_flow[k]:
-        x = m / peak_flow[k]
-        return shutoff[k] + (peak_dp[k] - shutoff[k]) * x * x * (3.0 - 2.0 * x)
-    if m <= max_flow[k]:
-        return _polyval(coeffs[k], m)
-    # linear beyond the largest measured flow: value and slope at max_flow
-    c = coeffs[k]
-    n = c.shape[0]
-    slope = 0.0
-    for i in range(n - 1):
-        slope = slope * max_flow[k] + c[i] * (n - 1 - i)
-    return _polyval(c, max_flow[k]) + slope * (m - max_flow[k])
+class Actuators(NamedTuple):
+    """The valves' actuators by slot (signals.VALVE_INPUTS): each slot's state index (-1 when
+    the valve acts at once) and the fields of its :class:`ActuatorLaw`."""
+
+    state: np.ndarray
+    time_constant: np.ndarray
+    opening_rate: np.ndarray
+    closing_rate: np.ndarray
 
 
-@njit(cache=True)
-def _map(m, speed, weights, row, line_speed, coeffs, peak_flow, peak_dp, shutoff, max_flow,
-         reverse, cubic):
-    """Δp_c(m, N) = N² Σ c_k F_k(m/N), F_k(μ) = Δp_k(μ N_k)/N_k², weights from ``weights[row]``."""
-    mu = m / speed
-    f = 0.0
-    for k in range(weights.shape[1]):
-        if weights[row, k] != 0.0:
-            nk = line_speed[k]
-            f += weights[row, k] * _speed_line(k, mu * nk, coeffs, peak_flow, peak_dp, shutoff,
-                                          max_flow, reverse, cubic) / (nk * nk)
-    return speed * speed * f
+class Model(NamedTuple):
+    """Everything the kernel steps, by name."""
+
+    greitzer: GreitzerLaw
+    coupled: bool
+    line: LineLaw
+    line_state: LineState      #: at the reference state, for a line that does not follow p
+    relay: Relay
+    actuators: Actuators
+    feedback: FeedbackLaw
+    first_controller_state: int
+    delay_steps: float         #: τ/h of the reference line
+    h: float                   #: the step in s
 
 
-@njit(cache=True)
-def _valve(valves, k, p_up, p_down, opening):
-    """Mass flow of valve row k: [kind, a, F_γ x_T, R T, trim, rangeability] (kind < 0: none).
+class Inputs(NamedTuple):
+    """The inputs tabulated in step units — speed, then the valve commands — concatenated:
+    input a is samples first[a] to first[a + 1] - 1, constant when that is one sample."""
 
-    Rows are indexed, not sliced: in numba every array view costs atomic reference counting.
-    """
-    kind = int(valves[k, 0])
-    if kind < 0:
-        return 0.0
-    return _throttle(p_up, p_down, opening, kind, valves[k, 1], valves[k, 2], valves[k, 3],
-                     int(valves[k, 4]), valves[k, 5])
+    times: np.ndarray
+    values: np.ndarray
+    kinks: np.ndarray
+    first: np.ndarray
+    varying: np.ndarray  #: the inputs that are not constant (the others are read once)
 
 
-@njit(cache=True)
-def _throttle(p_up, p_down, opening, kind, a, choked, rt, trim, rangeability):
-    """Mass flow of the square-root law (kind 0) or the IEC 60534 valve (kind 1)."""
-    if kind == 0:
-        dp = p_up - p_down
-        return a * opening * math.copysign(math.sqrt(abs(dp)), dp)
-    kv = a * opening if trim == 0 else a * rangeability ** (opening - 1.0)
-    hi = max(p_up, p_down)
-    lo = min(p_up, p_down)
-    x = min((hi - lo) / hi, choked)
-    flow = 3.16 / 3600.0 / math.sqrt(1000.0) * kv * (1.0 - x / (3.0 * choked)) * math.sqrt(
-        x * hi * hi / rt)
-    return flow if p_up >= p_down else -flow
+class Grid(NamedTuple):
+    """The recent samples (a window that slides): times (step units), kink flags, states and
+    output rows (the outputs, then the waves leaving both ends)."""
+
+    T: np.ndarray
+    K: np.ndarray
+    X: np.ndarray
+    Y: np.ndarray
 
 
-@njit(cache=True)
-def _delayed(hist, q):
-    """Cubic Lagrange interpolation of ``hist`` at fractional index q (exact at integers)."""
-    i = math.floor(q)
-    s = q - i
-    if s == 0.0:
-        return hist[i]
-    a, b, c, d = hist[i - 1], hist[i], hist[i + 1], hist[i + 2]
-    return (-s * (s - 1.0) * (s - 2.0) / 6.0 * a + (s + 1.0) * (s - 1.0) * (s - 2.0) / 2.0 * b
-            - (s + 1.0) * s * (s - 2.0) / 2.0 * c + (s + 1.0) * s * (s - 1.0) / 6.0 * d)
+class Record(NamedTuple):
+    """The result, filled as the run goes: the chosen states and outputs at the output times,
+    one row per signal (the layout of ``control.TimeResponseData``)."""
+
+    times: np.ndarray           #: step units
+    states: np.ndarray          #: (chosen states, times)
+    outputs: np.ndarray         #: (chosen outputs, times)
+    state_columns: np.ndarray   #: the kernel's state index of each row of ``states``
+    output_columns: np.ndarray  #: the output slot of each row of ``outputs``
 
 
-@njit(cache=True)
-def _line_parameters(p, lp):
-    """(ρ, Z0, τ, R, ω_d, ω_d/ω_n) at pressure p; lp = line parameter vector.
+class Progress(NamedTuple):
+    """The kernel's resumable state between calls."""
 
-    ω_d = 1/(κτ) is also the pole of H = R/(κτ s + 1).
-
-    lp: [ρ0, c0, A, L, R0, κ, γ, p0, pressure_dependent]. Pressure dependence is
-    isentropic from (p0, ρ0, c0) with R ∝ ρ^{3/4} (Blasius at fixed velocity).
-    """
-    rho, c, area, length, r0, kappa, gamma, p0, dependent = lp
-    if dependent != 0.0:
-        ratio = max(p, 1.0) / p0
-        rho_p = rho * ratio ** (1.0 / gamma)
-        c = c * ratio ** ((gamma - 1.0) / (2.0 * gamma))
-        r0 = r0 * (rho_p / rho) ** 0.75
-        rho = rho_p
-    z0 = rho * c / area
-    tau = length / c
-    wd = 1.0 / (kappa * tau)
-    return rho, z0, tau, r0, wd, math.exp(-r0 / (2.0 * z0))
+    ints: np.ndarray          #: LAST ... KINKS (see the constants)
+    k1: np.ndarray            #: derivative at the last sample (right limit)
+    events: np.ndarray        #: event functions at the last sample
+    signs: np.ndarray         #: the side each event function is on (±1; 0: none yet)
+    fifo_time: np.ndarray     #: echoes of kinks to come (step units), sorted
+    fifo_order: np.ndarray
+    declared_time: np.ndarray  #: declared kinks (step units), sorted
+    declared_order: np.ndarray
 
 
-@njit(cache=True)
-def _g_output(x_lp, x_ll, delayed, ratio, has_lowpass):
-    """G's output for the wave arriving at one end, and the low-pass output (lead-lag input)."""
-    y_lp = x_lp if has_lowpass else delayed
-    return (1.0 - ratio) * x_ll + ratio * y_lp, y_lp
+class Work(NamedTuple):
+    """Scratch space (no allocation while stepping)."""
+
+    weights: np.ndarray    #: map weights c (row 0) and dc/dN (row 1)
+    speed: np.ndarray      #: the speed the weights were computed for
+    cursors: np.ndarray    #: search cursors: 4 schedules, the wave history
+    nodes: np.ndarray
+    w: np.ndarray
+    errors: np.ndarray
+    inputs: np.ndarray     #: the inputs read: speed and the three valve commands
+    delay_cache: np.ndarray  #: the last delayed look-up: q, c_i, c_j, sample count
+    signals: np.ndarray    #: measured signals, in signals.MEASUREMENTS order
+    events: np.ndarray
 
 
-@njit(cache=True)
-def _outlet(psi, k, m_c, valves, p1, opening):
-    """p_c = ψ + k (ṁ_c - ṁ_b(p_c)) by Newton's method (secant slope); returns (p_c, ṁ_b)."""
-    p = psi + k * m_c
-    if valves[1, 0] < 0:
-        return p, 0.0
-    for _ in range(30):
-        m_b = _valve(valves, 1, p, p1, opening)
-        dp = 1e-7 * abs(p) + 1e-3
-        slope = (_valve(valves, 1, p + dp, p1, opening) - m_b) / dp
-        step = (p - psi - k * (m_c - m_b)) / (1.0 + k * slope)
-        p -= step
-        if abs(step) < 1e-10 * abs(p):
-            break
-    return p, _valve(valves, 1, p, p1, opening)
+@njit(**KERNEL_INLINE)
+def _row_to(dst, M, r):
+    """dst[:] = M[r] without a view (the kernel keeps no references)."""
+    for c in range(dst.size):
+        dst[c] = M[r, c]
 
 
-@njit(cache=True)
-def _measure(code, m_c, p_c, p_2, m_t, m_b, p1, scl_dp, scl_m):
-    if code == 0:
-        return m_c
-    if code == 1:
-        return p_c
-    if code == 2:
-        return p_2
-    if code == 3:
-        return m_t
-    if code == 4:
-        return m_b
-    return np.interp(p_c - p1, scl_dp, scl_m) - m_c  # left of the control line: > 0
+@njit(**KERNEL_INLINE)
+def _copy(dst, src):
+    for c in range(src.size):
+        dst[c] = src[c]
 
 
-@njit(cache=True)
-def _feedback(t, x, dx, sched, ci, work, m_c, p_c, p_2, m_t, m_b, p1, act, ctrl, KA, KB, KC,
-              KD, meas, setpoint, scl_dp, scl_m, k0):
-    """Controller and actuator derivatives: u = bias + C x_k + D (y - y0) from the start time.
-
-    work[3:6] holds the valve commands, work[6:] the control errors.
-    """
-    for a in range(3):
-        work[3 + a] = sched[a, ci]
-    nk = KA.shape[0]
-    active = t >= ctrl[0]
-    if ctrl[0] < np.inf:
-        for j in range(meas.shape[0]):
-            work[6 + j] = (_measure(meas[j], m_c, p_c, p_2, m_t, m_b, p1, scl_dp, scl_m)
-                           - setpoint[j])
-        u = ctrl[2]
-        for i in range(nk):
-            u += KC[0, i] * x[k0 + i]
-        for j in range(meas.shape[0]):
-            u += KD[0, j] * work[6 + j]
-        push = 0.0
-        for i in range(nk):
-            d = 0.0
-            for m in range(nk):
-                d += KA[i, m] * x[k0 + m]
-            for j in range(meas.shape[0]):
-                d += KB[i, j] * work[6 + j]
-            dx[k0 + i] = d if active else 0.0
-            push += KC[0, i] * dx[k0 + i]
-        # Anti-windup by clamping: stop integrating while saturated and pushing further.
-        if ctrl[3] != 0.0 and ((u > 1.0 and push > 0.0) or (u < 0.0 and push < 0.0)):
-            for i in range(nk):
-                dx[k0 + i] = 0.0
-        if active:
-            work[3 + int(ctrl[1])] = u
-    for a in range(3):
-        i = int(act[a, 0])
-        if i >= 0:
-            target = min(max(work[3 + a], 0.0), 1.0)
-            dx[i] = min(max((target - x[i]) / act[a, 1], -act[a, 3]), act[a, 2])
+@njit(**KERNEL_INLINE)
+def _read(inputs, a, u, work):
+    """Input a at step time u."""
+    times, values = inputs.times, inputs.values
+    lo, hi = inputs.first[a], inputs.first[a + 1] - 1
+    if lo == hi:
+        return values[lo]
+    k = locate(times, lo, hi, u, work.cursors[a])
+    work.cursors[a] = k
+    count = stencil(times, inputs.kinks, lo, hi, 0.5, u, k, work.nodes, work.w)
+    value = 0.0
+    for n in range(count):
+        value += work.w[n] * values[work.nodes[n]]
+    return value
 
 
-@njit(cache=True)
-def _rhs(t_index, x, dx, out, speed, weights, si, sched, ci, hist, model, wl_tau, p_c_guess,
-         work):
-    """Derivatives of x at fractional step index t_index; fills out[:]. Returns status.
+@njit(**KERNEL_INLINE)
+def _delayed(grid, last, q, work):
+    """(c_i, c_j) leaving the ends at step time q (in the stored history); the last look-up
+    is kept, for the two mid-step stages read the same time."""
+    cache = work.delay_cache
+    if q == cache[0] and last == cache[3]:
+        return cache[1], cache[2]
+    if q < grid.T[0]:
+        return math.nan, math.nan  # beyond the kept history: caught as LONG_DELAY
+    k = locate(grid.T, 0, last, q, work.cursors[4])
+    work.cursors[4] = k
+    count = stencil(grid.T, grid.K, 0, last, 1.0, q, k, work.nodes, work.w)
+    c_i = interpolate(grid.Y, WAVE_I, work.nodes, work.w, count)
+    c_j = interpolate(grid.Y, WAVE_J, work.nodes, work.w, count)
+    cache[0], cache[1], cache[2], cache[3] = q, c_i, c_j, last
+    return c_i, c_j
 
-    ``work`` is scratch space (6 + number of measurements): valve positions, commands,
-    control errors. Inputs are indexed (row si of weights, column ci of sched), never
-    sliced, so nothing is allocated or reference-counted here; the many parameters
-    travel in two tuples, which numba passes far more cheaply than as separate arguments.
-    """
-    hist_i, hist_j, h, offset = hist
-    g, mp, valves, ccv_gain, lp, has_lowpass, coupled, act, fb, k0 = model
-    k_duct, k_plenum, p1 = g[0], g[1], g[2]
-    m_c, p_2 = x[0], x[1]
-    if not (p_2 > 0.0):
+
+@njit(**KERNEL_INLINE)
+def _actuator_law(table, a):
+    """The :class:`ActuatorLaw` of slot a."""
+    return ActuatorLaw(table.time_constant[a], table.opening_rate[a], table.closing_rate[a])
+
+
+@njit(**KERNEL)
+def _actuate(table, a, command, x, dx, events, full):
+    """The position rate of slot a's actuator and, with ``full``, its switching functions."""
+    law = _actuator_law(table, a)
+    i = table.state[a]
+    dx[i] = actuator_rate(law, command, x[i])
+    if full:
+        j = 1 + 4 * a
+        events[j], events[j + 1], events[j + 2], events[j + 3] = actuator_switching(
+            law, command, x[i])
+
+
+@njit(**KERNEL_INLINE)
+def rhs(m, inputs, grid, last, u, regime, mode, x, dx, row, work, full):
+    """Derivatives ``dx`` at step time u and, with ``full``, the outputs and waves into sample
+    row ``row`` of ``grid.Y`` and the event functions into ``work.events`` (only a step's end
+    needs them). ``regime``
+    is the step time that decides discrete choices (the controller's start); ``mode`` the
+    relay state. Returns a status code."""
+    p_2 = x[1]
+    if not p_2 > 0.0:
         return BAD_PRESSURE
-    for a in range(3):
-        i = int(act[a, 0])
-        work[a] = min(max(x[i], 0.0), 1.0) if i >= 0 else sched[a, ci]
-    m_t = _valve(valves, 0, p_2, p1, work[0])
-    m_b = 0.0
-    wl = 0.0
-    if not coupled:
-        p_c = p_2
-        m_b = _valve(valves, 1, p_2, p1, work[1])
-        m_p = m_c - m_b
-    else:
-        p_c = p_c_guess
-        iterations = 3 if lp[8] != 0.0 else 1
-        for _ in range(iterations):
-            rho, z0, tau, r, wd, ratio = _line_parameters(p_c, lp)
-            wl = wl_tau / tau
-            q = t_index - tau / h + offset
-            if tau < 4.0 * h:
-                return SHORT_DELAY
-            c_j_del, c_i_del = _delayed(hist_j, q), _delayed(hist_i, q)
-            g_i, y_lp_i = _g_output(x[2], x[3], c_j_del, ratio, has_lowpass)
-            p_c, m_b = _outlet(g_i + x[4], z0 / rho, m_c, valves, p1, work[1])
-        q_i = (m_c - m_b) / rho
-        g_j, y_lp_j = _g_output(x[5], x[6], c_i_del, ratio, has_lowpass)
-        q_j = (p_2 - g_j - x[7]) / z0
-        m_p = -rho * q_j
-        dx[2] = wl * (c_j_del - x[2]) if has_lowpass else 0.0
-        dx[3] = wd * (y_lp_i - x[3])
-        dx[4] = wd * (r * q_i - x[4])
-        dx[5] = wl * (c_i_del - x[5]) if has_lowpass else 0.0
-        dx[6] = wd * (y_lp_j - x[6])
-        dx[7] = wd * (r * q_j - x[7])
-        out[10] = p_c + z0 * q_i  # wave leaving i
-        out[11] = p_2 + z0 * q_j  # wave leaving j
-    dp_c = _map(m_c, speed, weights, si, mp[0], mp[1], mp[2], mp[3], mp[4], mp[5], mp[6], mp[7])
-    if ccv_gain > 0.0:
-        dp_c -= math.copysign((m_c / (ccv_gain * work[2])) ** 2, m_c)
-    dx[0] = k_duct * (dp_c - (p_c - p1))
-    dx[1] = k_plenum * (m_p - m_t)
-    if fb[0][0] < np.inf or act[0, 0] >= 0 or act[1, 0] >= 0 or act[2, 0] >= 0:
-        _feedback(t_index * h, x, dx, sched, ci, work, m_c, p_c, p_2, m_t, m_b, p1, act, fb[0],
-                  fb[1], fb[2], fb[3], fb[4], fb[5], fb[6], fb[7], fb[8], k0)
-    out[0], out[1], out[2], out[3], out[4], out[5] = m_c, p_c, p_2, m_t, m_p, wl
-    out[6], out[7], out[8], out[9] = m_b, work[0], work[1], work[2]
+    g = m.greitzer
+    values = work.inputs  # speed, then the valve commands (open loop); constants set once
+    for n in range(inputs.varying.size):  # one copy of _read
+        a = inputs.varying[n]
+        values[a] = _read(inputs, a, u, work)
+    speed = values[0]
+    if speed != work.speed[0]:
+        map_weights(g.compressor, speed, work.weights[0], work.weights[1])
+        work.speed[0] = speed
+    # Valve commands and positions, by slot.
+    states = m.actuators.state
+    u_0, u_1, u_2 = values[1], values[2], values[3]
+    y_0 = min(max(x[states[0]], 0.0), 1.0) if states[0] >= 0 else u_0
+    y_1 = min(max(x[states[1]], 0.0), 1.0) if states[1] >= 0 else u_1
+    y_2 = min(max(x[states[2]], 0.0), 1.0) if states[2] >= 0 else u_2
+    st = m.line_state
+    if m.relay.enabled:  # the relay sets ω_l τ
+        omega_l_tau = m.relay.positive if mode > 0 else m.relay.negative
+        st = with_cutoff(st, omega_l_tau)
+    delay = m.delay_steps
+    psi = k = m_p = c_i_del = c_j_del = y_i = y_j = q_j = 0.0
+    result = (0.0, 0.0, p_2, 0.0, 0.0, 0.0, CONVERGED)
+    iterations = (3 if m.line.pressure_dependent else 1) if m.coupled else 1
+    p_c = grid.Y[last, OUT_P_C]  # the last sample's: the guess for a line following p
+    for _ in range(iterations):
+        if m.coupled:
+            if m.line.pressure_dependent:
+                st = line_state(m.line, p_c, st.omega_l * st.tau)
+                delay = st.tau / m.h
+                if delay < 4.0:
+                    return SHORT_DELAY
+            c_i_del, c_j_del = _delayed(grid, last, u - delay, work)
+            if not math.isfinite(c_i_del):
+                return LONG_DELAY
+            psi, y_i, q_j, y_j = line_ends(st, x, 2, c_j_del, c_i_del, p_2)
+            k, m_p = st.z0 * st.inverse_density, -st.density * q_j
+        result = greitzer_rates(g, x[0], p_2, speed, work.weights[0], work.weights[1],
+                                y_0, y_1, y_2, m.coupled, psi, k, m_p)
+        p_c = result[2]
+    d_m, d_p, p_c, m_b, m_t, m_p, status = result
+    if status != CONVERGED:
+        return JUNCTION
+    dx[0], dx[1] = d_m, d_p
+    Y = grid.Y
+    if full:
+        Y[row, OUT_M_C], Y[row, OUT_P_C], Y[row, OUT_P_2], Y[row, OUT_M_T] = x[0], p_c, p_2, m_t
+        Y[row, OUT_M_P], Y[row, OUT_M_B] = m_p, m_b
+        Y[row, OUT_OMEGA_L] = st.omega_l if m.coupled else 0.0
+        Y[row, OUT_POSITION], Y[row, OUT_POSITION + 1] = y_0, y_1
+        Y[row, OUT_POSITION + 2] = y_2
+    if m.coupled:
+        q_i = (x[0] - m_b) * st.inverse_density
+        line_rates(st, x, 2, c_j_del, c_i_del, y_i, y_j, q_i, q_j, dx)
+        if full:
+            Y[row, WAVE_I], Y[row, WAVE_J] = leaving(st, p_c, q_i), leaving(st, p_2, q_j)
+    f = m.feedback
+    if f.start_time < math.inf:  # a controller overrides its valve's command
+        signals = work.signals
+        signals[0], signals[1], signals[2], signals[3], signals[4] = x[0], p_c, p_2, m_t, m_b
+        feedback_errors(f, signals, p_c - g.p_ambient, work.errors)
+        command, active = feedback(f, regime * m.h, x, m.first_controller_state, work.errors,
+                                   dx)
+        if active:
+            if f.slot == 0:
+                u_0 = command
+            elif f.slot == 1:
+                u_1 = command
+            else:
+                u_2 = command
+    if full:
+        work.events[0] = x[0] + m.relay.hysteresis if mode > 0 else x[0] - m.relay.hysteresis
+    if states[0] >= 0:
+        _actuate(m.actuators, 0, u_0, x, dx, work.events, full)
+    if states[1] >= 0:
+        _actuate(m.actuators, 1, u_1, x, dx, work.events, full)
+    if states[2] >= 0:
+        _actuate(m.actuators, 2, u_2, x, dx, work.events, full)
     return OK
 
 
-@njit(cache=True)
-def run(start, stop, h, X, OUT, hist_i, hist_j, offset, speeds, weights, sched, g, mp, valves,
-        ccv_gain, lp, wl_tau, has_lowpass, coupled, switch, mode, act, ctrl, KA, KB, KC, KD, meas,
-        setpoint, scl_dp, scl_m, k0):
-    """Advance steps start..stop-1 in place; X[n], OUT[n] hold the state and outputs at step n.
+class Stages(NamedTuple):
+    """RK4 stage arrays."""
 
-    speeds, weights and the rows of sched (throttle, bleed, ccv commands) are
-    sampled at half steps (index 2n) or constant (length 1). switch =
-    [ω_l τ positive, ω_l τ negative, hysteresis, enabled]; mode[0] is the
-    relay state (+1 / -1). Returns (status, step reached).
+    x: np.ndarray
+    k2: np.ndarray
+    k3: np.ndarray
+    k4: np.ndarray
+    xs: np.ndarray
+    x_new: np.ndarray
+    f_new: np.ndarray
+    x_end: np.ndarray      #: the tentative step's end while an event is located
+    f_end: np.ndarray
+    x_h: np.ndarray        #: a state on the step's Hermite interpolant
+
+
+@njit(**KERNEL_INLINE)
+def _hermite(x0, f0, x1, f1, h, theta, out):
+    """Cubic Hermite interpolant of a step (values and derivatives at both ends) at θ."""
+    t2, t3 = theta * theta, theta * theta * theta
+    a, b = 2 * t3 - 3 * t2 + 1, t3 - 2 * t2 + theta
+    c, d = -2 * t3 + 3 * t2, t3 - t2
+    for i in range(x0.size):
+        out[i] = a * x0[i] + b * h * f0[i] + c * x1[i] + d * h * f1[i]
+
+
+@njit(**KERNEL_INLINE)
+def _watched(m, j):
+    """Whether event function j is live: the relay's, or one of a dynamic actuator's."""
+    if j == 0:
+        return m.relay.enabled
+    return m.actuators.state[(j - 1) // 4] >= 0
+
+
+@njit(**KERNEL_INLINE)
+def _live(m):
+    """Whether any event function is watched (the relay, or a dynamic actuator)."""
+    states = m.actuators.state
+    return m.relay.enabled or states[0] >= 0 or states[1] >= 0 or states[2] >= 0
+
+
+@njit(**KERNEL)
+def _crossing(m, p, events):
+    """The first live event function to change side at a tentative step end (-1: none)."""
+    for j in range(N_EVENTS):
+        if _watched(m, j) and p.signs[j] != 0.0 and p.signs[j] * events[j] < 0.0:
+            return j
+    return -1
+
+
+@njit(**KERNEL)
+def _illinois(lo, hi, f_lo, f_hi, side, theta, f, rising):
+    """One Illinois (modified regula falsi) update of the bracket [lo, hi] with f(θ); returns
+    (lo, hi, f_lo, f_hi, side, next θ). ``rising``: f goes from < 0 to > 0 over the bracket."""
+    if (f < 0.0) == rising:
+        lo, f_lo = theta, f
+        if side == 1:
+            f_hi *= 0.5
+        side = 1
+    else:
+        hi, f_hi = theta, f
+        if side == -1:
+            f_lo *= 0.5
+        side = -1
+    nxt = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+    if not lo < nxt < hi:
+        nxt = 0.5 * (lo + hi)
+    return lo, hi, f_lo, f_hi, side, nxt
+
+
+@njit(**KERNEL_INLINE)
+def _store(grid, p, u, x, kink):
+    """Append a sample (its output row was written by the step's last evaluation)."""
+    s = p.ints[LAST] + 1
+    grid.T[s] = u
+    grid.K[s] = 1 if kink else 0
+    for i in range(x.size):
+        grid.X[s, i] = x[i]
+    p.ints[LAST] = s
+    p.ints[SAMPLES] += 1
+    if kink:
+        p.ints[KINKS] += 1
+    return s
+
+
+@njit(**KERNEL_INLINE)
+def _emit(grid, p, work, record, through):
+    """Write the record's rows up to step time ``through`` from the samples (their kink-aware
+    cubic interpolation; ω_l, piecewise constant, is held)."""
+    T, K, X, Y = grid.T, grid.K, grid.X, grid.Y
+    last = p.ints[LAST]
+    times, states, outputs = record.times, record.states, record.outputs
+    state_columns, output_columns = record.state_columns, record.output_columns
+    nodes, w = work.nodes, work.w
+    r, k = p.ints[NEXT_ROW], p.ints[ROW_CURSOR]
+    while r < times.size and times[r] <= through:
+        q = min(times[r], T[last])
+        k = locate(T, 0, last, q, k)
+        count = stencil(T, K, 0, last, 1.0, q, k, nodes, w)
+        if count == 4:  # the common case, unrolled
+            a, b, c, d = nodes[0], nodes[1], nodes[2], nodes[3]
+            wa, wb, wc, wd = w[0], w[1], w[2], w[3]
+            for j in range(state_columns.size):
+                i = state_columns[j]
+                states[j, r] = wa * X[a, i] + wb * X[b, i] + wc * X[c, i] + wd * X[d, i]
+            for j in range(output_columns.size):
+                i = output_columns[j]
+                outputs[j, r] = wa * Y[a, i] + wb * Y[b, i] + wc * Y[c, i] + wd * Y[d, i]
+        else:
+            for j in range(state_columns.size):
+                states[j, r] = interpolate(X, state_columns[j], nodes, w, count)
+            for j in range(output_columns.size):
+                outputs[j, r] = interpolate(Y, output_columns[j], nodes, w, count)
+        for j in range(output_columns.size):  # ω_l is piecewise constant: held
+            if output_columns[j] == OUT_OMEGA_L:
+                outputs[j, r] = Y[k, OUT_OMEGA_L]
+        r += 1
+    p.ints[NEXT_ROW], p.ints[ROW_CURSOR] = r, k
+
+
+@njit(**KERNEL)
+def _slide(m, grid, p, work):
+    """Drop the samples older than the history still read (twice the delay and the
+    stencils' reach): move the rest to the window's start."""
+    T, last = grid.T, p.ints[LAST]
+    span = KEEP_DELAYS * m.delay_steps + KEEP_MARGIN
+    d = 0
+    while d < last and T[d] < T[last] - span:
+        d += 1
+    d = max(d - 4, 0)
+    if d == 0:
+        return
+    for s in range(d, last + 1):
+        T[s - d] = T[s]
+        grid.K[s - d] = grid.K[s]
+        for i in range(grid.X.shape[1]):
+            grid.X[s - d, i] = grid.X[s, i]
+        for c in range(grid.Y.shape[1]):
+            grid.Y[s - d, c] = grid.Y[s, c]
+    p.ints[LAST] = last - d
+    p.ints[ROW_CURSOR] = max(p.ints[ROW_CURSOR] - d, 0)
+    work.cursors[4] = max(work.cursors[4] - d, 0)  # the wave history's (inputs keep theirs)
+    work.delay_cache[3] = -1.0  # the cached look-up indexed the old window
+
+
+@njit(**KERNEL)
+def _echo(m, p, u, order):
+    """Queue the echo τ later of a kink of ``order`` at u (while it matters)."""
+    if not m.coupled:
+        return OK
+    echo = order if math.isinf(m.line_state.omega_l) and not m.relay.enabled else order + 1
+    if echo > MAX_KINK_ORDER:
+        return OK
+    tail = p.ints[TAIL]
+    if tail >= p.fifo_time.size:
+        # Compact the queue; refuse only if it is full of pending echoes.
+        head = p.ints[HEAD]
+        if head == 0:
+            return TOO_MANY_KINKS
+        for i in range(head, tail):
+            p.fifo_time[i - head] = p.fifo_time[i]
+            p.fifo_order[i - head] = p.fifo_order[i]
+        p.ints[HEAD], tail = 0, tail - head
+    p.fifo_time[tail] = u + m.delay_steps
+    p.fifo_order[tail] = echo
+    p.ints[TAIL] = tail + 1
+    return OK
+
+
+@njit(**KERNEL_INLINE)
+def _next_kink(p):
+    """(time, order, source) of the next kink: source 0 declared, 1 echo, -1 none."""
+    t, order, source = math.inf, 0, -1
+    d = p.ints[DECLARED]
+    if d < p.declared_time.size:
+        t, order, source = p.declared_time[d], p.declared_order[d], 0
+    head = p.ints[HEAD]
+    if head < p.ints[TAIL] and p.fifo_time[head] < t:
+        t, order, source = p.fifo_time[head], p.fifo_order[head], 1
+    return t, order, source
+
+
+@njit(**KERNEL_INLINE)
+def _pop(p, source):
+    if source == 0:
+        p.ints[DECLARED] += 1
+    else:
+        p.ints[HEAD] += 1
+
+
+@njit(**KERNEL)
+def _accept_events(p, events, crossed):
+    """Record the event functions at a new sample; ``crossed`` has just changed side."""
+    for j in range(events.size):
+        p.events[j] = events[j]
+        if j == crossed:
+            p.signs[j] = -p.signs[j]
+        elif events[j] != 0.0:
+            p.signs[j] = 1.0 if events[j] > 0.0 else -1.0
+
+
+# Phases of run(): what the one evaluation site computes next.
+STEP, LOCATE, REDO, SWITCHED, START = range(5)
+
+
+@njit(**KERNEL)
+def run(m, inputs, grid, p, work, st, record, u_stop, final):
+    """Step until the last sample reaches ``u_stop`` (step units), filling the ``record``
+    (all of it, when ``final``); returns a status.
+
+    Resumable: everything that carries over between calls lives in ``grid`` and ``p``.
+    Every evaluation of the right-hand side goes through the one RK4 step below (a step of
+    du = 0 evaluates the outputs at its start: the first sample, the trials that locate an
+    event, the relay's new mode), so that :func:`rhs` is compiled once.
     """
-    nx = X.shape[1]
-    k1, k2, k3, k4 = np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx)
-    xs = np.empty(nx)
-    out = np.empty(12)
-    work = np.empty(6 + meas.shape[0])
-    fb = (ctrl, KA, KB, KC, KD, meas, setpoint, scl_dp, scl_m)
-    hist = (hist_i, hist_j, h, offset)
-    model = (g, mp, valves, ccv_gain, lp, has_lowpass, coupled, act, fb, k0)
-    const_speed, const_sched = speeds.shape[0] == 1, sched.shape[1] == 1
-    if start == 0:  # outputs at the initial state
-        status = _rhs(0.0, X[0], k1, out, speeds[0], weights, 0, sched, 0, hist, model, wl_tau,
-                      OUT[0, 1], work)
-        if status != OK:
-            return status, 0
-        for i in range(N_OUT):
-            OUT[0, i] = out[i]
-    for n in range(start, stop):
-        x = X[n]
-        if switch[3] != 0.0:  # relay with hysteresis on the line flow, updated once a step
-            if mode[0] > 0 and x[0] < -switch[2]:
-                mode[0] = -1
-            elif mode[0] < 0 and x[0] > switch[2]:
-                mode[0] = 1
-            wl_tau = switch[0] if mode[0] > 0 else switch[1]
-        p_guess = OUT[n, 1]
-        for stage in range(4):
-            frac = 0.0 if stage == 0 else (0.5 if stage < 3 else 1.0)
-            if stage == 0:
-                xs[:] = x
-            elif stage < 3:
-                kprev = k1 if stage == 1 else k2
-                for i in range(nx):
-                    xs[i] = x[i] + 0.5 * h * kprev[i]
+    x = st.x
+    n = x.size
+    events = _live(m)
+    for a in range(4):  # constant inputs, read once
+        if inputs.first[a + 1] - inputs.first[a] == 1:
+            work.inputs[a] = inputs.values[inputs.first[a]]
+    phase = START
+    u = du = target = theta = lo = hi = f_lo = f_hi = 0.0
+    side = crossed = order = source = iterations = 0
+    at_kink = False
+    while True:
+        last = p.ints[LAST]
+        mode = p.ints[MODE]
+        if phase == START:
+            u = grid.T[last]
+            done = u >= u_stop
+            # The rows whose stencils are complete (all of them at the very end).
+            _emit(grid, p, work, record, math.inf if done and final else u - 4.0)
+            if done:
+                return OK
+            if last + 2 >= grid.T.size:
+                _slide(m, grid, p, work)
+                last = p.ints[LAST]
+            _row_to(x, grid.X, last)
+            if p.ints[K1_VALID] != 0:
+                # The next end of step: the next grid point, or the next kink before it.
+                nxt = math.floor(u) + 1.0
+                if nxt - u < MIN_GAP:
+                    nxt += 1.0
+                t_kink, order, source = _next_kink(p)
+                while source >= 0 and t_kink <= u + 1e-9:  # a kink at this very sample
+                    if grid.K[last] == 0:
+                        grid.K[last] = 1
+                        p.ints[KINKS] += 1
+                    _pop(p, source)
+                    status = _echo(m, p, u, order)
+                    if status != OK:
+                        return status
+                    t_kink, order, source = _next_kink(p)
+                at_kink = source >= 0 and (t_kink <= nxt or t_kink - nxt < MIN_GAP)
+                target = t_kink if at_kink else nxt
+                du = target - u
+                phase = STEP
+        # The one evaluation site: from ``start`` at time u_from over du_eval steps.
+        if phase == LOCATE or phase == SWITCHED:
+            start, du_eval = st.x_h, 0.0
+            u_from = u + theta * du if phase == LOCATE else target
+        else:
+            start, u_from, du_eval = x, u, (0.0 if phase == START else du)
+        # One RK4 step of du_eval steps from (u_from, start) with k1 = p.k1, then the outputs
+        # and derivative at its end (the right limit, the next step's k1) into st.x_new, the
+        # next sample row of grid.Y (the first sample's own row at the start), st.f_new and
+        # work.events. One call of rhs, so that it is compiled once.
+        row = last if phase == START else last + 1
+        h = du_eval * m.h
+        k1 = p.k1
+        mid, end = u_from + 0.5 * du_eval, u_from + du_eval
+        status = OK
+        for e in range(4):  # k2, k3, k4, then the end of the step
+            if e == 0:
+                for i in range(n):
+                    st.xs[i] = start[i] + 0.5 * h * k1[i]
+                u_e, regime, dst = mid, mid, st.k2
+            elif e == 1:
+                for i in range(n):
+                    st.xs[i] = start[i] + 0.5 * h * st.k2[i]
+                u_e, regime, dst = mid, mid, st.k3
+            elif e == 2:
+                for i in range(n):
+                    st.xs[i] = start[i] + h * st.k3[i]
+                u_e, regime, dst = end, mid, st.k4
             else:
-                for i in range(nx):
-                    xs[i] = x[i] + h * k3[i]
-            half = 2 * n + (0 if stage == 0 else (1 if stage < 3 else 2))
-            si = 0 if const_speed else half
-            ci = 0 if const_sched else half
-            kk = k1 if stage == 0 else (k2 if stage == 1 else (k3 if stage == 2 else k4))
-            status = _rhs(n + frac, xs, kk, out, speeds[si], weights, si, sched, ci, hist, model,
-                          wl_tau, p_guess, work)
+                for i in range(n):
+                    value = start[i] + h / 6.0 * (k1[i] + 2.0 * st.k2[i] + 2.0 * st.k3[i]
+                                                  + st.k4[i])
+                    if not math.isfinite(value):
+                        status = NONFINITE
+                    st.x_new[i] = value
+                    st.xs[i] = value
+                u_e, regime, dst = end, end + 1e-9, st.f_new  # the right limit
             if status != OK:
-                return status, n
-        xn = X[n + 1]
-        for i in range(nx):
-            xn[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-            if not math.isfinite(xn[i]):
-                return NONFINITE, n
-        # Outputs and the waves leaving both ends at the new step.
-        si = 0 if const_speed else 2 * n + 2
-        ci = 0 if const_sched else 2 * n + 2
-        status = _rhs(n + 1.0, xn, k4, out, speeds[si], weights, si, sched, ci, hist, model,
-                      wl_tau, OUT[n, 1], work)
+                return status
+            status = rhs(m, inputs, grid, last, u_e, regime, mode, st.xs, dst, row, work, e == 3)
+            if status != OK:
+                return status
+        if phase == START:  # the first sample's outputs (in its row) and derivative
+            _copy(p.k1, st.f_new)
+            _accept_events(p, work.events, -1)
+            p.ints[K1_VALID] = 1
+            continue
+        if phase == STEP:
+            crossed = _crossing(m, p, work.events) if events else -1
+            if crossed < 0:
+                if events:
+                    _accept_events(p, work.events, -1)
+                _store(grid, p, target, st.x_new, at_kink)
+                if at_kink:
+                    _pop(p, source)
+                    status = _echo(m, p, target, order)
+                    if status != OK:
+                        return status
+                _copy(p.k1, st.f_new)
+                phase = START
+                continue
+            # An event inside the step: locate it on the step's cubic Hermite interpolant.
+            _copy(st.x_end, st.x_new)
+            _copy(st.f_end, st.f_new)
+            lo, hi, f_lo, f_hi = 0.0, 1.0, p.events[crossed], work.events[crossed]
+            side, iterations = 0, 0
+            theta = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+            _hermite(x, p.k1, st.x_end, st.f_end, du * m.h, theta, st.x_h)
+            phase = LOCATE
+            continue
+        if phase == LOCATE:
+            f = work.events[crossed]
+            iterations += 1
+            if f != 0.0 and iterations < 100:
+                lo, hi, f_lo, f_hi, side, nxt = _illinois(lo, hi, f_lo, f_hi, side, theta, f,
+                                                          p.events[crossed] < 0.0)
+                if hi - lo > 1e-13:
+                    theta = nxt
+                    _hermite(x, p.k1, st.x_end, st.f_end, du * m.h, theta, st.x_h)
+                    continue
+                theta = hi
+            du *= theta
+            target = u + du
+            phase = REDO  # the step again, ending at the event
+            continue
+        if phase == REDO and crossed == 0:  # the relay switches: re-evaluate in its new mode
+            p.ints[MODE] = -mode
+            _copy(st.x_h, st.x_new)
+            phase = SWITCHED
+            continue
+        _accept_events(p, work.events, crossed if crossed > 0 else -1)
+        _store(grid, p, target, st.x_new, True)
+        status = _echo(m, p, target, 1)
         if status != OK:
-            return status, n
-        for i in range(N_OUT):
-            OUT[n + 1, i] = out[i]
-        if coupled:
-            hist_i[offset + n + 1] = out[10]
-            hist_j[offset + n + 1] = out[11]
-    return OK, stop
+            return status
+        _copy(p.k1, st.f_new)
+        phase = START

@@ -23,8 +23,10 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .. import _checks
+from ..components.feedback import FeedbackLaw, _control_line_flows, feedback, feedback_errors
 from ..errors import ConvergenceError, ParameterError
 from ..model.stability import SurgeLine
+from ..signals import MEASUREMENTS, VALVE_INPUTS
 
 __all__ = [
     "MEASUREMENTS",
@@ -44,8 +46,6 @@ __all__ = [
     "stable_gain_range",
 ]
 
-#: Signals a controller can measure; ``scl_deviation`` = ṁ_SCL(Δp_c) - ṁ_c needs a control line.
-MEASUREMENTS = ("m_c", "p_c", "p_2", "m_t", "m_b", "scl_deviation")
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,7 +84,17 @@ class SurgeControlLine:
 
     def flow(self, pressure_rise):
         """ṁ_SCL in kg/s at compressor pressure rise ``pressure_rise`` (Pa)."""
-        return np.interp(pressure_rise, *self.table)
+        dp = np.asarray(pressure_rise, dtype=float)
+        out = np.empty(dp.size)
+        _control_line_flows(self._law(), np.ascontiguousarray(dp).ravel(), out)
+        return float(out[0]) if dp.ndim == 0 else out.reshape(dp.shape)
+
+    def _law(self):
+        """A feedback law carrying only this control line (for the compiled table look-up)."""
+        dp, m = self.table
+        return FeedbackLaw(math.inf, 0, 0.0, False, np.zeros((0, 0)), np.zeros((0, 1)),
+                           np.zeros((1, 0)), np.zeros((1, 1)), np.zeros(1, dtype=np.int64),
+                           np.zeros(1), dp, m)
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,79 +159,76 @@ class FeedbackController:
         """The valve input the controller drives."""
         return self.system.output_labels[0]
 
+    def law(self, system) -> FeedbackLaw:
+        """The controller's parameters as the compiled law takes them, on ``system``.
+
+        Raises
+        ------
+        ParameterError
+            If ``system`` lacks the valve the controller drives, its actuator has no lag,
+            or the controller measures ``m_b`` without a bleed valve.
+        """
+        if self.actuator not in system.valve_inputs:
+            raise ParameterError("controller", f"drives {self.actuator!r}, which the system "
+                                 f"does not have ({list(system.valve_inputs)})")
+        if not system.actuator(self.actuator).is_dynamic:
+            raise ParameterError("controller", f"the valve {self.actuator!r} needs an Actuator "
+                                 "with time_constant > 0 to be driven by feedback")
+        if "m_b" in self.system.input_labels and system.bleed_valve is None:
+            raise ParameterError("controller", "measures m_b but the system has no bleed valve")
+        return self._law(VALVE_INPUTS.index(self.actuator))
+
+    def _law(self, slot=0):
+        K = self.system
+        n, m = K.nstates, K.ninputs
+        dp, flow = self.control_line.table if self.control_line is not None else (
+            np.array([0.0, 1.0]), np.zeros(2))
+
+        def matrix(a, rows, cols):
+            return np.ascontiguousarray(np.asarray(a, dtype=float).reshape(rows, cols))
+
+        return FeedbackLaw(float(self.start_time), slot, float(self.bias),
+                           bool(self.anti_windup), matrix(K.A, n, n), matrix(K.B, n, m),
+                           matrix(K.C, 1, n), matrix(K.D, 1, m),
+                           np.array([MEASUREMENTS.index(name) for name in K.input_labels],
+                                    dtype=np.int64),
+                           np.array([self.setpoint[name] for name in K.input_labels]),
+                           np.ascontiguousarray(dp, dtype=float),
+                           np.ascontiguousarray(flow, dtype=float))
+
     def io_system(self, p_ambient: float = 101325.0,
                   name: str = "controller") -> ct.NonlinearIOSystem:
         """The controller as a python-control I/O system in absolute signals.
 
         Inputs: the measurements (``m_c`` and ``p_c`` for ``scl_deviation``,
         whose Δp_c = p_c - ``p_ambient``); output: the valve command, ``bias``
-        before ``start_time`` (in :func:`~compressor_control.simulate.simulate`
+        before ``start_time`` (in :func:`~compressor_control.simulate`
         the valve follows its open-loop command until then). For
         ``ct.interconnect`` with :meth:`CompressionSystem.nonlinear_system` by
-        signal names.
+        signal names. It evaluates the same compiled law as the simulator.
         """
-        K = self.system
-        labels = list(K.input_labels)
+        labels = list(self.system.input_labels)
         inputs = [n for n in labels if n != "scl_deviation"]
         if "scl_deviation" in labels:
             inputs += [n for n in ("m_c", "p_c") if n not in inputs]
         p1 = _checks.positive("p_ambient", p_ambient)
+        law = self._law()
+        n = self.system.nstates
+        signals, errors = np.zeros(5), np.zeros(len(labels))
 
-        def errors(u):
+        def evaluate(t, x, u):
             values = dict(zip(inputs, u, strict=True))
-            if "scl_deviation" in labels:
-                values["scl_deviation"] = (float(self.control_line.flow(values["p_c"] - p1))
-                                           - values["m_c"])
-            return np.array([values[n] - self.setpoint[n] for n in labels])
+            for k, signal in enumerate(MEASUREMENTS[:5]):
+                signals[k] = values.get(signal, 0.0)
+            feedback_errors(law, signals, signals[1] - p1, errors)
+            dx = np.zeros(n)
+            command, active = feedback(law, float(t), np.asarray(x, dtype=float), 0, errors,
+                                       dx)
+            return (command if active else self.bias), dx
 
-        def command(x, e):
-            return self.bias + (K.C @ x + K.D @ e)[0] if K.nstates else self.bias + (K.D @ e)[0]
-
-        def rhs(t, x, u, params):
-            if t < self.start_time:
-                return np.zeros(K.nstates)
-            e = errors(u)
-            dx = K.A @ x + K.B @ e
-            u_cmd = command(x, e)
-            push = (K.C @ dx)[0]
-            if self.anti_windup and ((u_cmd > 1.0 and push > 0) or (u_cmd < 0.0 and push < 0)):
-                return np.zeros(K.nstates)
-            return dx
-
-        def out(t, x, u, params):
-            if t < self.start_time:
-                return np.array([self.bias])
-            return np.array([command(x, errors(u))])
-
-        return ct.nlsys(rhs if K.nstates else None, out, inputs=inputs, outputs=[self.actuator],
-                        states=K.nstates or None, name=name)
-
-    def kernel_arrays(self, system, act):
-        """(ctrl, KA, KB, KC, KD, meas, setpoint, scl_dp, scl_m) for the simulation kernel."""
-        from ..components.actuators import VALVE_INPUTS
-
-        if self.actuator not in system.valve_inputs:
-            raise ParameterError("controller", f"drives {self.actuator!r}, which the system "
-                                 f"does not have ({list(system.valve_inputs)})")
-        slot = VALVE_INPUTS.index(self.actuator)
-        if act[slot, 0] < 0:
-            raise ParameterError("controller", f"the valve {self.actuator!r} needs an Actuator "
-                                 "with time_constant > 0 to be driven by feedback")
-        if "m_b" in self.system.input_labels and system.bleed_valve is None:
-            raise ParameterError("controller", "measures m_b but the system has no bleed valve")
-        K = self.system
-        codes = np.array([MEASUREMENTS.index(n) for n in K.input_labels], dtype=np.int64)
-        setpoint = np.array([self.setpoint[n] for n in K.input_labels])
-        dp, m = self.control_line.table if self.control_line is not None else (
-            np.array([0.0, 1.0]), np.zeros(2))
-        ctrl = np.array([self.start_time, float(slot), self.bias,
-                         1.0 if self.anti_windup else 0.0])
-        n = K.nstates
-        return (ctrl, np.ascontiguousarray(K.A.reshape(n, n)),
-                np.ascontiguousarray(K.B.reshape(n, K.ninputs)),
-                np.ascontiguousarray(K.C.reshape(1, n)),
-                np.ascontiguousarray(K.D.reshape(1, K.ninputs)), codes, setpoint,
-                np.ascontiguousarray(dp), np.ascontiguousarray(m))
+        return ct.nlsys((lambda t, x, u, params: evaluate(t, x, u)[1]) if n else None,
+                        lambda t, x, u, params: np.array([evaluate(t, x, u)[0]]),
+                        inputs=inputs, outputs=[self.actuator], states=n or None, name=name)
 
 
 def _controller(lti, measurement, actuator, setpoint, bias, **options):

@@ -1,0 +1,114 @@
+"""The linear feedback law u = bias + C x + D e, dx/dt = A x + B e, with anti-windup.
+
+Compiled once; the simulator's kernel and the python-control block of
+:meth:`~compressor_control.surge_control.FeedbackController.io_system` call it.
+:class:`~compressor_control.surge_control.FeedbackController` fills a :class:`FeedbackLaw`.
+The errors e are the measured signals (named in
+:data:`compressor_control.signals.MEASUREMENTS`) less their set-points; the measurement
+``scl_deviation`` is ṁ_SCL(Δp_c) - ṁ_c, the distance of the compressor flow from a surge
+control line tabulated as (Δp_c, ṁ_SCL).
+"""
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from .._jit import INLINE, LAW
+from ..signals import SCL_DEVIATION
+
+
+class FeedbackLaw(NamedTuple):
+    """A controller's parameters as the compiled law takes them (SI units)."""
+
+    start_time: float        #: s; before it the valve follows its open-loop command
+    slot: int                #: actuator slot of the valve commanded (signals.VALVE_INPUTS)
+    bias: float              #: command at zero error
+    anti_windup: bool        #: stop integrating while saturated and pushing further
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray            #: shape (1, n)
+    D: np.ndarray            #: shape (1, m)
+    measurements: np.ndarray  #: int codes into signals.MEASUREMENTS, one per input
+    setpoint: np.ndarray
+    scl_pressure: np.ndarray  #: surge control line: Δp_c in Pa, increasing
+    scl_flow: np.ndarray      #: ... and ṁ_SCL in kg/s
+
+
+def no_feedback() -> FeedbackLaw:
+    """The law of a system without a controller (never active)."""
+    return FeedbackLaw(math.inf, 0, 0.0, False, np.zeros((0, 0)), np.zeros((0, 1)),
+                       np.zeros((1, 0)), np.zeros((1, 1)), np.zeros(1, dtype=np.int64),
+                       np.zeros(1), np.array([0.0, 1.0]), np.zeros(2))
+
+
+@njit(**INLINE)
+def control_line_flow(f, pressure_rise):
+    """ṁ_SCL in kg/s at the compressor pressure rise ``pressure_rise`` (Pa): linear in the
+    table, constant beyond its ends."""
+    xs, ys = f.scl_pressure, f.scl_flow
+    n = xs.size
+    if pressure_rise <= xs[0]:
+        return ys[0]
+    if pressure_rise >= xs[n - 1]:
+        return ys[n - 1]
+    lo, hi = 0, n - 1  # bisection: xs[lo] <= Δp < xs[hi]
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if xs[mid] <= pressure_rise:
+            lo = mid
+        else:
+            hi = mid
+    k = lo
+    s = (pressure_rise - xs[k]) / (xs[k + 1] - xs[k])
+    return ys[k] + s * (ys[k + 1] - ys[k])
+
+
+@njit(**INLINE)
+def feedback_errors(f, signals, pressure_rise, errors):
+    """Fill ``errors`` with measurement minus set-point; ``signals`` in MEASUREMENTS order
+    (its ``scl_deviation`` entry is computed here from Δp_c = ``pressure_rise``)."""
+    for j in range(f.measurements.size):
+        code = f.measurements[j]
+        if code == SCL_DEVIATION:
+            value = control_line_flow(f, pressure_rise) - signals[0]
+        else:
+            value = signals[code]
+        errors[j] = value - f.setpoint[j]
+
+
+@njit(**INLINE)
+def feedback(f, t, x, first, errors, dx):
+    """(command, active): the controller's output and, into ``dx[first:]``, its state rates.
+
+    Inactive before ``start_time`` (states frozen). Anti-windup by clamping: while the
+    command is beyond the travel [0, 1] and the integration pushes it further, the states
+    stop.
+    """
+    n = f.A.shape[0]
+    active = t >= f.start_time
+    u = f.bias
+    for i in range(n):
+        u += f.C[0, i] * x[first + i]
+    for j in range(errors.size):
+        u += f.D[0, j] * errors[j]
+    push = 0.0
+    for i in range(n):
+        d = 0.0
+        for m in range(n):
+            d += f.A[i, m] * x[first + m]
+        for j in range(errors.size):
+            d += f.B[i, j] * errors[j]
+        dx[first + i] = d if active else 0.0
+        push += f.C[0, i] * dx[first + i]
+    if f.anti_windup and ((u > 1.0 and push > 0.0) or (u < 0.0 and push < 0.0)):
+        for i in range(n):
+            dx[first + i] = 0.0
+    return u, active
+
+
+@njit(**LAW)
+def _control_line_flows(f, pressure_rise, out):
+    for i in range(pressure_rise.size):
+        out[i] = control_line_flow(f, pressure_rise[i])

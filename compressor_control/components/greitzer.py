@@ -1,0 +1,107 @@
+"""The compressor duct and plenum (Greitzer's Eqs. 1-2) and the compressor-outlet junction.
+
+Compiled laws, written once; the simulator's kernel, the python-control block of
+:meth:`~compressor_control.CompressionSystem.nonlinear_system` and the linearisation call
+them. In full dimensions::
+
+    (L_c/A_c) dṁ_c/dt = Δp_c(ṁ_c, N) - Δp_ccv(ṁ_c, u_ccv) - (p_c - p_1)
+    (V_2/c_2²) dp_2/dt = ṁ_p - ṁ_t(p_2, p_1, y)
+
+Without a line p_c = p_2 and ṁ_p = ṁ_c - ṁ_b(p_2). With a line the compressor outlet is the
+line's flow-prescribed end: p_c = ψ_i + (Z0/ρ) (ṁ_c - ṁ_b(p_c)), solved by
+:func:`outlet_junction`, and ṁ_p comes from the line's far end.
+"""
+
+from typing import NamedTuple
+
+from numba import njit
+
+from .._jit import INLINE
+from .map_law import MapTable, map_point
+from .valves import series_loss, valve_flow, valve_present
+
+#: Status of :func:`outlet_junction`.
+CONVERGED, NOT_CONVERGED = 0, 1
+
+
+class GreitzerLaw(NamedTuple):
+    """The Greitzer block's parameters as the compiled laws take them (SI units)."""
+
+    duct: float           #: A_c/L_c in m
+    plenum: float         #: c_2²/V_2 in m⁻¹ s⁻² (per unit mass: dp_2/dt = plenum · Δṁ)
+    p_ambient: float      #: p_1 in Pa
+    compressor: MapTable  #: the map
+    throttle: tuple       #: plenum to ambient: a valve law (SquareRootLaw or IECLaw)
+    bleed: tuple          #: compressor outlet to ambient: a valve law, NO_VALVE if none
+    ccv_gain: float       #: k of the close-coupled valve in series; 0 if none
+
+
+@njit(**INLINE)
+def greitzer_core(g, rise, p_c, m_p, m_t):
+    """(dṁ_c/dt, dp_2/dt) of Eqs. 1-2 from the compressor rise, outlet pressure, plenum inflow
+    and throttle flow; linear in its arguments."""
+    return g.duct * (rise - (p_c - g.p_ambient)), g.plenum * (m_p - m_t)
+
+
+@njit(**INLINE)
+def compressor_rise(g, m_c, speed, c, dc, ccv_opening):
+    """(Δp_c - Δp_ccv, its ∂/∂ṁ, ∂/∂N and ∂/∂u_ccv) with the map weights ``c``, ``dc``."""
+    rise, d_m, d_n = map_point(g.compressor, m_c, speed, c, dc)
+    if g.ccv_gain > 0.0:
+        loss, loss_m, loss_y = series_loss(g.ccv_gain, m_c, ccv_opening)
+        return rise - loss, d_m - loss_m, d_n, -loss_y
+    return rise, d_m, d_n, 0.0
+
+
+@njit(**INLINE)
+def outlet_junction(g, psi, k, m_c, bleed_opening):
+    """(p_c, ṁ_b, status): p_c = ψ + k (ṁ_c - ṁ_b(p_c)) with the bleed valve to ambient.
+
+    F(p) = p - ψ - k (ṁ_c - ṁ_b(p)) increases with p and changes sign between the
+    bleed-free pressure ψ + k ṁ_c and p_1 (where ṁ_b = 0): Newton's method with the valve's
+    analytic slope, kept inside that bracket by bisection.
+    """
+    p = psi + k * m_c
+    if not valve_present(g.bleed):
+        return p, 0.0, CONVERGED
+    p1 = g.p_ambient
+    lo, hi = min(p, p1), max(p, p1)
+    for _ in range(100):
+        m_b, slope, _, _ = valve_flow(g.bleed, p, p1, bleed_opening)
+        f = p - psi - k * (m_c - m_b)
+        if f == 0.0:
+            return p, m_b, CONVERGED
+        if f > 0.0:
+            hi = p
+        else:
+            lo = p
+        step = f / (1.0 + k * slope)
+        nxt = p - step
+        if step == 0.0 or not lo <= nxt <= hi:  # infinite slope at p_1, or out of bracket
+            nxt = 0.5 * (lo + hi)
+        step, p = p - nxt, nxt
+        if abs(step) <= 1e-10 * abs(p):
+            return p, valve_flow(g.bleed, p, p1, bleed_opening)[0], CONVERGED
+    return p, valve_flow(g.bleed, p, p1, bleed_opening)[0], NOT_CONVERGED
+
+
+@njit(**INLINE)
+def greitzer_rates(g, m_c, p_2, speed, c, dc, throttle_opening, bleed_opening, ccv_opening,
+                   coupled, psi, k, line_inflow):
+    """The Greitzer block: (dṁ_c/dt, dp_2/dt, p_c, ṁ_b, ṁ_t, ṁ_p, status).
+
+    Valve openings are the actual positions. With ``coupled`` the outlet junction is solved
+    with the line's ψ_i and k = Z0/ρ and the plenum receives ``line_inflow``; otherwise
+    p_c = p_2 and the plenum receives ṁ_c - ṁ_b.
+    """
+    m_t = valve_flow(g.throttle, p_2, g.p_ambient, throttle_opening)[0]
+    if coupled:
+        p_c, m_b, status = outlet_junction(g, psi, k, m_c, bleed_opening)
+        m_p = line_inflow
+    else:
+        p_c, status = p_2, CONVERGED
+        m_b = valve_flow(g.bleed, p_2, g.p_ambient, bleed_opening)[0]
+        m_p = m_c - m_b
+    rise = compressor_rise(g, m_c, speed, c, dc, ccv_opening)[0]
+    d_m, d_p = greitzer_core(g, rise, p_c, m_p, m_t)
+    return d_m, d_p, p_c, m_b, m_t, m_p, status

@@ -1,0 +1,133 @@
+"""The Krus line of Fig. 8 as compiled laws, written once.
+
+:class:`~compressor_control.TransmissionLine` builds its LTI blocks from these functions
+(their coefficients are the law evaluated at unit vectors, exact because the law is linear)
+and the simulator's kernel calls them at every step. Sign convention and symbols as in
+:mod:`compressor_control.components.line`: flows entering the line are positive; the wave
+leaving an end is c = p + Z0 q; the wave arriving at an end passes G (a low-pass at ω_l,
+then the lead-lag (s/ω_n + 1)/(s/ω_d + 1)) and adds to H q, giving
+
+    ψ = G e^{-τs} c_far + H q,   p = Z0 q + ψ    (the end relation, either causality).
+
+States per end: the low-pass and lead-lag of G on the arriving wave and the state of H, all
+in Pa; their order is :func:`compressor_control.signals.line_states`.
+"""
+
+import math
+from typing import NamedTuple
+
+from numba import njit
+
+from .._jit import INLINE, LAW
+
+
+class LineLaw(NamedTuple):
+    """A line's parameters as the compiled laws take them (SI units)."""
+
+    density: float             #: ρ0 in kg/m³ at the reference pressure
+    sound_speed: float         #: c0 in m/s
+    area: float                #: A in m²
+    length: float              #: L in m
+    resistance: float          #: total R in Pa·s/m³
+    kappa: float               #: κ of H and ω_d
+    gamma: float               #: ratio of specific heats, for the pressure-dependent line
+    pressure_dependent: bool   #: ρ0, c0 and R follow the pressure (paper §4)
+
+
+class LineState(NamedTuple):
+    """The line's derived parameters at one pressure (rad/s, s, Pa·s/m³)."""
+
+    density: float
+    z0: float          #: ρ c / A
+    tau: float         #: L / c
+    resistance: float
+    omega_d: float     #: 1/(κ τ), also the pole of H
+    ratio: float       #: ω_d/ω_n = e^{-R/(2 Z0)}, the high-frequency gain of G
+    omega_l: float     #: low-pass cut-off (inf: none)
+    inverse_z0: float  #: 1/Z0 and 1/ρ: the kernel multiplies rather than divides
+    inverse_density: float
+
+
+@njit(**INLINE)
+def rescaled(law, p):
+    """(ρ, c, R) at pressure ``p`` (Pa): isentropic from the reference p_ref = ρ0 c0²/γ,
+    ρ ∝ p^{1/γ}, c ∝ p^{(γ-1)/(2γ)}, and R ∝ ρ^{3/4} (Blasius at fixed velocity)."""
+    gamma = law.gamma
+    ratio = max(p, 1.0) * gamma / (law.density * law.sound_speed**2)
+    density = law.density * ratio ** (1.0 / gamma)
+    speed = law.sound_speed * ratio ** ((gamma - 1.0) / (2.0 * gamma))
+    return density, speed, law.resistance * (density / law.density) ** 0.75
+
+
+@njit(**INLINE)
+def line_state(law, p, omega_l_tau):
+    """The :class:`LineState` at pressure ``p`` (only read when pressure-dependent) with the
+    low-pass at ω_l = ``omega_l_tau``/τ."""
+    density, speed, resistance = law.density, law.sound_speed, law.resistance
+    if law.pressure_dependent:
+        density, speed, resistance = rescaled(law, p)
+    z0 = density * speed / law.area
+    tau = law.length / speed
+    return LineState(density, z0, tau, resistance, 1.0 / (law.kappa * tau),
+                     math.exp(-resistance / (2.0 * z0)), omega_l_tau / tau, 1.0 / z0,
+                     1.0 / density)
+
+
+@njit(**INLINE)
+def with_cutoff(st, omega_l_tau):
+    """The line state ``st`` with its low-pass at ω_l = ``omega_l_tau``/τ."""
+    return LineState(st.density, st.z0, st.tau, st.resistance, st.omega_d, st.ratio,
+                     omega_l_tau / st.tau, st.inverse_z0, st.inverse_density)
+
+
+@njit(**INLINE)
+def arriving(st, x_lowpass, x_leadlag, x_h, c_delayed):
+    """(ψ, low-pass output) at one end: G on the delayed far wave plus the state of H."""
+    y_lowpass = x_lowpass if st.omega_l < math.inf else c_delayed
+    return (1.0 - st.ratio) * x_leadlag + st.ratio * y_lowpass + x_h, y_lowpass
+
+
+@njit(**INLINE)
+def filter_rates(st, x_lowpass, x_leadlag, x_h, c_delayed, y_lowpass, q):
+    """Derivatives of one end's three filter states; ``q`` is the flow into the line there."""
+    d_lowpass = st.omega_l * (c_delayed - x_lowpass) if st.omega_l < math.inf else 0.0
+    return (d_lowpass, st.omega_d * (y_lowpass - x_leadlag),
+            st.omega_d * (st.resistance * q - x_h))
+
+
+@njit(**INLINE)
+def leaving(st, p, q):
+    """The wave c = p + Z0 q leaving an end with pressure ``p`` and inflow ``q``."""
+    return p + st.z0 * q
+
+
+@njit(**INLINE)
+def line_ends(st, x, first, c_j_delayed, c_i_delayed, p_j):
+    """(ψ_i, low-pass output at i, q_j, low-pass output at j) from the filter states
+    ``x[first:first + 6]``, the delayed waves and the pressure ``p_j`` prescribed at j."""
+    psi_i, y_i = arriving(st, x[first], x[first + 1], x[first + 2], c_j_delayed)
+    psi_j, y_j = arriving(st, x[first + 3], x[first + 4], x[first + 5], c_i_delayed)
+    return psi_i, y_i, (p_j - psi_j) * st.inverse_z0, y_j
+
+
+@njit(**INLINE)
+def line_rates(st, x, first, c_j_delayed, c_i_delayed, y_i, y_j, q_i, q_j, dx):
+    """Write the derivatives of the filter states ``x[first:first + 6]`` into ``dx``."""
+    f = first
+    dx[f], dx[f + 1], dx[f + 2] = filter_rates(st, x[f], x[f + 1], x[f + 2], c_j_delayed,
+                                               y_i, q_i)
+    dx[f + 3], dx[f + 4], dx[f + 5] = filter_rates(st, x[f + 3], x[f + 4], x[f + 5],
+                                                   c_i_delayed, y_j, q_j)
+
+
+@njit(**LAW)
+def line_body(st, x, q_i, p_j, c_j_delayed, c_i_delayed, dx):
+    """The line between its delays, flow prescribed at i and pressure at j.
+
+    Writes the derivatives of the six filter states ``x`` into ``dx`` and returns
+    (p_i, q_j, c_i, c_j): the end pressure and flow and the waves leaving each end.
+    """
+    psi_i, y_i, q_j, y_j = line_ends(st, x, 0, c_j_delayed, c_i_delayed, p_j)
+    p_i = psi_i + st.z0 * q_i
+    line_rates(st, x, 0, c_j_delayed, c_i_delayed, y_i, y_j, q_i, q_j, dx)
+    return p_i, q_j, leaving(st, p_i, q_i), leaving(st, p_j, q_j)

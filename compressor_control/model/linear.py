@@ -1,0 +1,128 @@
+"""The linearised compression system: analytic, from the compiled laws, joined exactly.
+
+The Greitzer core (Eqs. 1-2, linear in the compressor rise, p_c, ṁ_p and ṁ_t) is the
+compiled :func:`~compressor_control.components.greitzer.greitzer_core` at unit vectors; the
+compressor, throttle and bleed enter as static gains equal to the partial derivatives their
+compiled laws return; the line is its own law-built blocks with the delays. The blocks are
+joined by signal name with the static loop solved exactly
+(:mod:`compressor_control.components.interconnect`), as a Padé ``StateSpace`` or as an
+exact-delay frequency response.
+"""
+
+import math
+
+import control as ct
+import numpy as np
+
+from .. import _checks
+from ..components import interconnect
+from ..components.greitzer import compressor_rise, greitzer_core
+from ..components.map_law import map_weights
+from ..components.valves import valve_flow
+from ..errors import ParameterError
+from ..signals import GREITZER_STATES
+
+__all__ = ["frequency_response", "linear_blocks", "linearize"]
+
+
+def linear_blocks(system, op):
+    """The named linear blocks of ``system`` around the equilibrium ``op``."""
+    law = system.law()
+    p1 = law.p_ambient
+    speed = system.compressor._check_speed(op.speed)
+    c, dc = np.empty((2, len(system.compressor.lines)))
+    map_weights(law.compressor, speed, c, dc)
+    _, rise_m, rise_n, rise_y = compressor_rise(law, op.m_dot, speed, c, dc, op.ccv_opening)
+    _, g, _, g_y = valve_flow(law.throttle, op.p_2, p1, op.throttle_opening)
+    if not math.isfinite(g):
+        raise ParameterError("op", "the throttle has no finite slope at zero pressure drop")
+    valves = system.valve_inputs
+    ccv = ["ccv_opening_actual"] if "ccv_opening" in valves else []
+    parts = [_core(law._replace(p_ambient=0.0)),  # deviations: p_1 drops out, exactly
+             _static([[rise_m, rise_n, *([rise_y] if ccv else [])]], ["m_c", "speed", *ccv],
+                     ["rise"], "compressor"),
+             _static([[g, g_y]], ["p_2", "throttle_opening_actual"], ["m_t"], "throttle")]
+    # The Greitzer block with its own dynamics (finite at s = 0, unlike the bare core).
+    blocks = [interconnect.state_space(parts, ["speed", "throttle_opening_actual", *ccv,
+                                               "p_c", "m_p"], ["m_c", "p_2", "m_t"],
+                                       pade_order=1, name="greitzer")]
+    bleed = []
+    if system.bleed_valve is not None:
+        _, b_p, _, b_u = valve_flow(law.bleed, op.p_c, p1, op.bleed_opening)
+        if not math.isfinite(b_p):
+            raise ParameterError("op", "the bleed valve has no finite slope at zero drop")
+        blocks.append(_static([[b_p, b_u]], ["p_c", "bleed_opening_actual"], ["m_b"], "bleed"))
+        bleed = ["m_b"]
+    if system.pipeline is None:
+        blocks += [_static([[1.0]], ["p_2"], ["p_c"], "compressor_end"),
+                   _static([[1.0, *(-1.0 for _ in bleed)]], ["m_c", *bleed], ["m_p"],
+                           "plenum_inflow")]
+    else:
+        rho = system.pipeline.density
+        blocks += [*system.pipeline.blocks("line"),
+                   _static([[1.0 / rho, *(-1.0 / rho for _ in bleed)]], ["m_c", *bleed],
+                           ["q_i"], "to_line"),
+                   _static([[1.0]], ["p_2"], ["p_j"], "plenum_end"),
+                   _static([[1.0]], ["p_i"], ["p_c"], "compressor_end"),
+                   _static([[-rho]], ["q_j"], ["m_p"], "from_line")]
+    return blocks + [system.actuator(name).linear_block(name) for name in valves]
+
+
+def _core(law):
+    """Eqs. 1-2 as a block: states m_c, p_2; inputs rise, p_c, m_p, m_t; outputs the states."""
+    def core(x, u):
+        return np.array(greitzer_core(law, u[0], u[1], u[2], u[3])), x
+
+    A, B, C, D = interconnect.linear_law_matrices(core, 2, 4)
+    return ct.ss(A, B, C, D, inputs=["rise", "p_c", "m_p", "m_t"],
+                 outputs=list(GREITZER_STATES), states=list(GREITZER_STATES), name="greitzer")
+
+
+def _static(gain, inputs, outputs, name):
+    return ct.ss([], [], [], np.asarray(gain, dtype=float), inputs=inputs, outputs=outputs,
+                 name=name)
+
+
+def linearize(system, op, pade_order: int = 8) -> ct.StateSpace:
+    """Linearisation of ``system`` around ``op`` as a ``control.StateSpace``.
+
+    Inputs :attr:`~compressor_control.CompressionSystem.inputs`, outputs
+    :attr:`~compressor_control.CompressionSystem.outputs`, all deviations from ``op``;
+    states as :meth:`~compressor_control.CompressionSystem.states` with ``pade_order``
+    (the line's delays as Padé approximants of that order).
+    """
+    _checks.integer("pade_order", pade_order, 1)
+    return interconnect.state_space(linear_blocks(system, op), system.inputs, system.outputs,
+                                    pade_order=pade_order, name="linearized")
+
+
+def frequency_response(system, op, omega, *, delay: str = "exact",
+                       pade_order: int = 8) -> ct.FrequencyResponseData:
+    """Frequency response of the linearisation of ``system`` around ``op``.
+
+    Parameters
+    ----------
+    system : CompressionSystem
+    op : OperatingPoint
+        Linearisation point.
+    omega : array_like
+        Angular frequencies in rad/s.
+    delay : {"exact", "pade"}
+        Evaluate the line's delays exactly, or through the Padé model of :func:`linearize`.
+    pade_order : int, default 8
+        Padé order for ``delay="pade"``.
+
+    Returns
+    -------
+    control.FrequencyResponseData
+        From :attr:`~compressor_control.CompressionSystem.inputs` to
+        :attr:`~compressor_control.CompressionSystem.outputs`.
+    """
+    omega = _checks.frequencies("omega", omega)
+    _checks.choice("delay", delay, {"exact", "pade"})
+    if delay == "pade":
+        sys = linearize(system, op, pade_order=pade_order)
+        return ct.frd(sys(1j * omega, squeeze=False), omega, inputs=system.inputs,
+                      outputs=system.outputs, name="linearized")
+    return interconnect.frequency_response(linear_blocks(system, op), system.inputs,
+                                           system.outputs, omega, name="linearized")

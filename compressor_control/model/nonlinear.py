@@ -1,0 +1,145 @@
+"""The compression system as a nonlinear python-control I/O system.
+
+The Greitzer block is a ``control.NonlinearIOSystem`` whose right-hand side and outputs are
+the compiled :func:`~compressor_control.components.greitzer.greitzer_rates`, the very law the
+simulator's kernel integrates; the line is its linear Padé two-port and the valves'
+actuators are the compiled actuator law. ``ct.interconnect`` joins them by signal name.
+States are named and ordered as in :mod:`compressor_control.signals`.
+"""
+
+import control as ct
+import numpy as np
+
+from .. import _checks
+from ..components.greitzer import CONVERGED, greitzer_rates
+from ..components.map_law import map_weights
+from ..errors import ConvergenceError
+from ..signals import GREITZER_STATES
+
+__all__ = ["greitzer_block", "nonlinear_system", "steady_state"]
+
+
+def greitzer_block(system, inlet_impedance: float | None = None) -> ct.NonlinearIOSystem:
+    """The nonlinear Greitzer block (Eqs. 1-2) as a ``control.NonlinearIOSystem``.
+
+    States ``['m_c', 'p_2']`` (kg/s, Pa); inputs ``speed`` and the valve
+    positions ``<valve>_actual``. Without a line the outputs are
+    :attr:`~compressor_control.CompressionSystem.outputs`. With a line the block also takes
+    ``psi_i`` (the line's inlet pressure less its instantaneous part Z q_i,
+    Z = ``inlet_impedance``) and ``m_p`` (flow delivered into the plenum), and outputs
+    ``q_i`` for the line as well; it solves the outlet junction with the bleed valve itself.
+
+    Raises
+    ------
+    ConvergenceError
+        During a simulation, if the outlet junction with the bleed valve does not converge.
+    """
+    law = system.law()
+    cmap = system.compressor
+    coupled = system.pipeline is not None
+    if coupled:
+        k = _checks.positive("inlet_impedance", inlet_impedance) / system.pipeline.density
+        rho = system.pipeline.density
+    else:
+        k, rho = 0.0, 1.0
+    valves = system.valve_inputs
+    slot = {name: 1 + i for i, name in enumerate(valves)}
+    n_in = 1 + len(valves)
+    weights = np.empty((2, len(cmap.lines)))
+    bleed = system.bleed_valve is not None
+
+    def evaluate(x, u):
+        speed = cmap._check_speed(float(u[0]))
+        map_weights(law.compressor, speed, weights[0], weights[1])
+        y_b = u[slot["bleed_opening"]] if "bleed_opening" in slot else 0.0
+        y_c = u[slot["ccv_opening"]] if "ccv_opening" in slot else 1.0
+        psi, m_p = (u[n_in], u[n_in + 1]) if coupled else (0.0, 0.0)
+        result = greitzer_rates(law, float(x[0]), float(x[1]), speed, weights[0], weights[1],
+                                float(u[1]), float(y_b), float(y_c), coupled, float(psi), k,
+                                float(m_p))
+        if result[-1] != CONVERGED:
+            raise ConvergenceError("the compressor-outlet junction (bleed valve) did not "
+                                   "converge")
+        return result
+
+    def rhs(t, x, u, params):
+        d_m, d_p = evaluate(x, u)[:2]
+        return np.array([d_m, d_p])
+
+    def out(t, x, u, params):
+        _, _, p_c, m_b, m_t, _, _ = evaluate(x, u)
+        values = [x[0], p_c, x[1], m_t, *([m_b] if bleed else [])]
+        if coupled:
+            values.append((x[0] - m_b) / rho)
+        return np.array(values)
+
+    inputs = ["speed", *(f"{name}_actual" for name in valves)]
+    outputs = list(system.outputs)
+    if coupled:
+        inputs += ["psi_i", "m_p"]
+        outputs.append("q_i")
+    return ct.nlsys(rhs, out, inputs=inputs, outputs=outputs, states=list(GREITZER_STATES),
+                    name="greitzer")
+
+
+def nonlinear_system(system, pade_order: int = 8):
+    """The whole system as a python-control I/O system.
+
+    Inputs :attr:`~compressor_control.CompressionSystem.inputs` (``speed`` in rev/min, then
+    the valve openings), outputs :attr:`~compressor_control.CompressionSystem.outputs`
+    (``m_c``, ``p_c``, ``p_2``, ``m_t`` and ``m_b`` with a bleed valve; kg/s and Pa).
+    ``ct.interconnect`` of the actuators, the Greitzer block and — with a line — the line
+    two-port with Padé delays of ``pade_order``, whose inlet feedthrough is moved into the
+    Greitzer block so that the bleed junction has no algebraic loop. States as
+    :meth:`~compressor_control.CompressionSystem.states` with ``pade_order``;
+    :func:`steady_state` gives the consistent initial state.
+    """
+    valves = system.valve_inputs
+    actuators = [system.actuator(name).nonlinear_block(name) for name in valves]
+    connections = []
+    if system.pipeline is not None:
+        _checks.integer("pade_order", pade_order, 1)
+        line, z_ii = _split_inlet(system.pipeline.two_port(pade_order=pade_order, name="line"))
+        blocks = [greitzer_block(system, inlet_impedance=z_ii), line]
+        connections = [["line.q_i", "greitzer.q_i"], ["line.p_j", "greitzer.p_2"],
+                       ["greitzer.psi_i", "line.psi_i"],
+                       ["greitzer.m_p", ("line", "q_j", -system.pipeline.density)]]
+    else:
+        blocks = [greitzer_block(system)]
+    connections += [[f"greitzer.{name}_actual", f"{name}_actuator.{name}_actual"]
+                    for name in valves]
+    return ct.interconnect(
+        [*blocks, *actuators], connections=connections,
+        inplist=["greitzer.speed", *(f"{name}_actuator.{name}" for name in valves)],
+        inputs=system.inputs, outlist=[f"greitzer.{name}" for name in system.outputs],
+        outputs=system.outputs, states=system.states(pade_order if system.pipeline else None),
+        name="compression_system")
+
+
+def steady_state(system, op, pade_order: int = 8) -> np.ndarray:
+    """State vector of :func:`nonlinear_system` at the equilibrium ``op``.
+
+    The line's Padé states are set to their steady values for the constant
+    inputs q_i = (ṁ - ṁ_b)/ρ_2, p_j = p_2, and dynamic actuators to their
+    openings, so no start-up transient appears.
+    """
+    parts = [np.array([op.m_dot, op.p_2])]
+    if system.pipeline is not None:
+        line = system.pipeline.two_port(pade_order=pade_order)
+        u = np.array([(op.m_dot - op.m_bleed) / system.pipeline.density, op.p_2])
+        parts.append(-np.linalg.solve(line.A, line.B @ u))
+    positions = {"throttle_opening": op.throttle_opening, "bleed_opening": op.bleed_opening,
+                 "ccv_opening": op.ccv_opening}
+    parts += [np.array([positions[name]]) for name in system.valve_inputs
+              if system.actuator(name).is_dynamic]
+    return np.concatenate(parts)
+
+
+def _split_inlet(two_port):
+    """The two-port with output ψ_i = p_i - Z q_i instead of p_i, and Z = ∂p_i/∂q_i at s → ∞."""
+    z = float(two_port.D[0, 0])
+    D = two_port.D.copy()
+    D[0, 0] = 0.0
+    line = ct.ss(two_port.A, two_port.B, two_port.C, D, inputs=two_port.input_labels,
+                 outputs=["psi_i", "q_j"], states=two_port.state_labels, name="line")
+    return line, z

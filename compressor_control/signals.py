@@ -1,0 +1,77 @@
+"""Names and order of the compression system's states and signals, in one place.
+
+The compiled kernel, :func:`~compressor_control.simulate`,
+:meth:`~compressor_control.CompressionSystem.nonlinear_system` and
+:meth:`~compressor_control.CompressionSystem.linearize` all take their state and signal
+names and their order from here. A state has one name in all three models, and the states
+they share come in the same order:
+
+===================  =====================================  =============================
+states, in order     meaning (unit)                         present
+===================  =====================================  =============================
+``m_c``              compressor mass flow (kg/s)            always
+``p_2``              plenum pressure (Pa)                   always
+``line_G_ji_lowpass``  low-pass of G on the wave arriving   with a line and a finite ω_l
+                     at the compressor end (Pa)
+``line_G_ji_leadlag``  lead-lag of G, same wave (Pa)        with a line
+``line_H_i``         H on the inlet flow (Pa)               with a line
+``line_G_ij_lowpass``  low-pass of G on the wave arriving   with a line and a finite ω_l
+                     at the plenum end (Pa)
+``line_G_ij_leadlag``  lead-lag of G, same wave (Pa)        with a line
+``line_H_j``         H on the outlet flow (Pa)              with a line
+``line_delay_ij_x0``,  Padé states of the two delays        Padé models only
+``line_delay_ji_x0``, ...
+``throttle_position``  valve positions of dynamic           with an :class:`Actuator` of
+``bleed_position``   actuators (fraction of travel)         ``time_constant > 0``
+``ccv_position``
+``controller_x0``, ...  feedback controller states          with a controller (simulate)
+===================  =====================================  =============================
+
+Outputs: ``m_c``, ``p_c``, ``p_2``, ``m_t`` and, with a bleed valve, ``m_b`` in the
+python-control models; :func:`~compressor_control.simulate` adds ``m_p`` (flow into the
+plenum) after ``m_t``, ``omega_l`` with a line, and the valve positions.
+"""
+
+__all__ = [
+    "GREITZER_STATES",
+    "MEASUREMENTS",
+    "POSITIONS",
+    "SIMULATION_OUTPUTS",
+    "VALVE_INPUTS",
+    "line_states",
+]
+
+#: States of the Greitzer block.
+GREITZER_STATES = ("m_c", "p_2")
+
+#: Valve inputs, in the order of the actuator slots.
+VALVE_INPUTS = ("throttle_opening", "bleed_opening", "ccv_opening")
+
+#: Valve positions (states of dynamic actuators, outputs of simulate), by slot.
+POSITIONS = ("throttle_position", "bleed_position", "ccv_position")
+
+#: Signals a feedback controller can measure; ``scl_deviation`` = ṁ_SCL(Δp_c) - ṁ_c needs a
+#: surge control line.
+MEASUREMENTS = ("m_c", "p_c", "p_2", "m_t", "m_b", "scl_deviation")
+
+#: Every output the kernel computes, in the kernel's slots (simulate keeps those that apply).
+SIMULATION_OUTPUTS = ("m_c", "p_c", "p_2", "m_t", "m_p", "omega_l", "m_b", *POSITIONS)
+
+# Kernel output slots (indices into SIMULATION_OUTPUTS) and measurement codes.
+OUT_M_C, OUT_P_C, OUT_P_2, OUT_M_T, OUT_M_P, OUT_OMEGA_L, OUT_M_B, OUT_POSITION = range(8)
+N_OUTPUTS = len(SIMULATION_OUTPUTS)
+SCL_DEVIATION = MEASUREMENTS.index("scl_deviation")
+
+#: Line filter states at each end, in order: the wave arriving at the compressor end i (from
+#: j), H at i, then the wave arriving at the plenum end j (from i), H at j.
+_LINE_FILTERS = ("G_ji_lowpass", "G_ji_leadlag", "H_i", "G_ij_lowpass", "G_ij_leadlag", "H_j")
+
+
+def line_states(prefix: str = "line", *, lowpass: bool = True) -> tuple:
+    """Names of a line's filter states (without its delays), in the kernel's order."""
+    return tuple(f"{prefix}_{name}" for name in _LINE_FILTERS
+                 if lowpass or not name.endswith("lowpass"))
+
+
+if SIMULATION_OUTPUTS[OUT_POSITION] != POSITIONS[0] or MEASUREMENTS[:4] != SIMULATION_OUTPUTS[:4]:
+    raise ImportError("signals: the kernel's output slots and measurement codes disagree")

@@ -1,0 +1,217 @@
+"""Packing a compression system and its run into the kernel's named structures.
+
+Nothing here is physics: every law's parameters come from the component that owns the law
+(``system.law()``, ``pipeline.law()``, ``actuator.law()``, ``controller.law(system)``); this
+module lays them out by name, tabulates the inputs and allocates the samples.
+"""
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from .. import _checks
+from ..components.feedback import no_feedback
+from ..components.line_law import LineLaw, line_state
+from ..errors import ParameterError
+from ..signals import GREITZER_STATES, POSITIONS, VALVE_INPUTS, line_states
+from .kernel import (
+    DECLARED,
+    K1_VALID,
+    MODE,
+    N_COLUMNS,
+    N_EVENTS,
+    Actuators,
+    Grid,
+    Inputs,
+    Model,
+    Progress,
+    Record,
+    Relay,
+    Stages,
+    Work,
+)
+
+__all__ = ["PiecewiseLinear", "piecewise_linear"]
+
+_NO_LINE = LineLaw(1.0, 1.0, 1.0, 1.0, 0.0, 1.0, 1.4, False)
+
+
+class PiecewiseLinear:
+    """An input that interpolates linearly between (time, value) points, constant outside.
+
+    It is a function of time t (s) that declares its corners as ``breakpoints``, so that
+    :func:`~compressor_control.simulate` lands its steps on them and their echoes (see the
+    simulation docs): use it for throttle schedules and ramps.
+
+    Parameters
+    ----------
+    times : sequence of float
+        Strictly increasing times in s.
+    values : sequence of float
+        The input's values at those times.
+    """
+
+    def __init__(self, times: Sequence[float], values: Sequence[float]):
+        t = np.asarray(times, dtype=float)
+        v = np.asarray(values, dtype=float)
+        if t.ndim != 1 or t.size < 1 or t.shape != v.shape:
+            raise ParameterError("times", "times and values must be 1-D sequences of equal, "
+                                 "non-zero length")
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
+            raise ParameterError("times", "times and values must be finite")
+        if np.any(np.diff(t) <= 0):
+            raise ParameterError("times", "must be strictly increasing")
+        self.times, self.values = t, v
+        for array in (self.times, self.values):
+            array.setflags(write=False)
+
+    @property
+    def breakpoints(self) -> np.ndarray:
+        """The corners: every given time."""
+        return self.times
+
+    def __call__(self, t):
+        return np.interp(t, self.times, self.values)
+
+    def __repr__(self):
+        return f"PiecewiseLinear(times={self.times.tolist()}, values={self.values.tolist()})"
+
+
+def piecewise_linear(times, values) -> PiecewiseLinear:
+    """A :class:`PiecewiseLinear` input (linear between the points, constant outside).
+
+    Examples
+    --------
+    >>> closing = piecewise_linear([0.0, 2.0], [0.6, 0.25])  # close the throttle in 2 s
+    >>> float(closing(1.0)), closing.breakpoints.tolist()
+    (0.425, [0.0, 2.0])
+    """
+    return PiecewiseLinear(times, values)
+
+
+def breakpoints(name, value, t_final):
+    """The declared corners of an input in (0, t_final] ∪ {0} (s), validated."""
+    points = getattr(value, "breakpoints", None) if callable(value) else None
+    if points is None:
+        return np.zeros(0)
+    points = np.asarray(points, dtype=float).ravel()
+    if not np.all(np.isfinite(points)):
+        raise ParameterError(name, "breakpoints must be finite times in s")
+    return np.unique(points[(points >= 0.0) & (points <= t_final)])
+
+
+def table(name, value, u_half, h, corners):
+    """(times in step units, values, kink flags) of an input: one sample for a constant,
+    else the half steps ``u_half`` and the input's corners."""
+    if not callable(value):
+        return np.zeros(1), np.array([_checks.real(name, value)]), np.zeros(1, dtype=np.int8)
+    u_corners = corners / h
+    times = np.union1d(u_half, u_corners)
+    return times, _evaluate(name, value, times * h), np.isin(times, u_corners).astype(np.int8)
+
+
+def inputs(tables) -> Inputs:
+    """The kernel's :class:`Inputs` from the tables of speed and the three valve commands."""
+    first = np.cumsum([0] + [t[0].size for t in tables]).astype(np.int64)
+    varying = np.flatnonzero(np.diff(first) > 1).astype(np.int64)
+    return Inputs(*(np.ascontiguousarray(np.concatenate([t[k] for t in tables]))
+                    for k in range(3)), first, varying)
+
+
+def _evaluate(name, value, t):
+    """A function of time sampled at ``t`` (vectorised if it allows), checked finite."""
+    try:
+        samples = np.asarray(value(t), dtype=float)
+    except (TypeError, ValueError):
+        samples = None
+    if samples is None or samples.shape != t.shape:
+        samples = np.array([float(value(ti)) for ti in t])
+    if not np.all(np.isfinite(samples)):
+        raise ParameterError(name, "must be finite at every time")
+    return samples
+
+
+def state_layout(system, n_controller: int):
+    """(state names, :class:`Actuators`, index of the first controller state) of the kernel.
+
+    Names as in :mod:`compressor_control.signals`; the line's low-pass states are kept in the
+    kernel's vector even without a low-pass (held constant) and dropped from the result.
+    """
+    names = list(GREITZER_STATES)
+    if system.pipeline is not None:
+        names += line_states("line")
+    table = Actuators(np.full(3, -1, dtype=np.int64), np.ones(3), np.full(3, math.inf),
+                      np.full(3, math.inf))
+    for a, name in enumerate(VALVE_INPUTS):
+        actuator = system.actuator(name)
+        if name in system.valve_inputs and actuator.is_dynamic:
+            table.state[a] = len(names)
+            table.time_constant[a], table.opening_rate[a], table.closing_rate[a] = \
+                actuator.law()
+            names.append(POSITIONS[a])
+    first_controller = len(names)
+    names += [f"controller_x{k}" for k in range(n_controller)]
+    return names, table, first_controller
+
+
+def model(system, *, h, pressure_dependent, switched_cutoff, feedback, actuators,
+          first_controller) -> Model:
+    """The kernel's :class:`Model` of ``system``."""
+    line = system.pipeline
+    if line is None:
+        law, omega_l_tau = _NO_LINE, math.inf
+        delay_steps = 0.0
+    else:
+        law = line.law(gamma=system.gas.gamma, pressure_dependent=pressure_dependent)
+        omega_l_tau = line.omega_l * line.tau
+        delay_steps = line.tau / h
+    relay = Relay(False, 1.0, 1.0, 0.0)
+    if switched_cutoff is not None:
+        relay = Relay(True, switched_cutoff.positive, switched_cutoff.negative,
+                      switched_cutoff.hysteresis)
+    return Model(system.law(), line is not None, law, line_state(law, 0.0, omega_l_tau),
+                 relay, actuators,
+                 feedback if feedback is not None else no_feedback(),
+                 first_controller, delay_steps, h)
+
+
+def grid(capacity, n_states) -> Grid:
+    """A sample window of ``capacity`` samples."""
+    return Grid(np.zeros(capacity), np.zeros(capacity, dtype=np.int8),
+                np.empty((capacity, n_states)), np.empty((capacity, N_COLUMNS)))
+
+
+def record(times, state_columns, output_columns) -> Record:
+    """Result arrays for the output ``times`` (step units): the kernel's states and output
+    slots listed, one row each."""
+    state_columns = np.asarray(state_columns, dtype=np.int64)
+    output_columns = np.asarray(output_columns, dtype=np.int64)
+    return Record(np.ascontiguousarray(times, dtype=float),
+                  np.empty((state_columns.size, times.size)),
+                  np.empty((output_columns.size, times.size)), state_columns, output_columns)
+
+
+def progress(n_states, last, mode, declared_time, declared_order, fifo_capacity=2048):
+    """A fresh :class:`Progress` starting from sample ``last``."""
+    ints = np.zeros(10, dtype=np.int64)
+    ints[0], ints[MODE], ints[DECLARED], ints[K1_VALID] = last, mode, 0, 0
+    return Progress(ints, np.zeros(n_states), np.zeros(N_EVENTS), np.zeros(N_EVENTS),
+                    np.zeros(fifo_capacity), np.zeros(fifo_capacity, dtype=np.int64),
+                    np.ascontiguousarray(declared_time, dtype=float),
+                    np.ascontiguousarray(declared_order, dtype=np.int64))
+
+
+def work(system, n_errors) -> Work:
+    """Scratch space for the kernel."""
+    n_lines = len(system.compressor.lines)
+    return Work(np.zeros((2, n_lines)), np.array([math.nan]), np.zeros(5, dtype=np.int64),
+                np.zeros(4, dtype=np.int64), np.zeros(4), np.zeros(max(n_errors, 1)),
+                np.zeros(4), np.array([np.nan, 0.0, 0.0, -1.0]), np.zeros(5),
+                np.zeros(N_EVENTS))
+
+
+def stages(n_states) -> Stages:
+    """RK4 stage arrays."""
+    return Stages(*(np.zeros(n_states) for _ in range(10)))
+

@@ -1,0 +1,305 @@
+"""Exact-delay time simulation of a compression system: checks, start, kernel, result.
+
+Method
+------
+A step h = τ/N (N >= 8 steps per delay, h <= ``max_step``) and the classical Runge–Kutta
+method for every state (Greitzer, the line's filters, actuators, controller), as
+transmission-line codes do: the waves leaving each end, c_i = p_i + Z0 q_i and
+c_j = p_j + Z0 q_j, are kept as a sampled history and read back τ later — exactly at the
+samples, by cubic Lagrange interpolation in between (and at any τ(t) when the line follows
+the pressure). No Padé approximation enters.
+
+Kinks — where a derivative of the solution jumps — are tracked (see
+:mod:`~compressor_control.simulation.kernel`): the start from a given state, the corners of
+inputs that declare ``breakpoints`` (:func:`piecewise_linear`), the controller's start,
+relay switches and actuator saturation and rate limits. Steps land on them and on their
+echoes τ later, and no interpolation stencil straddles one, so the method keeps its fourth
+order. An input that is a plain function of time declares nothing: a corner in it costs
+second order locally, at it and at its echoes.
+
+The kernel is compiled with numba and releases the GIL, so simulations run in parallel
+threads; ``docs/performance.md`` records its speed.
+"""
+
+import math
+import sys
+from dataclasses import replace
+
+import control as ct
+import numpy as np
+
+from .. import _checks
+from ..components.line import SwitchedCutoff
+from ..errors import ConvergenceError, ParameterError
+from ..signals import OUT_P_C, POSITIONS, SIMULATION_OUTPUTS, VALVE_INPUTS
+from . import kernel, pack
+
+__all__ = ["simulate"]
+
+_STATUS = {
+    kernel.NONFINITE: "the state became non-finite",
+    kernel.BAD_PRESSURE: "the plenum pressure p_2 fell to zero or below",
+    kernel.SHORT_DELAY: "the line's delay fell below 4 steps (lower max_step)",
+    kernel.JUNCTION: "the compressor-outlet junction (bleed valve) did not converge",
+    kernel.TOO_MANY_KINKS: "too many discontinuities within one delay to track",
+    kernel.LONG_DELAY: "the line's delay grew beyond twice its reference value",
+}
+
+
+def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv_opening=1.0,
+             controller=None, initial_state=None, output_rate=256.0, max_step=2e-3,
+             pressure_dependent=False, switched_cutoff=None,
+             progress=None) -> ct.TimeResponseData:
+    """Time simulation of ``system`` with the line's delays exact (no Padé).
+
+    Parameters
+    ----------
+    system : CompressionSystem
+        The model.
+    t_final : float
+        End time in s.
+    speed, throttle_opening, bleed_opening, ccv_opening : float or callable
+        Constants, or functions of time t (s) returning rev/min and openings in
+        [0, 1] (the valve commands; ``bleed_opening``/``ccv_opening`` where the
+        system has those valves). A function with a ``breakpoints`` attribute (times in s
+        where it has corners, as :func:`piecewise_linear` gives) has its corners tracked.
+    controller : FeedbackController, optional
+        Feedback from measured outputs to one valve command, active from its
+        ``start_time`` (see :mod:`compressor_control.surge_control`); the valve it
+        drives needs an :class:`Actuator` with a lag.
+    initial_state : OperatingPoint or array_like, optional
+        Default: the equilibrium at the inputs' values at t = 0, with every line
+        state, wave history and actuator position consistent, so no start-up
+        transient appears. ``[m_c, p_2]`` starts there with the line in steady
+        flow m_c (a kink at t = 0, which is tracked).
+    output_rate : float, default 256.0
+        Output sampling rate in Hz (the paper's acquisition rate).
+    max_step : float, default 2e-3
+        Largest integration step in s; the step is τ/N, N >= 8, so that it
+        divides the line's delay.
+    pressure_dependent : bool, default False
+        Paper §4: ρ0, c0 (and Z0, τ, R, the ω's) follow p_c(t).
+    switched_cutoff : SwitchedCutoff, optional
+        Paper §4: ω_l switched by the sign of the compressor flow, with hysteresis.
+    progress : bool, optional
+        Show a progress bar on stderr; default only for runs over 2e6 steps on
+        a terminal.
+
+    Returns
+    -------
+    control.TimeResponseData
+        Outputs ``m_c`` (kg/s), ``p_c``, ``p_2`` (Pa), ``m_t`` (throttle
+        flow), ``m_p`` (flow into the plenum), with a line ``omega_l``
+        (rad/s), with a bleed valve ``m_b``, and ``<valve>_position`` for
+        valves with a dynamic actuator; states as
+        :meth:`~compressor_control.CompressionSystem.states`, then the controller's
+        ``controller_x0``, ...; inputs ``speed`` and the valve commands. ``params`` records
+        the step, the steps per delay and the number of kinks the steps landed on.
+
+    Raises
+    ------
+    ParameterError
+        Naming the argument, for an invalid one.
+    ConvergenceError
+        If the run fails (with the time and the reason).
+    """
+    t_final = _checks.positive("t_final", t_final)
+    output_rate = _checks.positive("output_rate", output_rate)
+    max_step = _checks.positive("max_step", max_step)
+    if switched_cutoff is not None and not isinstance(switched_cutoff, SwitchedCutoff):
+        raise ParameterError("switched_cutoff", "must be a SwitchedCutoff or None")
+    if not isinstance(pressure_dependent, bool):
+        raise ParameterError("pressure_dependent", f"must be True or False, got "
+                             f"{pressure_dependent!r}")
+    coupled = system.pipeline is not None
+    if (pressure_dependent or switched_cutoff is not None) and not coupled:
+        raise ParameterError("pressure_dependent" if pressure_dependent else "switched_cutoff",
+                             "needs a system with a pipeline")
+    if coupled:
+        steps_per_delay = max(8, math.ceil(system.pipeline.tau / max_step))
+        h = system.pipeline.tau / steps_per_delay
+    else:
+        steps_per_delay, h = 0, max_step
+    n_grid = math.ceil(t_final / h - 1e-9)
+    if n_grid < 3:
+        raise ParameterError("t_final", "must span at least 3 simulation steps")
+    u_half = 0.5 * np.arange(2 * n_grid + 1)
+    values = {"speed": speed, "throttle_opening": throttle_opening,
+              "bleed_opening": bleed_opening, "ccv_opening": ccv_opening}
+    _check_valves(system, values)
+    corners = {name: pack.breakpoints(name, value, t_final) for name, value in values.items()}
+    tables = [pack.table(name, values[name], u_half, h, corners[name])
+              for name in ("speed", *VALVE_INPUTS)]
+    _check_ranges(system, tables)
+    feedback = None
+    if controller is not None:
+        law = getattr(controller, "law", None)
+        if not callable(law):
+            raise ParameterError("controller", "must be a FeedbackController (see "
+                                 "compressor_control.surge_control)")
+        feedback = law(system)
+    n_controller = 0 if feedback is None else feedback.A.shape[0]
+    names, actuators, first_controller = pack.state_layout(system, n_controller)
+    model = pack.model(system, h=h, pressure_dependent=pressure_dependent,
+                       switched_cutoff=switched_cutoff, feedback=feedback, actuators=actuators,
+                       first_controller=first_controller)
+    op, x0 = _initial(system, initial_state, tables, pressure_dependent, len(names), actuators)
+    declared = _declared_kinks(corners, feedback, initial_state is not None, t_final, h)
+    pre = 2 * steps_per_delay + 8 if coupled else 2
+    grid = pack.grid(2 * pre + 1024, len(names))  # a window: it slides (small = no page faults)
+    _fill_start(system, grid, pre, x0, op, pressure_dependent, coupled)
+    t = np.arange(0.0, t_final + 0.5 / output_rate, 1.0 / output_rate)
+    t = t[t <= t_final * (1 + 1e-12)]
+    wanted, keep = _chosen(system, names, switched_cutoff)
+    result = pack.record(t / h, keep, [SIMULATION_OUTPUTS.index(name) for name in wanted])
+    mode = 1 if x0[0] >= 0 else -1
+    state = pack.progress(len(names), pre, mode, *declared)
+    _run(model, pack.inputs(tables), grid, state, pack.work(system, n_controller or 1),
+         pack.stages(len(names)), result, n_grid, h, progress)
+    return _response(system, result, state, h, t, values, wanted, [names[k] for k in keep],
+                     steps_per_delay, output_rate)
+
+
+def _check_valves(system, values):
+    for name in ("bleed_opening", "ccv_opening"):
+        default = 0.0 if name == "bleed_opening" else 1.0
+        if name not in system.valve_inputs and (callable(values[name])
+                                                or values[name] != default):
+            raise ParameterError(name, "the system has no such valve")
+
+
+def _check_ranges(system, tables):
+    speeds = tables[0][1]
+    if np.any(speeds <= 0):
+        raise ParameterError("speed", "must be > 0 rev/min")
+    for value in (speeds.min(), speeds.max()):
+        system.compressor._check_speed(float(value))
+    for name, (_, values, _) in zip(VALVE_INPUTS, tables[1:], strict=True):
+        if np.any((values < 0) | (values > 1)):
+            raise ParameterError(name, "must lie in [0, 1]")
+
+
+def _initial(system, initial_state, tables, pressure_dependent, n_states, actuators):
+    """(operating point or None, state vector at t = 0)."""
+    speed = float(tables[0][1][0])
+    openings = [float(values[0]) for _, values, _ in tables[1:]]
+    x0 = np.zeros(n_states)
+    if initial_state is None or hasattr(initial_state, "m_dot"):
+        op = initial_state
+        if op is None:
+            op = _equilibrium(system, speed, openings, pressure_dependent)
+        x0[:2] = op.m_dot, op.p_2
+    else:
+        x = np.asarray(initial_state, dtype=float)
+        if x.shape != (2,) or not np.all(np.isfinite(x)) or x[1] <= 0:
+            raise ParameterError("initial_state", "must be None, an OperatingPoint or "
+                                 "[m_c (kg/s), p_2 (Pa > 0)]")
+        x0[:2] = x
+        op = None
+    for a, state in enumerate(actuators.state):
+        if state >= 0:
+            x0[state] = openings[a]
+    return op, x0
+
+
+def _equilibrium(system, speed, openings, pressure_dependent):
+    kwargs = {"bleed_opening": openings[1], "ccv_opening": openings[2]}
+    op = system.equilibrium(speed, openings[0], **kwargs)
+    if pressure_dependent:  # the line's steady drop depends on p_c: iterate
+        for _ in range(20):
+            shifted = replace(system, pipeline=system.pipeline.at_pressure(
+                op.p_c, gamma=system.gas.gamma))
+            new = shifted.equilibrium(speed, openings[0], **kwargs)
+            done = abs(new.p_c - op.p_c) < 1e-9 * op.p_c
+            op = new
+            if done:
+                break
+    return op
+
+
+def _fill_start(system, grid, pre, x0, op, pressure_dependent, coupled):
+    """The state at t = 0 and the constant history before it (the line in steady flow)."""
+    grid.T[: pre + 1] = np.arange(-pre, 1, dtype=float)
+    grid.X[: pre + 1] = x0
+    if coupled:
+        line = system.pipeline
+        m_bleed = 0.0 if op is None else op.m_bleed
+        p_guess = x0[1] if op is None else op.p_c
+        if pressure_dependent:
+            line = line.at_pressure(p_guess, gamma=system.gas.gamma)
+        states, c_i, c_j, p_i = line.steady_state((x0[0] - m_bleed) / line.density, x0[1])
+        grid.X[: pre + 1, 2:8] = states
+        grid.Y[: pre + 1, kernel.WAVE_I] = c_i
+        grid.Y[: pre + 1, kernel.WAVE_J] = c_j
+        grid.Y[: pre + 1, OUT_P_C] = p_i
+    else:
+        grid.Y[: pre + 1, OUT_P_C] = x0[1]
+
+
+def _declared_kinks(corners, feedback, explicit_start, t_final, h):
+    """Sorted (times in step units, orders) of the kinks known before the run."""
+    times, orders = [], []
+    for points in corners.values():
+        times += list(points)
+        orders += [1] * len(points)
+    if feedback is not None and 0.0 < feedback.start_time <= t_final:
+        times.append(feedback.start_time)
+        orders.append(0)  # the command jumps
+    if explicit_start:
+        times.append(0.0)
+        orders.append(1)
+    if not times:
+        return np.zeros(0), np.zeros(0, dtype=np.int64)
+    table = {}
+    for t, order in zip(times, orders, strict=True):
+        table[t] = min(order, table.get(t, order))
+    keys = sorted(table)
+    return np.array(keys) / h, np.array([table[k] for k in keys], dtype=np.int64)
+
+
+def _run(model, inputs, grid, state, work, stages, result, n_grid, h, progress):
+    """Call the kernel, in chunks with a progress bar on stderr for long runs."""
+    show = progress if progress is not None else (n_grid > 2_000_000 and sys.stderr.isatty())
+    chunks = 40 if show else 1
+    for k in range(chunks):
+        u_stop = n_grid * (k + 1) / chunks if k + 1 < chunks else float(n_grid)
+        status = kernel.run(model, inputs, grid, state, work, stages, result, u_stop,
+                            k + 1 == chunks)
+        if status != kernel.OK:
+            reached = grid.T[state.ints[kernel.LAST]] * h
+            raise ConvergenceError(f"simulation failed at t = {reached:.6g} s: "
+                                   f"{_STATUS[status]}")
+        if show:
+            done = (k + 1) / chunks
+            sys.stderr.write(f"\rsimulating [{'#' * int(30 * done):<30}] {100 * done:5.1f} %")
+            sys.stderr.flush()
+    if show:
+        sys.stderr.write("\n")
+
+
+def _chosen(system, names, switched_cutoff):
+    """(output names, indices of the kernel states) the response reports: the outputs that
+    apply to the system, and the states but the low-pass's without a low-pass."""
+    coupled = system.pipeline is not None
+    wanted = ["m_c", "p_c", "p_2", "m_t", "m_p", *(["omega_l"] if coupled else []),
+              *(["m_b"] if system.bleed_valve is not None else [])]
+    wanted += [name for name in POSITIONS if name in names]
+    lowpass = coupled and (math.isfinite(system.pipeline.omega_l) or switched_cutoff is not None)
+    keep = [k for k, name in enumerate(names) if lowpass or not name.endswith("_lowpass")]
+    return wanted, keep
+
+
+def _response(system, result, state, h, t, values, wanted, state_names, steps_per_delay,
+              output_rate):
+    inputs = ["speed", *system.valve_inputs]
+    rows = np.empty((len(inputs), t.size))
+    for k, name in enumerate(inputs):
+        rows[k] = pack._evaluate(name, values[name], t) if callable(values[name]) else float(
+            values[name])
+    return ct.TimeResponseData(
+        t, result.outputs, result.states, rows, output_labels=wanted,
+        state_labels=state_names, input_labels=inputs, title="compressor_control.simulate",
+        sysname="compression_system",
+        params={"step": h, "steps_per_delay": steps_per_delay, "output_rate": output_rate,
+                "samples": int(state.ints[kernel.SAMPLES]) + 1,
+                "kinks": int(state.ints[kernel.KINKS])})

@@ -50,6 +50,9 @@ def main(argv=None) -> int:
 
 
 def _paper(args):
+    import matplotlib
+
+    matplotlib.use("Agg")  # the command writes PNG files; no window ever opens
     from .study import run_paper_study
 
     if args.record < 30.0:

@@ -11,10 +11,6 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-
 import control as ct
 import matplotlib.pyplot as plt
 import numpy as np

@@ -57,7 +57,7 @@ NO_VALVE = NoValveLaw()
 # every law and selects the result, for every valve at every step.)
 
 
-@njit(**INLINE)
+@njit(**LAW)
 def _square_root_flow(v, p_up, p_down, opening):
     dp = p_up - p_down
     root = math.sqrt(abs(dp))
@@ -99,12 +99,16 @@ def _no_flow(v, p_up, p_down, opening):
     return 0.0, 0.0, 0.0, 0.0
 
 
+def _call_square_root_flow(v, p_up, p_down, opening):
+    return _square_root_flow(v, p_up, p_down, opening)
+
+
 def _call_iec_flow(v, p_up, p_down, opening):
     return _iec_flow(v, p_up, p_down, opening)
 
 
 _FLOWS = {SquareRootLaw: _square_root_flow, IECLaw: _iec_flow, NoValveLaw: _no_flow}
-_COMPILED = {SquareRootLaw: _square_root_flow.py_func, IECLaw: _call_iec_flow,
+_COMPILED = {SquareRootLaw: _call_square_root_flow, IECLaw: _call_iec_flow,
              NoValveLaw: _no_flow.py_func}
 
 

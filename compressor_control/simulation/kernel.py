@@ -21,27 +21,16 @@ called at one place, so that it is compiled once.
 """
 
 import math
-from typing import NamedTuple
 
-import numpy as np
 from numba import njit
 
 from .._jit import KERNEL, KERNEL_INLINE
 from ..components.actuators import ActuatorLaw, actuator_rate, actuator_switching
-from ..components.feedback import FeedbackLaw, feedback, feedback_errors
-from ..components.greitzer import CONVERGED, GreitzerLaw, greitzer_rates
-from ..components.line_law import (
-    LineLaw,
-    LineState,
-    leaving,
-    line_ends,
-    line_rates,
-    line_state,
-    with_cutoff,
-)
+from ..components.feedback import feedback, feedback_errors
+from ..components.greitzer import CONVERGED, greitzer_rates
+from ..components.line_law import leaving, line_ends, line_rates, line_state, with_cutoff
 from ..components.map_law import map_weights
 from ..signals import (
-    N_OUTPUTS,
     OUT_M_B,
     OUT_M_C,
     OUT_M_P,
@@ -51,117 +40,28 @@ from ..signals import (
     OUT_P_C,
     OUT_POSITION,
 )
+from . import kinks
 from .history import MIN_GAP, interpolate, locate, stencil
-
-# Status codes returned by run().
-OK, NONFINITE, BAD_PRESSURE, SHORT_DELAY, JUNCTION, LONG_DELAY, TOO_MANY_KINKS = range(7)
-
-#: Columns of the sample rows: the outputs, then the waves leaving ends i and j.
-WAVE_I, WAVE_J = N_OUTPUTS, N_OUTPUTS + 1
-N_COLUMNS = N_OUTPUTS + 2
-#: Event functions: the relay, then four per actuator slot.
-N_EVENTS = 13
-#: Kinks are echoed while their order (the derivative that jumps) is at most this.
-MAX_KINK_ORDER = 3
-#: Fields of Progress.ints.
-LAST, HEAD, TAIL, MODE, DECLARED, K1_VALID, NEXT_ROW, ROW_CURSOR, SAMPLES, KINKS = range(10)
-#: Steps of history kept behind the last sample (twice the delay, for a line that follows the
-#: pressure, and the stencils' reach).
-KEEP_DELAYS, KEEP_MARGIN = 2.0, 16.0
-
-
-class Relay(NamedTuple):
-    """ω_l·τ switched by the sign of the compressor flow, with hysteresis (paper §4)."""
-
-    enabled: bool
-    positive: float
-    negative: float
-    hysteresis: float
-
-
-class Actuators(NamedTuple):
-    """The valves' actuators by slot (signals.VALVE_INPUTS): each slot's state index (-1 when
-    the valve acts at once) and the fields of its :class:`ActuatorLaw`."""
-
-    state: np.ndarray
-    time_constant: np.ndarray
-    opening_rate: np.ndarray
-    closing_rate: np.ndarray
-
-
-class Model(NamedTuple):
-    """Everything the kernel steps, by name."""
-
-    greitzer: GreitzerLaw
-    coupled: bool
-    line: LineLaw
-    line_state: LineState      #: at the reference state, for a line that does not follow p
-    relay: Relay
-    actuators: Actuators
-    feedback: FeedbackLaw
-    first_controller_state: int
-    delay_steps: float         #: τ/h of the reference line
-    h: float                   #: the step in s
-
-
-class Inputs(NamedTuple):
-    """The inputs tabulated in step units — speed, then the valve commands — concatenated:
-    input a is samples first[a] to first[a + 1] - 1, constant when that is one sample."""
-
-    times: np.ndarray
-    values: np.ndarray
-    kinks: np.ndarray
-    first: np.ndarray
-    varying: np.ndarray  #: the inputs that are not constant (the others are read once)
-
-
-class Grid(NamedTuple):
-    """The recent samples (a window that slides): times (step units), kink flags, states and
-    output rows (the outputs, then the waves leaving both ends)."""
-
-    T: np.ndarray
-    K: np.ndarray
-    X: np.ndarray
-    Y: np.ndarray
-
-
-class Record(NamedTuple):
-    """The result, filled as the run goes: the chosen states and outputs at the output times,
-    one row per signal (the layout of ``control.TimeResponseData``)."""
-
-    times: np.ndarray           #: step units
-    states: np.ndarray          #: (chosen states, times)
-    outputs: np.ndarray         #: (chosen outputs, times)
-    state_columns: np.ndarray   #: the kernel's state index of each row of ``states``
-    output_columns: np.ndarray  #: the output slot of each row of ``outputs``
-
-
-class Progress(NamedTuple):
-    """The kernel's resumable state between calls."""
-
-    ints: np.ndarray          #: LAST ... KINKS (see the constants)
-    k1: np.ndarray            #: derivative at the last sample (right limit)
-    events: np.ndarray        #: event functions at the last sample
-    signs: np.ndarray         #: the side each event function is on (±1; 0: none yet)
-    fifo_time: np.ndarray     #: echoes of kinks to come (step units), sorted
-    fifo_order: np.ndarray
-    declared_time: np.ndarray  #: declared kinks (step units), sorted
-    declared_order: np.ndarray
-
-
-class Work(NamedTuple):
-    """Scratch space (no allocation while stepping)."""
-
-    weights: np.ndarray    #: map weights c (row 0) and dc/dN (row 1)
-    speed: np.ndarray      #: the speed the weights were computed for
-    cursors: np.ndarray    #: search cursors: 4 schedules, the wave history
-    nodes: np.ndarray
-    w: np.ndarray
-    errors: np.ndarray
-    inputs: np.ndarray     #: the inputs read: speed and the three valve commands
-    delay_cache: np.ndarray  #: the last delayed look-up: q, c_i, c_j, sample count
-    signals: np.ndarray    #: measured signals, in signals.MEASUREMENTS order
-    events: np.ndarray
+from .structures import (
+    BAD_PRESSURE,
+    JUNCTION,
+    K1_VALID,
+    KEEP_DELAYS,
+    KEEP_MARGIN,
+    KINKS,
+    LAST,
+    LINE_PRESSURE,
+    LONG_DELAY,
+    MODE,
+    NEXT_ROW,
+    NONFINITE,
+    OK,
+    ROW_CURSOR,
+    SAMPLES,
+    SHORT_DELAY,
+    WAVE_I,
+    WAVE_J,
+)
 
 
 @njit(**KERNEL_INLINE)
@@ -261,9 +161,11 @@ def rhs(m, inputs, grid, last, u, regime, mode, x, dx, row, work, full):
     delay = m.delay_steps
     psi = k = m_p = c_i_del = c_j_del = y_i = y_j = q_j = 0.0
     result = (0.0, 0.0, p_2, 0.0, 0.0, 0.0, CONVERGED)
-    iterations = (3 if m.line.pressure_dependent else 1) if m.coupled else 1
-    p_c = grid.Y[last, OUT_P_C]  # the last sample's: the guess for a line following p
-    for _ in range(iterations):
+    # A line that follows the pressure has its parameters at p_c, which its waves set: a
+    # fixed point, iterated from the last sample's p_c until it is still to 1e-12.
+    iterations = 30 if m.coupled and m.line.pressure_dependent else 1
+    p_c = grid.Y[last, OUT_P_C]
+    for iteration in range(iterations):
         if m.coupled:
             if m.line.pressure_dependent:
                 st = line_state(m.line, p_c, st.omega_l * st.tau)
@@ -277,7 +179,12 @@ def rhs(m, inputs, grid, last, u, regime, mode, x, dx, row, work, full):
             k, m_p = st.z0 * st.inverse_density, -st.density * q_j
         result = greitzer_rates(g, x[0], p_2, speed, work.weights[0], work.weights[1],
                                 y_0, y_1, y_2, m.coupled, psi, k, m_p)
+        settled = abs(result[2] - p_c) <= 1e-12 * abs(p_c)
         p_c = result[2]
+        if iterations > 1 and settled:
+            break
+        if iteration == iterations - 1 and iterations > 1:
+            return LINE_PRESSURE
     d_m, d_p, p_c, m_b, m_t, m_p, status = result
     if status != CONVERGED:
         return JUNCTION
@@ -317,75 +224,6 @@ def rhs(m, inputs, grid, last, u, regime, mode, x, dx, row, work, full):
     if states[2] >= 0:
         _actuate(m.actuators, 2, u_2, x, dx, work.events, full)
     return OK
-
-
-class Stages(NamedTuple):
-    """RK4 stage arrays."""
-
-    x: np.ndarray
-    k2: np.ndarray
-    k3: np.ndarray
-    k4: np.ndarray
-    xs: np.ndarray
-    x_new: np.ndarray
-    f_new: np.ndarray
-    x_end: np.ndarray      #: the tentative step's end while an event is located
-    f_end: np.ndarray
-    x_h: np.ndarray        #: a state on the step's Hermite interpolant
-
-
-@njit(**KERNEL_INLINE)
-def _hermite(x0, f0, x1, f1, h, theta, out):
-    """Cubic Hermite interpolant of a step (values and derivatives at both ends) at θ."""
-    t2, t3 = theta * theta, theta * theta * theta
-    a, b = 2 * t3 - 3 * t2 + 1, t3 - 2 * t2 + theta
-    c, d = -2 * t3 + 3 * t2, t3 - t2
-    for i in range(x0.size):
-        out[i] = a * x0[i] + b * h * f0[i] + c * x1[i] + d * h * f1[i]
-
-
-@njit(**KERNEL_INLINE)
-def _watched(m, j):
-    """Whether event function j is live: the relay's, or one of a dynamic actuator's."""
-    if j == 0:
-        return m.relay.enabled
-    return m.actuators.state[(j - 1) // 4] >= 0
-
-
-@njit(**KERNEL_INLINE)
-def _live(m):
-    """Whether any event function is watched (the relay, or a dynamic actuator)."""
-    states = m.actuators.state
-    return m.relay.enabled or states[0] >= 0 or states[1] >= 0 or states[2] >= 0
-
-
-@njit(**KERNEL)
-def _crossing(m, p, events):
-    """The first live event function to change side at a tentative step end (-1: none)."""
-    for j in range(N_EVENTS):
-        if _watched(m, j) and p.signs[j] != 0.0 and p.signs[j] * events[j] < 0.0:
-            return j
-    return -1
-
-
-@njit(**KERNEL)
-def _illinois(lo, hi, f_lo, f_hi, side, theta, f, rising):
-    """One Illinois (modified regula falsi) update of the bracket [lo, hi] with f(θ); returns
-    (lo, hi, f_lo, f_hi, side, next θ). ``rising``: f goes from < 0 to > 0 over the bracket."""
-    if (f < 0.0) == rising:
-        lo, f_lo = theta, f
-        if side == 1:
-            f_hi *= 0.5
-        side = 1
-    else:
-        hi, f_hi = theta, f
-        if side == -1:
-            f_lo *= 0.5
-        side = -1
-    nxt = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
-    if not lo < nxt < hi:
-        nxt = 0.5 * (lo + hi)
-    return lo, hi, f_lo, f_hi, side, nxt
 
 
 @njit(**KERNEL_INLINE)
@@ -463,62 +301,6 @@ def _slide(m, grid, p, work):
     work.delay_cache[3] = -1.0  # the cached look-up indexed the old window
 
 
-@njit(**KERNEL)
-def _echo(m, p, u, order):
-    """Queue the echo τ later of a kink of ``order`` at u (while it matters)."""
-    if not m.coupled:
-        return OK
-    echo = order if math.isinf(m.line_state.omega_l) and not m.relay.enabled else order + 1
-    if echo > MAX_KINK_ORDER:
-        return OK
-    tail = p.ints[TAIL]
-    if tail >= p.fifo_time.size:
-        # Compact the queue; refuse only if it is full of pending echoes.
-        head = p.ints[HEAD]
-        if head == 0:
-            return TOO_MANY_KINKS
-        for i in range(head, tail):
-            p.fifo_time[i - head] = p.fifo_time[i]
-            p.fifo_order[i - head] = p.fifo_order[i]
-        p.ints[HEAD], tail = 0, tail - head
-    p.fifo_time[tail] = u + m.delay_steps
-    p.fifo_order[tail] = echo
-    p.ints[TAIL] = tail + 1
-    return OK
-
-
-@njit(**KERNEL_INLINE)
-def _next_kink(p):
-    """(time, order, source) of the next kink: source 0 declared, 1 echo, -1 none."""
-    t, order, source = math.inf, 0, -1
-    d = p.ints[DECLARED]
-    if d < p.declared_time.size:
-        t, order, source = p.declared_time[d], p.declared_order[d], 0
-    head = p.ints[HEAD]
-    if head < p.ints[TAIL] and p.fifo_time[head] < t:
-        t, order, source = p.fifo_time[head], p.fifo_order[head], 1
-    return t, order, source
-
-
-@njit(**KERNEL_INLINE)
-def _pop(p, source):
-    if source == 0:
-        p.ints[DECLARED] += 1
-    else:
-        p.ints[HEAD] += 1
-
-
-@njit(**KERNEL)
-def _accept_events(p, events, crossed):
-    """Record the event functions at a new sample; ``crossed`` has just changed side."""
-    for j in range(events.size):
-        p.events[j] = events[j]
-        if j == crossed:
-            p.signs[j] = -p.signs[j]
-        elif events[j] != 0.0:
-            p.signs[j] = 1.0 if events[j] > 0.0 else -1.0
-
-
 # Phases of run(): what the one evaluation site computes next.
 STEP, LOCATE, REDO, SWITCHED, START = range(5)
 
@@ -535,7 +317,7 @@ def run(m, inputs, grid, p, work, st, record, u_stop, final):
     """
     x = st.x
     n = x.size
-    events = _live(m)
+    events = kinks.live(m)
     for a in range(4):  # constant inputs, read once
         if inputs.first[a + 1] - inputs.first[a] == 1:
             work.inputs[a] = inputs.values[inputs.first[a]]
@@ -548,6 +330,8 @@ def run(m, inputs, grid, p, work, st, record, u_stop, final):
         mode = p.ints[MODE]
         if phase == START:
             u = grid.T[last]
+            _row_to(x, grid.X, last)
+        if phase == START and p.ints[K1_VALID] != 0:  # (else: the first sample's outputs)
             done = u >= u_stop
             # The rows whose stencils are complete (all of them at the very end).
             _emit(grid, p, work, record, math.inf if done and final else u - 4.0)
@@ -556,26 +340,25 @@ def run(m, inputs, grid, p, work, st, record, u_stop, final):
             if last + 2 >= grid.T.size:
                 _slide(m, grid, p, work)
                 last = p.ints[LAST]
-            _row_to(x, grid.X, last)
-            if p.ints[K1_VALID] != 0:
-                # The next end of step: the next grid point, or the next kink before it.
-                nxt = math.floor(u) + 1.0
-                if nxt - u < MIN_GAP:
-                    nxt += 1.0
-                t_kink, order, source = _next_kink(p)
-                while source >= 0 and t_kink <= u + 1e-9:  # a kink at this very sample
-                    if grid.K[last] == 0:
-                        grid.K[last] = 1
-                        p.ints[KINKS] += 1
-                    _pop(p, source)
-                    status = _echo(m, p, u, order)
-                    if status != OK:
-                        return status
-                    t_kink, order, source = _next_kink(p)
-                at_kink = source >= 0 and (t_kink <= nxt or t_kink - nxt < MIN_GAP)
-                target = t_kink if at_kink else nxt
-                du = target - u
-                phase = STEP
+                _row_to(x, grid.X, last)
+            # The next end of step: the next grid point, or the next kink before it.
+            nxt = math.floor(u) + 1.0
+            if nxt - u < MIN_GAP:
+                nxt += 1.0
+            t_kink, order, source = kinks.next_kink(p)
+            while source >= 0 and t_kink <= u + 1e-9:  # a kink at this very sample
+                if grid.K[last] == 0:
+                    grid.K[last] = 1
+                    p.ints[KINKS] += 1
+                kinks.pop(p, source)
+                status = kinks.echo(m, p, u, order)
+                if status != OK:
+                    return status
+                t_kink, order, source = kinks.next_kink(p)
+            at_kink = source >= 0 and (t_kink <= nxt or t_kink - nxt < MIN_GAP)
+            target = t_kink if at_kink else nxt
+            du = target - u
+            phase = STEP
         # The one evaluation site: from ``start`` at time u_from over du_eval steps.
         if phase == LOCATE or phase == SWITCHED:
             start, du_eval = st.x_h, 0.0
@@ -620,18 +403,18 @@ def run(m, inputs, grid, p, work, st, record, u_stop, final):
                 return status
         if phase == START:  # the first sample's outputs (in its row) and derivative
             _copy(p.k1, st.f_new)
-            _accept_events(p, work.events, -1)
+            kinks.accept_events(p, work.events, -1)
             p.ints[K1_VALID] = 1
             continue
         if phase == STEP:
-            crossed = _crossing(m, p, work.events) if events else -1
+            crossed = kinks.crossing(m, p, work.events) if events else -1
             if crossed < 0:
                 if events:
-                    _accept_events(p, work.events, -1)
+                    kinks.accept_events(p, work.events, -1)
                 _store(grid, p, target, st.x_new, at_kink)
                 if at_kink:
-                    _pop(p, source)
-                    status = _echo(m, p, target, order)
+                    kinks.pop(p, source)
+                    status = kinks.echo(m, p, target, order)
                     if status != OK:
                         return status
                 _copy(p.k1, st.f_new)
@@ -643,18 +426,18 @@ def run(m, inputs, grid, p, work, st, record, u_stop, final):
             lo, hi, f_lo, f_hi = 0.0, 1.0, p.events[crossed], work.events[crossed]
             side, iterations = 0, 0
             theta = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
-            _hermite(x, p.k1, st.x_end, st.f_end, du * m.h, theta, st.x_h)
+            kinks.hermite(x, p.k1, st.x_end, st.f_end, du * m.h, theta, st.x_h)
             phase = LOCATE
             continue
         if phase == LOCATE:
             f = work.events[crossed]
             iterations += 1
             if f != 0.0 and iterations < 100:
-                lo, hi, f_lo, f_hi, side, nxt = _illinois(lo, hi, f_lo, f_hi, side, theta, f,
+                lo, hi, f_lo, f_hi, side, nxt = kinks.illinois(lo, hi, f_lo, f_hi, side, theta, f,
                                                           p.events[crossed] < 0.0)
                 if hi - lo > 1e-13:
                     theta = nxt
-                    _hermite(x, p.k1, st.x_end, st.f_end, du * m.h, theta, st.x_h)
+                    kinks.hermite(x, p.k1, st.x_end, st.f_end, du * m.h, theta, st.x_h)
                     continue
                 theta = hi
             du *= theta
@@ -666,9 +449,9 @@ def run(m, inputs, grid, p, work, st, record, u_stop, final):
             _copy(st.x_h, st.x_new)
             phase = SWITCHED
             continue
-        _accept_events(p, work.events, crossed if crossed > 0 else -1)
+        kinks.accept_events(p, work.events, crossed if crossed > 0 else -1)
         _store(grid, p, target, st.x_new, True)
-        status = _echo(m, p, target, 1)
+        status = kinks.echo(m, p, target, 1)
         if status != OK:
             return status
         _copy(p.k1, st.f_new)

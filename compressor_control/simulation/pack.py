@@ -15,7 +15,7 @@ from ..components.feedback import no_feedback
 from ..components.line_law import LineLaw, line_state
 from ..errors import ParameterError
 from ..signals import GREITZER_STATES, POSITIONS, VALVE_INPUTS, line_states
-from .kernel import (
+from .structures import (
     DECLARED,
     K1_VALID,
     MODE,

@@ -32,17 +32,18 @@ from .. import _checks
 from ..components.line import SwitchedCutoff
 from ..errors import ConvergenceError, ParameterError
 from ..signals import OUT_P_C, POSITIONS, SIMULATION_OUTPUTS, VALVE_INPUTS
-from . import kernel, pack
+from . import kernel, pack, structures
 
 __all__ = ["simulate"]
 
 _STATUS = {
-    kernel.NONFINITE: "the state became non-finite",
-    kernel.BAD_PRESSURE: "the plenum pressure p_2 fell to zero or below",
-    kernel.SHORT_DELAY: "the line's delay fell below 4 steps (lower max_step)",
-    kernel.JUNCTION: "the compressor-outlet junction (bleed valve) did not converge",
-    kernel.TOO_MANY_KINKS: "too many discontinuities within one delay to track",
-    kernel.LONG_DELAY: "the line's delay grew beyond twice its reference value",
+    structures.NONFINITE: "the state became non-finite",
+    structures.BAD_PRESSURE: "the plenum pressure p_2 fell to zero or below",
+    structures.SHORT_DELAY: "the line's delay fell below 4 steps (lower max_step)",
+    structures.JUNCTION: "the compressor-outlet junction (bleed valve) did not converge",
+    structures.TOO_MANY_KINKS: "too many discontinuities within one delay to track",
+    structures.LONG_DELAY: "the line's delay grew beyond twice its reference value",
+    structures.LINE_PRESSURE: "the pressure-dependent line's parameters did not converge",
 }
 
 
@@ -229,8 +230,8 @@ def _fill_start(system, grid, pre, x0, op, pressure_dependent, coupled):
             line = line.at_pressure(p_guess, gamma=system.gas.gamma)
         states, c_i, c_j, p_i = line.steady_state((x0[0] - m_bleed) / line.density, x0[1])
         grid.X[: pre + 1, 2:8] = states
-        grid.Y[: pre + 1, kernel.WAVE_I] = c_i
-        grid.Y[: pre + 1, kernel.WAVE_J] = c_j
+        grid.Y[: pre + 1, structures.WAVE_I] = c_i
+        grid.Y[: pre + 1, structures.WAVE_J] = c_j
         grid.Y[: pre + 1, OUT_P_C] = p_i
     else:
         grid.Y[: pre + 1, OUT_P_C] = x0[1]
@@ -265,8 +266,8 @@ def _run(model, inputs, grid, state, work, stages, result, n_grid, h, progress):
         u_stop = n_grid * (k + 1) / chunks if k + 1 < chunks else float(n_grid)
         status = kernel.run(model, inputs, grid, state, work, stages, result, u_stop,
                             k + 1 == chunks)
-        if status != kernel.OK:
-            reached = grid.T[state.ints[kernel.LAST]] * h
+        if status != structures.OK:
+            reached = grid.T[state.ints[structures.LAST]] * h
             raise ConvergenceError(f"simulation failed at t = {reached:.6g} s: "
                                    f"{_STATUS[status]}")
         if show:
@@ -301,5 +302,5 @@ def _response(system, result, state, h, t, values, wanted, state_names, steps_pe
         state_labels=state_names, input_labels=inputs, title="compressor_control.simulate",
         sysname="compression_system",
         params={"step": h, "steps_per_delay": steps_per_delay, "output_rate": output_rate,
-                "samples": int(state.ints[kernel.SAMPLES]) + 1,
-                "kinks": int(state.ints[kernel.KINKS])})
+                "samples": int(state.ints[structures.SAMPLES]) + 1,
+                "kinks": int(state.ints[structures.KINKS])})

@@ -8,5 +8,7 @@ exact delays.
 
 from .controllers import *  # noqa: F403
 from .controllers import __all__ as _controllers
+from .loop import *  # noqa: F403
+from .loop import __all__ as _loop
 
-__all__ = [*_controllers]
+__all__ = [*_controllers, *_loop]

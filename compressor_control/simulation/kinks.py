@@ -1,0 +1,127 @@
+"""Kinks and events of the simulation: where the steps must end.
+
+A kink is an instant where a derivative of the solution jumps. Those known before the run
+(the start from a given state, declared input corners, the controller's start) and their
+echoes τ later are queued and stepped onto (:func:`next_kink`); events — relay switches,
+actuator saturation and rate limits — are detected as sign changes of their switching
+functions over a step (:func:`crossing`) and located on the step's cubic Hermite interpolant
+by Illinois iteration (:func:`hermite`, :func:`illinois`). Used by
+:mod:`~compressor_control.simulation.kernel`.
+"""
+
+import math
+
+from numba import njit
+
+from .._jit import KERNEL, KERNEL_INLINE
+from .structures import DECLARED, HEAD, MAX_KINK_ORDER, N_EVENTS, OK, TAIL, TOO_MANY_KINKS
+
+
+@njit(**KERNEL_INLINE)
+def hermite(x0, f0, x1, f1, h, theta, out):
+    """Cubic Hermite interpolant of a step (values and derivatives at both ends) at θ."""
+    t2, t3 = theta * theta, theta * theta * theta
+    a, b = 2 * t3 - 3 * t2 + 1, t3 - 2 * t2 + theta
+    c, d = -2 * t3 + 3 * t2, t3 - t2
+    for i in range(x0.size):
+        out[i] = a * x0[i] + b * h * f0[i] + c * x1[i] + d * h * f1[i]
+
+
+@njit(**KERNEL_INLINE)
+def watched(m, j):
+    """Whether event function j is live: the relay's, or one of a dynamic actuator's."""
+    if j == 0:
+        return m.relay.enabled
+    return m.actuators.state[(j - 1) // 4] >= 0
+
+
+@njit(**KERNEL_INLINE)
+def live(m):
+    """Whether any event function is watched (the relay, or a dynamic actuator)."""
+    states = m.actuators.state
+    return m.relay.enabled or states[0] >= 0 or states[1] >= 0 or states[2] >= 0
+
+
+@njit(**KERNEL)
+def crossing(m, p, events):
+    """The first live event function to change side at a tentative step end (-1: none)."""
+    for j in range(N_EVENTS):
+        if watched(m, j) and p.signs[j] != 0.0 and p.signs[j] * events[j] < 0.0:
+            return j
+    return -1
+
+
+@njit(**KERNEL)
+def illinois(lo, hi, f_lo, f_hi, side, theta, f, rising):
+    """One Illinois (modified regula falsi) update of the bracket [lo, hi] with f(θ); returns
+    (lo, hi, f_lo, f_hi, side, next θ). ``rising``: f goes from < 0 to > 0 over the bracket."""
+    if (f < 0.0) == rising:
+        lo, f_lo = theta, f
+        if side == 1:
+            f_hi *= 0.5
+        side = 1
+    else:
+        hi, f_hi = theta, f
+        if side == -1:
+            f_lo *= 0.5
+        side = -1
+    nxt = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+    if not lo < nxt < hi:
+        nxt = 0.5 * (lo + hi)
+    return lo, hi, f_lo, f_hi, side, nxt
+
+
+@njit(**KERNEL)
+def echo(m, p, u, order):
+    """Queue the echo τ later of a kink of ``order`` at u (while it matters)."""
+    if not m.coupled:
+        return OK
+    echo = order if math.isinf(m.line_state.omega_l) and not m.relay.enabled else order + 1
+    if echo > MAX_KINK_ORDER:
+        return OK
+    tail = p.ints[TAIL]
+    if tail >= p.fifo_time.size:
+        # Compact the queue; refuse only if it is full of pending echoes.
+        head = p.ints[HEAD]
+        if head == 0:
+            return TOO_MANY_KINKS
+        for i in range(head, tail):
+            p.fifo_time[i - head] = p.fifo_time[i]
+            p.fifo_order[i - head] = p.fifo_order[i]
+        p.ints[HEAD], tail = 0, tail - head
+    p.fifo_time[tail] = u + m.delay_steps
+    p.fifo_order[tail] = echo
+    p.ints[TAIL] = tail + 1
+    return OK
+
+
+@njit(**KERNEL_INLINE)
+def next_kink(p):
+    """(time, order, source) of the next kink: source 0 declared, 1 echo, -1 none."""
+    t, order, source = math.inf, 0, -1
+    d = p.ints[DECLARED]
+    if d < p.declared_time.size:
+        t, order, source = p.declared_time[d], p.declared_order[d], 0
+    head = p.ints[HEAD]
+    if head < p.ints[TAIL] and p.fifo_time[head] < t:
+        t, order, source = p.fifo_time[head], p.fifo_order[head], 1
+    return t, order, source
+
+
+@njit(**KERNEL_INLINE)
+def pop(p, source):
+    if source == 0:
+        p.ints[DECLARED] += 1
+    else:
+        p.ints[HEAD] += 1
+
+
+@njit(**KERNEL)
+def accept_events(p, events, crossed):
+    """Record the event functions at a new sample; ``crossed`` has just changed side."""
+    for j in range(events.size):
+        p.events[j] = events[j]
+        if j == crossed:
+            p.signs[j] = -p.signs[j]
+        elif events[j] != 0.0:
+            p.signs[j] = 1.0 if events[j] > 0.0 else -1.0

@@ -1,0 +1,91 @@
+"""The simulator's right-hand side at one state, for checking the kernel against the model.
+
+:func:`derivatives` packs a system exactly as :func:`~compressor_control.simulate` does and
+evaluates the kernel once: at a chosen state, inputs and delayed waves (the line's history is
+held at them). The tests tie every path of the kernel to the python-control model with it.
+"""
+
+import numpy as np
+
+from ..components.line import SwitchedCutoff
+from ..errors import ConvergenceError, ParameterError
+from ..signals import SIMULATION_OUTPUTS, VALVE_INPUTS
+from . import kernel, pack
+from .structures import OK, WAVE_I, WAVE_J
+
+__all__ = ["derivatives"]
+
+
+def derivatives(system, state, *, speed, throttle_opening, bleed_opening=0.0, ccv_opening=1.0,
+                controller=None, time=0.0, delayed_waves=None, pressure_dependent=False,
+                switched_cutoff=None, reverse_mode=False, p_c_guess=None):
+    """The kernel's state derivative, outputs and event functions at one state.
+
+    Parameters
+    ----------
+    system : CompressionSystem
+    state : array_like
+        The kernel's state vector, in the order of the names returned.
+    speed, throttle_opening, bleed_opening, ccv_opening : float
+        Inputs (rev/min; valve commands in [0, 1]).
+    controller : FeedbackController, optional
+    time : float
+        Time in s (decides whether the controller has started).
+    delayed_waves : (float, float), optional
+        The waves (c_i, c_j) in Pa that left the line's ends τ earlier; default the waves of
+        the line in steady flow at ``state``.
+    pressure_dependent : bool
+        The line follows p_c (the guess ``p_c_guess``, default p_2, starts its iteration).
+    switched_cutoff : SwitchedCutoff, optional
+    reverse_mode : bool
+        With ``switched_cutoff``, the relay in its reverse-flow state.
+
+    Returns
+    -------
+    (numpy.ndarray, dict, numpy.ndarray, list)
+        dx/dt, the outputs by name (signals.SIMULATION_OUTPUTS plus ``c_i``, ``c_j``), the
+        event functions, and the state names.
+    """
+    if switched_cutoff is not None and not isinstance(switched_cutoff, SwitchedCutoff):
+        raise ParameterError("switched_cutoff", "must be a SwitchedCutoff or None")
+    feedback = controller.law(system) if controller is not None else None
+    n_controller = 0 if feedback is None else feedback.A.shape[0]
+    names, actuators, first = pack.state_layout(system, n_controller)
+    x = np.asarray(state, dtype=float)
+    if x.shape != (len(names),):
+        raise ParameterError("state", f"must have {len(names)} entries: {names}")
+    coupled = system.pipeline is not None
+    tau = system.pipeline.tau if coupled else 1.0
+    h = tau / 23.0
+    model = pack.model(system, h=h, pressure_dependent=pressure_dependent,
+                       switched_cutoff=switched_cutoff, feedback=feedback, actuators=actuators,
+                       first_controller=first)
+    values = {"speed": speed, "throttle_opening": throttle_opening,
+              "bleed_opening": bleed_opening, "ccv_opening": ccv_opening}
+    tables = [pack.table(name, float(values[name]), np.zeros(1), h, np.zeros(0))
+              for name in ("speed", *VALVE_INPUTS)]
+    pre = 64
+    grid = pack.grid(pre + 2, len(names))
+    grid.T[: pre + 1] = np.arange(-pre, 1, dtype=float) + time / h
+    grid.X[: pre + 1] = x
+    if coupled:
+        if delayed_waves is None:
+            line = system.pipeline
+            _, c_i, c_j, _ = line.steady_state(x[0] / line.density, x[1])
+            delayed_waves = (c_i, c_j)
+        grid.Y[: pre + 1, WAVE_I], grid.Y[: pre + 1, WAVE_J] = delayed_waves
+    grid.Y[: pre + 1, SIMULATION_OUTPUTS.index("p_c")] = x[1] if p_c_guess is None else p_c_guess
+    work = pack.work(system, n_controller or 1)
+    state = pack.progress(len(names), pre, -1 if reverse_mode else 1, np.zeros(0),
+                          np.zeros(0, dtype=np.int64))
+    # The kernel's first act, the outputs and derivative at its first sample, and no step.
+    status = kernel.run(model, pack.inputs(tables), grid, state, work,
+                        pack.stages(len(names)), pack.record(np.zeros(0), [], []),
+                        grid.T[pre], False)
+    if status != OK:
+        raise ConvergenceError(f"the kernel's right-hand side failed with status {status}")
+    dx = state.k1.copy()
+    row = grid.Y[pre]
+    outputs = {name: float(row[k]) for k, name in enumerate(SIMULATION_OUTPUTS)}
+    outputs.update(c_i=float(row[WAVE_I]), c_j=float(row[WAVE_J]))
+    return dx, outputs, work.events.copy(), names

@@ -357,6 +357,8 @@ def run(m, inputs, grid, p, work, st, record, u_stop, final):
                 t_kink, order, source = kinks.next_kink(p)
             at_kink = source >= 0 and (t_kink <= nxt or t_kink - nxt < MIN_GAP)
             target = t_kink if at_kink else nxt
+            if final and target > u_stop:  # the last step ends on the end of the run
+                target, at_kink = u_stop, False
             du = target - u
             phase = STEP
         # The one evaluation site: from ``start`` at time u_from over du_eval steps.

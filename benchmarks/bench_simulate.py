@@ -18,6 +18,7 @@ import time
 
 import control as ct
 import numpy as np
+from timing import best_of
 
 from compressor_control.rigs import van_helvoirt_2007
 
@@ -26,15 +27,6 @@ SPEED, RECORD = 15723.0, 128.0
 
 def into_surge(t):
     return np.where(t < 1.0, 0.5 - 0.25 * t, 0.25)
-
-
-def best_of(fn, repeat):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), result
 
 
 def interpreted_seconds(span):

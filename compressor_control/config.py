@@ -32,6 +32,7 @@ from .components.line import SwitchedCutoff, TransmissionLine
 from .components.valves import IECValve, SquareRootThrottle
 from .errors import ParameterError
 from .model.system import CompressionSystem
+from .simulation.pack import piecewise_linear
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -222,11 +223,7 @@ def _run_settings(data, system):
                               "lists with strictly increasing times")
         if np.any((values < 0) | (values > 1)):
             raise ConfigError("run.throttle_opening", "openings must lie in [0, 1]")
-
-        def schedule(t, times=times, values=values):
-            return np.interp(t, times, values)
-
-        opening = schedule
+        opening = piecewise_linear(times, values)  # corners declared: tracked
     else:
         opening = _number(data, "run", "throttle_opening", positive=False)
         if not 0 <= opening <= 1:

@@ -6,26 +6,28 @@ The compiled kernel, :func:`~compressor_control.simulate`,
 names and their order from here. A state has one name in all three models, and the states
 they share come in the same order:
 
-===================  =====================================  =============================
-states, in order     meaning (unit)                         present
-===================  =====================================  =============================
-``m_c``              compressor mass flow (kg/s)            always
-``p_2``              plenum pressure (Pa)                   always
-``line_G_ji_lowpass``  low-pass of G on the wave arriving   with a line and a finite ω_l
-                     at the compressor end (Pa)
-``line_G_ji_leadlag``  lead-lag of G, same wave (Pa)        with a line
-``line_H_i``         H on the inlet flow (Pa)               with a line
-``line_G_ij_lowpass``  low-pass of G on the wave arriving   with a line and a finite ω_l
-                     at the plenum end (Pa)
-``line_G_ij_leadlag``  lead-lag of G, same wave (Pa)        with a line
-``line_H_j``         H on the outlet flow (Pa)              with a line
-``line_delay_ij_x0``,  Padé states of the two delays        Padé models only
-``line_delay_ji_x0``, ...
-``throttle_position``  valve positions of dynamic           with an :class:`Actuator` of
-``bleed_position``   actuators (fraction of travel)         ``time_constant > 0``
-``ccv_position``
-``controller_x0``, ...  feedback controller states          with a controller (simulate)
-===================  =====================================  =============================
+==========================  =================================  ==============================
+states, in order            meaning (unit)                     present
+==========================  =================================  ==============================
+``m_c``                     compressor mass flow (kg/s)        always
+``p_2``                     plenum pressure (Pa)               always
+``line_G_ji_lowpass``       low-pass of G on the wave          with a line and a finite ω_l
+                            arriving at the compressor end
+                            (Pa)
+``line_G_ji_leadlag``       lead-lag of G, same wave (Pa)      with a line
+``line_H_i``                H on the inlet flow (Pa)           with a line
+``line_G_ij_lowpass``       low-pass of G on the wave          with a line and a finite ω_l
+                            arriving at the plenum end (Pa)
+``line_G_ij_leadlag``       lead-lag of G, same wave (Pa)      with a line
+``line_H_j``                H on the outlet flow (Pa)          with a line
+``line_delay_ij_x0``, ...   Padé states of the delay i→j       Padé models only
+``line_delay_ji_x0``, ...   Padé states of the delay j→i       Padé models only
+``throttle_position``       throttle position (fraction of     with an :class:`Actuator` of
+                            travel)                            ``time_constant > 0``
+``bleed_position``          bleed valve position               the same
+``ccv_position``            close-coupled valve position       the same
+``controller_x0``, ...      feedback controller states         with a controller (simulate)
+==========================  =================================  ==============================
 
 Outputs: ``m_c``, ``p_c``, ``p_2``, ``m_t`` and, with a bleed valve, ``m_b`` in the
 python-control models; :func:`~compressor_control.simulate` adds ``m_p`` (flow into the

@@ -21,6 +21,7 @@ from .analysis import plotting
 from .components.line import SwitchedCutoff
 from .errors import ConvergenceError
 from .rigs import MEASURED_SPEEDS, van_helvoirt_2007
+from .simulation.pack import piecewise_linear
 
 __all__ = ["PAPER_SPEEDS", "SurgeRun", "run_paper_study"]
 
@@ -49,10 +50,9 @@ class SurgeRun:
 
 
 def _closing(start, end, duration=2.0):
-    """Throttle opening closing linearly from ``start`` to ``end`` over ``duration`` s."""
-    def opening(t):
-        return np.where(t < duration, start + (end - start) * t / duration, end)
-    return opening
+    """Throttle opening closing linearly from ``start`` to ``end`` over ``duration`` s (its
+    corner declared, so the simulation tracks it)."""
+    return piecewise_linear([0.0, duration], [start, end])
 
 
 def _run(model, rig, speed, opening, record, t_start, **options):

@@ -28,7 +28,7 @@ import control as ct
 import matplotlib.pyplot as plt
 import numpy as np
 
-from compressor_control import Actuator, IECValve
+from compressor_control import Actuator, IECValve, piecewise_linear
 from compressor_control import surge_control as sc
 from compressor_control.analysis import flow_reversals
 from compressor_control.rigs import MEASURED_SPEEDS, van_helvoirt_2007
@@ -43,8 +43,7 @@ def rig(pipeline):
                                actuators={"bleed_opening": VALVE})
 
 
-def closing(t):
-    return np.where(t < 5.0, 0.5 - 0.04 * t, THROTTLE)
+closing = piecewise_linear([0.0, 5.0], [0.5, THROTTLE])
 
 
 def p_control(gain, op, **options):
@@ -185,9 +184,7 @@ def _anti_surge(out):
     control_line = sc.SurgeControlLine(surge_line, margin=0.1)
     ctrl = sc.anti_surge_controller(control_line, kp=1.0, ki=2.0)
 
-    def throttling(t):
-        return np.where(t < 30.0, 0.6 - 0.4 * t / 30.0, 0.2)
-
+    throttling = piecewise_linear([0.0, 30.0], [0.6, 0.2])
     res = coupled.simulate(60.0, SPEED, throttling, controller=ctrl)
     m, p = res.outputs[0], res.outputs[1]
     margin = m / np.interp(p - coupled.p_ambient, surge_line.pressure_rise, surge_line.m_dot) - 1

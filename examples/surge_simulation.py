@@ -19,17 +19,17 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import numpy as np
 
+from compressor_control import piecewise_linear
 from compressor_control.analysis import flow_reversals, limit_cycle, surge_figure, surge_frequency
 from compressor_control.rigs import van_helvoirt_2007
 
 SPEED = 15723.0
 
 
-def closing(t):
-    """Throttle opening: 0.6 closed to 0.25 over 2 s (the surge line is at 0.333)."""
-    return np.where(t < 2.0, 0.6 - 0.175 * t, 0.25)
+#: Throttle opening: 0.6 closed to 0.25 over 2 s (the surge line is at 0.333); the corners
+#: are declared, so the simulation lands its steps on them.
+closing = piecewise_linear([0.0, 2.0], [0.6, 0.25])
 
 
 def main(out: Path) -> None:

@@ -107,9 +107,14 @@ def _call_iec_flow(v, p_up, p_down, opening):
     return _iec_flow(v, p_up, p_down, opening)
 
 
+def _call_no_flow(v, p_up, p_down, opening):
+    return _no_flow(v, p_up, p_down, opening)
+
+
 _FLOWS = {SquareRootLaw: _square_root_flow, IECLaw: _iec_flow, NoValveLaw: _no_flow}
+# The implementations the compiler is given for each law type (see valve_flow's overload).
 _COMPILED = {SquareRootLaw: _call_square_root_flow, IECLaw: _call_iec_flow,
-             NoValveLaw: _no_flow.py_func}
+             NoValveLaw: _call_no_flow}
 
 
 def valve_flow(v, p_up, p_down, opening):

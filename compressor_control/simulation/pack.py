@@ -101,13 +101,13 @@ def breakpoints(name, value, t_final):
     return np.unique(points[(points >= 0.0) & (points <= t_final)])
 
 
-def table(name, value, u_half, h, corners):
+def table(name, value, n_grid, h, corners):
     """(times in step units, values, kink flags) of an input: one sample for a constant,
-    else the half steps ``u_half`` and the input's corners."""
+    else the half steps of the ``n_grid`` steps and the input's corners."""
     if not callable(value):
         return np.zeros(1), np.array([_checks.real(name, value)]), np.zeros(1, dtype=np.int8)
     u_corners = corners / h
-    times = np.union1d(u_half, u_corners)
+    times = np.union1d(0.5 * np.arange(2 * n_grid + 1), u_corners)
     return times, _evaluate(name, value, times * h), np.isin(times, u_corners).astype(np.int8)
 
 

@@ -124,12 +124,11 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     n_grid = math.ceil(t_final / h - 1e-9)
     if n_grid < 3:
         raise ParameterError("t_final", "must span at least 3 simulation steps")
-    u_half = 0.5 * np.arange(2 * n_grid + 1)
     values = {"speed": speed, "throttle_opening": throttle_opening,
               "bleed_opening": bleed_opening, "ccv_opening": ccv_opening}
     _check_valves(system, values)
     corners = {name: pack.breakpoints(name, value, t_final) for name, value in values.items()}
-    tables = [pack.table(name, values[name], u_half, h, corners[name])
+    tables = [pack.table(name, values[name], n_grid, h, corners[name])
               for name in ("speed", *VALVE_INPUTS)]
     _check_ranges(system, tables)
     feedback = None

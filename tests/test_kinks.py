@@ -96,8 +96,8 @@ def test_kinked_start_converges_at_fourth_order_against_jitcdde(omega_l_tau):
     rig = closed_form.system(omega_l_tau)
     time, runs = p_c_at_the_coarse_steps(rig, 2.0, closed_form.OPENING, HALVINGS,
                                          initial_state=closed_form.initial_state(rig))
-    # jitcdde at 1e-13 is within 8e-12 of its solution at 1e-14 (benchmarks/dde_reference.py):
-    # two orders below the finest run's error, 2e-9 of the peak-to-peak.
+    # jitcdde at 1e-13 is within 3e-12 (ω_l = 2/τ) and 8e-12 (∞) of its solution at 1e-14,
+    # over ten times below the finest run's error (measured 4e-11 and 2e-9 of the p-p).
     with dde_reference.Reference(rig) as solver:
         reference = solver.p_c(time, tolerance=1e-13)
     errors = [np.max(np.abs(run - reference)) / np.ptp(reference) for run in runs]
@@ -160,8 +160,11 @@ def test_actuator_saturation_and_rate_limits_keep_fourth_order():
                             controller=control)
     position = np.asarray(response.outputs[list(response.output_labels).index(
         "bleed_position")])
-    assert position.min() < 1e-12  # it does saturate (closed) ...
-    assert response.params["kinks"] > 10  # ... and limits switch on and off
+    rate = np.gradient(position, response.time)
+    # The limits do act: the valve closes at its closing rate (measured: a quarter of the
+    # time) and then stays shut (a seventh).
+    assert np.mean(np.abs(rate + 0.1) < 1e-6) > 0.1
+    assert np.mean(position < 1e-12) > 0.1
     assert min(halving_ratios(self_convergence(runs))) >= FOURTH_ORDER
 
 

@@ -51,9 +51,55 @@ def integer(name: str, value, minimum: int) -> int:
 
 
 def choice(name: str, value, options) -> str:
-    """Return ``value`` if it is one of ``options``."""
-    if value not in options:
+    """Return ``value`` if it is one of the strings ``options``."""
+    if not isinstance(value, str) or value not in options:
         raise ParameterError(name, f"must be one of {sorted(options)!r}, got {value!r}")
+    return value
+
+
+def boolean(name: str, value) -> bool:
+    """Return ``value`` if it is True or False (numpy's too); no truthiness of strings."""
+    if not isinstance(value, bool | np.bool_):
+        raise ParameterError(name, f"must be True or False, got {value!r}")
+    return bool(value)
+
+
+def instance(name: str, value, kind):
+    """Return ``value`` if it is a ``kind``."""
+    if not isinstance(value, kind):
+        raise ParameterError(name, f"must be a {kind.__name__}, got {value!r}")
+    return value
+
+
+def frozen_array(name: str, value, *, ndim: int | None = None, finite: bool = True):
+    """A read-only float copy of ``value`` (finite unless told), so that a frozen object
+    that holds it cannot be changed through it."""
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(name, f"must be an array of numbers, got {value!r}") from exc
+    if ndim is not None and arr.ndim != ndim:
+        raise ParameterError(name, f"must be a {ndim}-D array, got shape {arr.shape}")
+    if finite and not np.all(np.isfinite(arr)):
+        raise ParameterError(name, "must be finite")
+    arr.setflags(write=False)
+    return arr
+
+
+def freeze(obj, *names) -> None:
+    """Replace the array fields ``names`` of the frozen dataclass ``obj`` by read-only copies
+    (their dtype kept): a result cannot be changed through an array it hands out."""
+    for name in names:
+        array = np.array(getattr(obj, name))
+        array.setflags(write=False)
+        object.__setattr__(obj, name, array)
+
+
+def fraction(name: str, value) -> float:
+    """Return ``value`` as a float in [0, 1] (an opening)."""
+    value = real(name, value)
+    if not 0.0 <= value <= 1.0:
+        raise ParameterError(name, f"must lie in [0, 1], got {value!r}")
     return value
 
 

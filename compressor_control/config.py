@@ -21,8 +21,10 @@ A complete file for the paper's rig is ``examples/van_helvoirt_2007.toml``::
 
 import math
 import sys
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 
@@ -67,7 +69,10 @@ class RunSettings:
     t_final: float
     speed: float
     throttle_opening: object
-    options: dict
+    options: Mapping
+
+    def __post_init__(self):
+        object.__setattr__(self, "options", MappingProxyType(dict(self.options)))
 
 
 def load_config(path) -> tuple[CompressionSystem, RunSettings]:

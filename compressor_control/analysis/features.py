@@ -58,6 +58,9 @@ class PowerSpectrum:
 
     frequency: np.ndarray
     density: np.ndarray
+
+    def __post_init__(self):
+        _checks.freeze(self, "frequency", "density")
     output: str
 
     def peak_frequency(self, f_min: float = 0.0) -> float:
@@ -127,6 +130,9 @@ class FlowReversals:
     to_reverse: np.ndarray
     to_forward: np.ndarray
     transient_period: np.ndarray
+
+    def __post_init__(self):
+        _checks.freeze(self, "to_reverse", "to_forward", "transient_period")
 
     @property
     def mean_transient_period(self) -> float:
@@ -222,6 +228,9 @@ class LimitCycle:
     pressure_rise: np.ndarray
     period: float
     label: str = ""
+
+    def __post_init__(self):
+        _checks.freeze(self, "m_dot", "pressure_rise")
 
     def plot(self, ax=None, **kwargs):
         """Draw the cycle in the (ṁ, Δp_c) plane; returns the axes."""

@@ -156,10 +156,34 @@ class SpeedLine:
         return cls(speed, coeffs, 2.0 * w, dp0 + 2.0 * h, dp0, np.inf, 0.0, cubic_stable=True)
 
     def __post_init__(self):
-        for name in ("stable", "points"):
-            array = np.array(getattr(self, name), dtype=float)
-            array.setflags(write=False)
-            object.__setattr__(self, name, array)
+        speed = _checks.positive("speed", self.speed)
+        stable = _checks.frozen_array("stable", self.stable, ndim=1)
+        if stable.size < 2:
+            raise ParameterError("stable", f"speed {speed:g}: needs two or more coefficients")
+        points = _checks.frozen_array("points", np.reshape(self.points, (-1, 2))
+                                      if np.size(self.points) else np.empty((0, 2)), ndim=2)
+        peak_flow = _checks.positive("peak_flow", self.peak_flow)
+        peak = _checks.positive("peak_pressure", self.peak_pressure)
+        shutoff = _checks.positive("shutoff_pressure", self.shutoff_pressure)
+        if shutoff >= peak:
+            raise ParameterError("shutoff_pressure", f"speed {speed:g}: {shutoff:g} Pa must lie "
+                                 f"below the peak {peak:g} Pa")
+        if _checks.positive_or_inf("max_flow", self.max_flow) < peak_flow:
+            raise ParameterError("max_flow", f"speed {speed:g}: must be >= peak_flow "
+                                 f"{peak_flow:g}, got {self.max_flow!r}")
+        _checks.nonnegative("reverse_coefficient", self.reverse_coefficient)
+        _checks.boolean("cubic_stable", self.cubic_stable)
+        # The branches join at the peak: the stable polynomial must pass through it flat.
+        at_peak = float(np.polyval(stable, peak_flow))
+        slope = float(np.polyval(np.polyder(stable), peak_flow))
+        if abs(at_peak - peak) > 1e-6 * peak:
+            raise ParameterError("peak_pressure", f"speed {speed:g}: {peak:g} Pa, but the stable "
+                                 f"polynomial gives {at_peak:g} Pa at peak_flow")
+        if abs(slope) * peak_flow > 1e-6 * peak:
+            raise ParameterError("peak_flow", f"speed {speed:g}: the stable polynomial's slope "
+                                 f"there is {slope:g} Pa/(kg/s), not zero")
+        object.__setattr__(self, "stable", stable)
+        object.__setattr__(self, "points", points)
         object.__setattr__(self, "_table", map_table([self]))
 
     def pressure_rise(self, m_dot):
@@ -220,7 +244,11 @@ class CompressorMap:
     extrapolate: bool = False
 
     def __post_init__(self):
-        lines = tuple(sorted(self.lines, key=lambda line: line.speed))
+        _checks.boolean("extrapolate", self.extrapolate)
+        lines = tuple(self.lines)
+        if not all(isinstance(line, SpeedLine) for line in lines):
+            raise ParameterError("lines", "must be SpeedLine objects")
+        lines = tuple(sorted(lines, key=lambda line: line.speed))
         if not lines:
             raise ParameterError("lines", "a map needs at least one speed line")
         speeds = [line.speed for line in lines]

@@ -11,32 +11,53 @@ of N, so the entries of A scale as 1/τ with moderate constants.
 """
 
 from dataclasses import dataclass
-from math import factorial
 
 import control as ct
 import numpy as np
 
 from .. import _checks
+from ..errors import ParameterError
 
-__all__ = ["Delay", "pade_poles", "pade_ss", "pade_tf"]
+__all__ = ["MAX_ORDER", "MAX_TF_ORDER", "Delay", "checked_order", "pade_poles", "pade_ss",
+           "pade_tf"]
+
+#: The highest Padé order of the state-space realisations: up to it they match the exact
+#: [n/n] approximant to 1e-13 (tested); beyond it nothing is tested.
+MAX_ORDER = 200
+#: The highest order of the transfer-function form: its poles, computed by python-control from
+#: its polynomial coefficients, are within 1e-6 of the approximant's up to it and lose all
+#: accuracy by order 30 (tested) — the state-space form has no such limit.
+MAX_TF_ORDER = 20
 
 
-def _pade_denominator(order: int) -> np.ndarray:
-    """Coefficients c_k, k = 0..n, of N(σ) = Σ c_k σ^k for the [n/n] Padé of e^{-σ}."""
-    n = order
-    return np.array(
-        [factorial(2 * n - k) * factorial(n) / (factorial(2 * n) * factorial(k) * factorial(n - k))
-         for k in range(n + 1)]
-    )
+def checked_order(order, name: str = "pade_order", maximum: int = MAX_ORDER) -> int:
+    """``order`` as a Padé order in 1..``maximum``, or a ParameterError naming ``name``."""
+    n = _checks.integer(name, order, 1)
+    if n > maximum:
+        raise ParameterError(name, f"must be <= {maximum}, the highest order this form of "
+                                   f"the Padé approximant keeps to double precision, got {n}")
+    return n
 
 
 def pade_poles(order: int) -> np.ndarray:
     """Poles of the [n/n] Padé approximant of e^{-σ}, normalised to τ = 1 (σ = τs).
 
     The zeros are their mirror images, -poles. Returned sorted by imaginary part.
+
+    The denominator is the reverse Bessel polynomial θ_n(σ/2), so the poles are 2/z for the
+    zeros z of the Bessel polynomial y_n: the eigenvalues of the tridiagonal matrix of its
+    three-term recurrence y_{k+1} = (2k + 1) x y_k + y_{k-1}. (The roots of the monomial
+    coefficients lose all accuracy by order 30 and turn unstable near 80; the approximant
+    built from these poles matches the exact one to 1e-13 up to order 200, tested.)
     """
-    order = _checks.integer("order", order, 1)
-    poles = np.roots(_pade_denominator(order)[::-1])
+    n = checked_order(order, "order")
+    recurrence = np.zeros((n, n))
+    recurrence[0, 0] = -1.0  # x y_0 = y_1 - y_0 (y_{-1} = y_0 = 1)
+    for k in range(1, n):
+        recurrence[k, k - 1] = -1.0 / (2 * k + 1)
+    for k in range(n - 1):
+        recurrence[k, k + 1] = 1.0 / (2 * k + 1) if k else 1.0
+    poles = 2.0 / np.linalg.eigvals(recurrence)
     return poles[np.argsort(poles.imag, kind="stable")]
 
 
@@ -52,10 +73,11 @@ def pade_tf(tau: float, order: int) -> ct.TransferFunction:
     tau : float
         Delay in s, > 0.
     order : int
-        Padé order n >= 1 (numerator and denominator degree).
+        Padé order n, 1 to :data:`MAX_TF_ORDER` (numerator and denominator degree); use
+        :func:`pade_ss` for higher orders.
     """
     tau = _checks.positive("tau", tau)
-    poles = pade_poles(order) / tau
+    poles = pade_poles(checked_order(order, "order", MAX_TF_ORDER)) / tau
     gain = (-1.0) ** len(poles)
     return ct.tf(ct.zpk(-poles, poles, gain))
 
@@ -75,7 +97,7 @@ def pade_ss(tau: float, order: int, *, inputs="u", outputs="y", name=None,
     tau : float
         Delay in s, > 0.
     order : int
-        Padé order >= 1.
+        Padé order, 1 to :data:`MAX_ORDER`.
     inputs, outputs, name, states
         Signal and system names passed to ``control.ss``.
 

@@ -37,7 +37,7 @@ from .. import _checks
 from ..errors import ConvergenceError
 from ..signals import line_states
 from . import interconnect as _interconnect
-from .delay import Delay, pade_tf
+from .delay import Delay, checked_order, pade_tf
 from .line_law import LineLaw, LineState, arriving, filter_rates, line_body, line_state, rescaled
 
 __all__ = ["SwitchedCutoff", "TransmissionLine", "blasius_resistance"]
@@ -221,7 +221,8 @@ class TransmissionLine:
         return math.isfinite(self.omega_l)
 
     def delay(self, order: int) -> ct.TransferFunction:
-        """Padé approximant of e^{-τs} of the given order, as a TransferFunction."""
+        """Padé approximant of e^{-τs} of the given order (1 to 20, see
+        :func:`~compressor_control.components.delay.pade_tf`), as a TransferFunction."""
         return pade_tf(self.tau, order)
 
     # -- the two-port ---------------------------------------------------------------
@@ -243,7 +244,7 @@ class TransmissionLine:
             Inputs ``['q_i', 'p_j']`` (m³/s, Pa), outputs ``['p_i', 'q_j']``
             (Pa, m³/s); DC gain [[R, 1], [-1, 0]].
         """
-        _checks.integer("pade_order", pade_order, 1)
+        checked_order(pade_order)
         return _interconnect.state_space(self.blocks(name), TWO_PORT_INPUTS, TWO_PORT_OUTPUTS,
                                          pade_order=pade_order, name=name)
 

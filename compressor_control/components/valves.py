@@ -305,6 +305,7 @@ class IECValve(_Valve):
             raise ParameterError("x_t", f"must lie in (0, 1], got {self.x_t!r}")
         _checks.positive("temperature", self.temperature)
         _checks.choice("characteristic", self.characteristic, {"linear", "equal_percentage"})
+        _checks.instance("gas", self.gas, Gas)
         if _checks.real("rangeability", self.rangeability) <= 1.0:
             raise ParameterError("rangeability", f"must be > 1, got {self.rangeability!r}")
 

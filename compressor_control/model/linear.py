@@ -16,6 +16,7 @@ import numpy as np
 
 from .. import _checks
 from ..components import interconnect
+from ..components.delay import checked_order
 from ..components.greitzer import compressor_rise, greitzer_core
 from ..components.map_law import map_weights
 from ..components.valves import valve_flow
@@ -91,7 +92,7 @@ def linearize(system, op, pade_order: int = 8) -> ct.StateSpace:
     states as :meth:`~compressor_control.CompressionSystem.states` with ``pade_order``
     (the line's delays as Padé approximants of that order).
     """
-    _checks.integer("pade_order", pade_order, 1)
+    checked_order(pade_order)
     return interconnect.state_space(linear_blocks(system, op), system.inputs, system.outputs,
                                     pade_order=pade_order, name="linearized")
 

@@ -11,6 +11,7 @@ import control as ct
 import numpy as np
 
 from .. import _checks
+from ..components.delay import checked_order
 from ..components.greitzer import CONVERGED, greitzer_rates
 from ..components.map_law import map_weights
 from ..errors import ConvergenceError
@@ -98,7 +99,7 @@ def nonlinear_system(system, pade_order: int = 8):
     actuators = [system.actuator(name).nonlinear_block(name) for name in valves]
     connections = []
     if system.pipeline is not None:
-        _checks.integer("pade_order", pade_order, 1)
+        checked_order(pade_order)
         line, z_ii = _split_inlet(system.pipeline.two_port(pade_order=pade_order, name="line"))
         blocks = [greitzer_block(system, inlet_impedance=z_ii), line]
         connections = [["line.q_i", "greitzer.q_i"], ["line.p_j", "greitzer.p_2"],

@@ -14,6 +14,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .. import _checks, _figures
+from ..components.delay import checked_order
 from ..errors import ConvergenceError, ParameterError
 
 __all__ = ["SurgeLine", "spectral_abscissa", "surge_line"]
@@ -46,6 +47,14 @@ class SurgeLine:
     pressure_rise: np.ndarray
     frequency: np.ndarray
     label: str
+
+    def __post_init__(self):
+        names = ("speed", "throttle_opening", "m_dot", "pressure_rise", "frequency")
+        arrays = [_checks.frozen_array(name, getattr(self, name), ndim=1) for name in names]
+        if len({a.size for a in arrays}) != 1:
+            raise ParameterError("speed", "the surge line's arrays must have one length")
+        for name, array in zip(names, arrays, strict=True):
+            object.__setattr__(self, name, array)
 
     def plot(self, ax=None, **kwargs):
         """Draw the boundary in the (ṁ, Δp_c) plane; returns the axes."""
@@ -91,7 +100,7 @@ def surge_line(system, speeds, *, pade_order: int = 8, openings=None) -> SurgeLi
     speeds = np.atleast_1d(np.asarray(speeds, dtype=float))
     if speeds.ndim != 1 or speeds.size == 0:
         raise ParameterError("speeds", "must be a non-empty 1-D array of speeds in rev/min")
-    _checks.integer("pade_order", pade_order, 1)
+    checked_order(pade_order)
     grid = np.linspace(1.0, 0.02, 60) if openings is None else np.asarray(openings, dtype=float)
     if grid.ndim != 1 or grid.size < 2 or np.any(np.diff(grid) >= 0):
         raise ParameterError("openings", "must be a strictly decreasing 1-D grid")

@@ -33,6 +33,7 @@ from scipy.optimize import brentq
 from .. import _checks, simulation
 from ..components.actuators import Actuator, position_state
 from ..components.characteristic import CompressorMap
+from ..components.delay import checked_order
 from ..components.gas import Gas
 from ..components.greitzer import GreitzerLaw
 from ..components.line import TransmissionLine
@@ -82,6 +83,18 @@ class OperatingPoint:
     bleed_opening: float = 0.0
     ccv_opening: float = 1.0
     m_bleed: float = 0.0
+
+    def __post_init__(self):
+        # An operating point may be written by hand (to linearise at it): every field is
+        # checked, so that a NaN cannot reach a state-space model.
+        _checks.positive("speed", self.speed)
+        for name in ("throttle_opening", "bleed_opening", "ccv_opening"):
+            _checks.fraction(name, getattr(self, name))
+        for name in ("p_c", "p_2", "p_1"):
+            _checks.positive(name, getattr(self, name))
+        for name in ("m_dot", "compressor_slope", "m_bleed"):
+            _checks.real(name, getattr(self, name))
+        _checks.nonnegative("throttle_slope", self.throttle_slope)
 
     @property
     def pressure_rise(self) -> float:
@@ -159,6 +172,10 @@ class CompressionSystem:
             raise ParameterError("pipeline", "must be a TransmissionLine or None")
         if self.impeller_diameter is not None:
             _checks.positive("impeller_diameter", self.impeller_diameter)
+        _checks.instance("gas", self.gas, Gas)
+        if not isinstance(self.actuators, Mapping):
+            raise ParameterError("actuators", f"must map valve inputs to Actuators, got "
+                                 f"{self.actuators!r}")
         for name, actuator in self.actuators.items():
             if name not in self.valve_inputs:
                 raise ParameterError("actuators", f"{name!r} is not a valve input of this "
@@ -173,6 +190,16 @@ class CompressionSystem:
         """The valve inputs this system has, in order."""
         present = (True, self.bleed_valve is not None, self.close_coupled_valve is not None)
         return tuple(name for name, yes in zip(VALVE_INPUTS, present, strict=True) if yes)
+
+    def check_valve_commands(self, *, bleed_opening=0.0, ccv_opening=1.0) -> None:
+        """Refuse commands for valves the system does not have (a ParameterError naming the
+        command): only the defaults, 0 for a bleed valve and 1 for a close-coupled valve, stand
+        for an absent one."""
+        for name, value, default in (("bleed_opening", bleed_opening, 0.0),
+                                     ("ccv_opening", ccv_opening, 1.0)):
+            if name not in self.valve_inputs and (callable(value) or value != default):
+                valve = "bleed valve" if name == "bleed_opening" else "close-coupled valve"
+                raise ParameterError(name, f"the system has no {valve}, got {value!r}")
 
     @property
     def inputs(self) -> list:
@@ -195,7 +222,7 @@ class CompressionSystem:
         if self.pipeline is not None:
             names += line_states("line", lowpass=math.isfinite(self.pipeline.omega_l))
             if pade_order is not None:
-                order = _checks.integer("pade_order", pade_order, 1)
+                order = checked_order(pade_order)
                 names += [f"line_delay_{d}_x{k}" for d in ("ij", "ji") for k in range(order)]
         return names + [position_state(name) for name in self.valve_inputs
                         if self.actuator(name).is_dynamic]
@@ -262,14 +289,10 @@ class CompressionSystem:
             If no equilibrium with non-negative flow exists.
         """
         speed = _checks.positive("speed", speed)
-        openings = {}
-        for name, value in (("throttle_opening", throttle_opening),
-                            ("bleed_opening", bleed_opening), ("ccv_opening", ccv_opening)):
-            value = _checks.real(name, value)
-            if not 0.0 <= value <= 1.0:
-                raise ParameterError(name, f"must lie in [0, 1], got {value!r}")
-            openings[name] = value
-        y, y_b, y_c = openings.values()
+        y, y_b, y_c = (_checks.fraction(name, value) for name, value in (
+            ("throttle_opening", throttle_opening), ("bleed_opening", bleed_opening),
+            ("ccv_opening", ccv_opening)))
+        self.check_valve_commands(bleed_opening=y_b, ccv_opening=y_c)
         p1 = self.p_ambient
         peak_flow, _ = self.compressor.peak(speed)
         flows = np.linspace(0.0, 4.0 * peak_flow, 801)

@@ -126,7 +126,7 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
         raise ParameterError("t_final", "must span at least 3 simulation steps")
     values = {"speed": speed, "throttle_opening": throttle_opening,
               "bleed_opening": bleed_opening, "ccv_opening": ccv_opening}
-    _check_valves(system, values)
+    system.check_valve_commands(bleed_opening=bleed_opening, ccv_opening=ccv_opening)
     corners = {name: pack.breakpoints(name, value, t_final) for name, value in values.items()}
     tables = [pack.table(name, values[name], n_grid, h, corners[name])
               for name in ("speed", *VALVE_INPUTS)]
@@ -158,14 +158,6 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
          pack.stages(len(names)), result, n_grid, h, progress)
     return _response(system, result, state, h, t, values, wanted, [names[k] for k in keep],
                      steps_per_delay, output_rate)
-
-
-def _check_valves(system, values):
-    for name in ("bleed_opening", "ccv_opening"):
-        default = 0.0 if name == "bleed_opening" else 1.0
-        if name not in system.valve_inputs and (callable(values[name])
-                                                or values[name] != default):
-            raise ParameterError(name, "the system has no such valve")
 
 
 def _check_ranges(system, tables):

@@ -13,6 +13,7 @@ simulator both evaluate it.
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import control as ct
 import numpy as np
@@ -56,6 +57,7 @@ class SurgeControlLine:
     table: tuple = field(init=False)
 
     def __post_init__(self):
+        _checks.instance("surge_line", self.surge_line, SurgeLine)
         _checks.nonnegative("margin", self.margin)
         dp, m = np.asarray(self.surge_line.pressure_rise), np.asarray(self.surge_line.m_dot)
         order = np.argsort(dp)
@@ -67,7 +69,9 @@ class SurgeControlLine:
         high = np.linspace(dp[-1], 4.0 * dp[-1], 21)[1:]
         dps = np.concatenate([low, dp, high])
         ms = np.concatenate([m[0] * np.sqrt(low / dp[0]), m, m[-1] * np.sqrt(high / dp[-1])])
-        object.__setattr__(self, "table", (dps, (1.0 + self.margin) * ms))
+        flows = (1.0 + self.margin) * ms
+        object.__setattr__(self, "table", (_checks.frozen_array("surge_line", dps),
+                                           _checks.frozen_array("surge_line", flows)))
 
     def flow(self, pressure_rise):
         """ṁ_SCL in kg/s at compressor pressure rise ``pressure_rise`` (Pa)."""
@@ -131,15 +135,29 @@ class FeedbackController:
         if "scl_deviation" in sys.input_labels and self.control_line is None:
             raise ParameterError("control_line", "the scl_deviation input needs a "
                                  "SurgeControlLine")
+        for name, matrix in (("A", sys.A), ("B", sys.B), ("C", sys.C), ("D", sys.D)):
+            if not np.all(np.isfinite(matrix)):
+                raise ParameterError("system", f"its {name} matrix must be finite")
+        if not isinstance(self.setpoint, Mapping):
+            raise ParameterError("setpoint", f"must map measurement names to values, got "
+                                 f"{self.setpoint!r}")
         setpoint = {name: 0.0 for name in sys.input_labels if name == "scl_deviation"}
         setpoint.update(self.setpoint)
         missing = [name for name in sys.input_labels if name not in setpoint]
         if missing:
             raise ParameterError("setpoint", f"no value for {missing}")
+        extra = [name for name in setpoint if name not in sys.input_labels]
+        if extra:
+            raise ParameterError("setpoint", f"{extra} are not inputs of the controller "
+                                 f"({list(sys.input_labels)})")
+        setpoint = {k: _checks.real(f"setpoint['{k}']", setpoint[k]) for k in sys.input_labels}
         _checks.real("bias", self.bias)
         _checks.nonnegative("start_time", self.start_time)
+        _checks.boolean("anti_windup", self.anti_windup)
+        if self.control_line is not None:
+            _checks.instance("control_line", self.control_line, SurgeControlLine)
         object.__setattr__(self, "system", sys)
-        object.__setattr__(self, "setpoint", {k: float(setpoint[k]) for k in sys.input_labels})
+        object.__setattr__(self, "setpoint", MappingProxyType(setpoint))
 
     @property
     def actuator(self) -> str:

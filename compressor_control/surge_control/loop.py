@@ -100,6 +100,9 @@ class LoopAnalysis:
     crossover: float
     loop: ct.FrequencyResponseData
 
+    def __post_init__(self):
+        _checks.freeze(self, "closed_loop_poles")
+
     @property
     def nyquist_stable(self) -> bool:
         """Z = P - N = 0: no closed-loop right-half-plane poles (exact delays)."""

@@ -1,0 +1,174 @@
+"""Hardening (issue #12): bad input is refused by name, nothing fails silently or half-way.
+
+Each test here failed on main before the fix it guards.
+"""
+
+import math
+from fractions import Fraction
+from math import factorial
+
+import numpy as np
+import pytest
+
+from compressor_control import ParameterError
+from compressor_control.components.delay import MAX_ORDER, pade_ss, pade_tf
+from compressor_control.rigs import van_helvoirt_2007, van_helvoirt_2007_line
+
+SPEED = 15723.0
+
+
+def exact_pade(order, omega):
+    """The exact [n/n] Padé approximant of e^{-s} at s = jω: Q(-jω)/Q(jω) for the
+    denominator Q with rational coefficients, its phase -2 arg Q(jω) evaluated in fractions."""
+    c = [Fraction(factorial(2 * order - k) * factorial(order),
+                  factorial(2 * order) * factorial(k) * factorial(order - k))
+         for k in range(order + 1)]
+    values = []
+    for w in omega:
+        x = Fraction(w)
+        re = sum(c[k] * (-1) ** (k // 2) * x**k for k in range(0, order + 1, 2))
+        im = sum(c[k] * (-1) ** ((k - 1) // 2) * x**k for k in range(1, order + 1, 2))
+        scale = max(abs(re), abs(im))
+        values.append(np.exp(-2j * math.atan2(float(im / scale), float(re / scale))))
+    return np.array(values)
+
+
+@pytest.mark.parametrize("order", [8, 40, 80, 150, MAX_ORDER])
+def test_high_pade_orders_are_the_exact_approximant_and_stable(order):
+    # Poles from the monomial coefficients lost all accuracy by order 30 and turned unstable
+    # near 80; from the Bessel recurrence the realisation stays on the exact approximant.
+    omega = np.linspace(0.05, 1.5 * order, 25)
+    delay = pade_ss(1.0, order)
+    response = np.array([complex(delay(1j * w)) for w in omega])
+    np.testing.assert_allclose(response, exact_pade(order, omega), rtol=0, atol=1e-12)
+    assert np.max(np.linalg.eigvals(delay.A).real) < 0
+
+
+def test_pade_orders_beyond_double_precision_are_refused_by_name():
+    with pytest.raises(ParameterError, match="^order:.*<= 20"):
+        pade_tf(0.05, 80)  # the transfer-function form: poles from 1 to 1e51 coefficients
+    with pytest.raises(ParameterError, match="^order:"):
+        van_helvoirt_2007_line().delay(80)
+    with pytest.raises(ParameterError, match="^order:"):
+        pade_ss(0.05, MAX_ORDER + 1)
+    rig = van_helvoirt_2007(pipeline=True)
+    op = rig.equilibrium(SPEED, 0.5)
+    for call in (lambda n: rig.linearize(op, pade_order=n),
+                 lambda n: rig.pipeline.two_port(pade_order=n),
+                 lambda n: rig.steady_state(op, pade_order=n),
+                 lambda n: rig.frequency_response(op, [1.0], delay="pade", pade_order=n),
+                 lambda n: rig.nonlinear_system(pade_order=n)):
+        with pytest.raises(ParameterError, match="^pade_order:"):
+            call(MAX_ORDER + 1)
+
+
+def test_high_pade_orders_give_finite_stable_models():
+    """Orders >= 76 returned NaN from linearize, two_port and steady_state."""
+    rig = van_helvoirt_2007(pipeline=True)
+    op = rig.equilibrium(SPEED, 0.5)
+    omega = np.linspace(0.5, 60.0, 30)
+    exact = rig.frequency_response(op, omega).frdata
+    lin = rig.linearize(op, pade_order=80)
+    assert np.all(np.isfinite(lin.A)) and np.all(np.isfinite(rig.steady_state(op, pade_order=80)))
+    assert np.max(np.linalg.eigvals(lin.A).real) < 0  # below the surge line: stable
+    pade = rig.frequency_response(op, omega, delay="pade", pade_order=80).frdata
+    np.testing.assert_allclose(pade, exact, rtol=0, atol=1e-8 * np.max(np.abs(exact)))
+    assert np.all(np.isfinite(rig.pipeline.two_port(pade_order=100).A))
+
+
+# -- unvalidated state -----------------------------------------------------------------------
+
+def test_hand_written_operating_points_and_speed_lines_are_checked():
+    import dataclasses
+
+    rig = van_helvoirt_2007(pipeline=True)
+    op = rig.equilibrium(SPEED, 0.5)
+    # A NaN slope once gave a NaN StateSpace.
+    with pytest.raises(ParameterError, match="^compressor_slope:"):
+        dataclasses.replace(op, compressor_slope=math.nan)
+    with pytest.raises(ParameterError, match="^throttle_opening:"):
+        dataclasses.replace(op, throttle_opening=1.5)
+    line = rig.compressor.lines[0]
+    with pytest.raises(ParameterError, match="^peak_pressure:"):
+        dataclasses.replace(line, peak_pressure=line.peak_pressure * 1.1)  # off its polynomial
+    with pytest.raises(ParameterError, match="^stable:"):
+        dataclasses.replace(line, stable=[np.nan, 1.0, 2.0])
+    with pytest.raises(ParameterError, match="^shutoff_pressure:"):
+        dataclasses.replace(line, shutoff_pressure=2 * line.peak_pressure)
+
+
+def test_controller_set_points_are_checked_by_name():
+    from compressor_control import surge_control as sc
+
+    # A NaN set-point once surfaced as "the plenum pressure p_2 fell to zero".
+    with pytest.raises(ParameterError, match=r"^setpoint\['p_2'\]:"):
+        sc.proportional(1e-4, measurement="p_2", actuator="bleed_opening", setpoint=math.nan,
+                        bias=0.1)
+    with pytest.raises(ParameterError, match="^setpoint:.*not inputs"):
+        sc.FeedbackController(sc.proportional(1e-4, measurement="p_2", actuator="bleed_opening",
+                                              setpoint=1.5e5, bias=0.1).system,
+                              {"p_2": 1.5e5, "p_c": 1.6e5}, 0.1)
+    with pytest.raises(ParameterError, match="^anti_windup:"):
+        sc.proportional(1e-4, measurement="p_2", actuator="bleed_opening", setpoint=1.5e5,
+                        bias=0.1, anti_windup="no")
+
+
+def test_frozen_objects_cannot_be_changed_through_what_they_hold():
+    import dataclasses
+
+    from compressor_control import Actuator, IECValve
+
+    rig = van_helvoirt_2007(pipeline=True)
+    with pytest.raises(ValueError, match="read-only"):
+        rig.compressor.lines[1].stable[-1] += 2e4  # once changed later equilibria silently
+    with pytest.raises(ValueError, match="read-only"):
+        rig.compressor.table.coeffs[0, 0] = 0.0
+    with pytest.raises(TypeError):
+        rig.actuators["throttle_opening"] = "junk"
+    surge_line = rig.surge_line([15723.0, 19512.0])
+    with pytest.raises(ValueError, match="read-only"):
+        surge_line.m_dot[0] = 0.0
+    bleed = dataclasses.replace(rig, bleed_valve=IECValve(kv=300.0, x_t=0.7),
+                                actuators={"bleed_opening": Actuator(time_constant=0.02)})
+    from compressor_control import surge_control as sc
+
+    ctrl = sc.proportional(1e-4, measurement="p_2", actuator="bleed_opening", setpoint=1.5e5,
+                           bias=0.1)
+    with pytest.raises(TypeError):
+        ctrl.setpoint["p_2"] = 0.0
+    assert bleed.actuator("bleed_opening").time_constant == 0.02
+
+
+@pytest.mark.parametrize(("build", "name"), [
+    (lambda: __import__("compressor_control").IECValve(kv=1.0, characteristic=["linear"]),
+     "characteristic"),
+    (lambda: __import__("compressor_control").IECValve(kv=1.0, gas="air"), "gas"),
+    (lambda: __import__("dataclasses").replace(van_helvoirt_2007().compressor, extrapolate="no"),
+     "extrapolate"),
+    (lambda: van_helvoirt_2007(pipeline=False).equilibrium(SPEED, 0.5, bleed_opening=0.5),
+     "bleed_opening"),
+    (lambda: van_helvoirt_2007(pipeline=False).equilibrium(SPEED, 0.5, ccv_opening=0.5),
+     "ccv_opening"),
+    (lambda: van_helvoirt_2007().simulate(1.0, SPEED, 0.5, pressure_dependent="no"),
+     "pressure_dependent"),
+    (lambda: __import__("dataclasses").replace(van_helvoirt_2007(), gas="air"), "gas"),
+    (lambda: __import__("dataclasses").replace(van_helvoirt_2007(), actuators=["x"]),
+     "actuators"),
+])
+def test_strict_types_are_refused_by_name(build, name):
+    with pytest.raises(ParameterError, match=f"^{name}:"):
+        build()
+
+
+def test_a_line_without_low_pass_simulates_without_warnings():
+    """With ω_l = ∞ every run emitted four RuntimeWarnings (ω_l interpolated); pytest turns
+    warnings into errors here, and ω_l is reported as exactly what it is."""
+    import dataclasses
+
+    rig = van_helvoirt_2007(pipeline=True)
+    rig = dataclasses.replace(rig, pipeline=dataclasses.replace(rig.pipeline, omega_l=math.inf))
+    res = rig.simulate(1.0, SPEED, 0.5)
+    outputs = np.asarray(res.outputs)
+    labels = list(res.output_labels)
+    assert np.all(outputs[labels.index("omega_l")] == math.inf)
+    assert np.all(np.isfinite(np.delete(outputs, labels.index("omega_l"), axis=0)))

@@ -2,8 +2,9 @@
 
 ``compressor-control paper --out DIR`` runs the paper's surge study;
 ``compressor-control simulate CONFIG.toml --out DIR`` simulates a user's rig
-and writes CSV and NPZ results atomically. Exit status 0 on success, 1 with a
-one-line reason on failure (2 for usage errors, from argparse).
+and writes its CSV and NPZ results as one set (both or neither). Exit status 0 on success,
+1 with a one-line reason on failure, 2 for usage errors (from argparse), 130 on Ctrl-C (within
+a second; no results written).
 """
 
 import argparse
@@ -47,6 +48,9 @@ def main(argv=None) -> int:
     except (ParameterError, ConvergenceError, OSError) as exc:
         print(f"compressor-control: error: {exc}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        print("compressor-control: interrupted; no results written", file=sys.stderr)
+        return 130
 
 
 def _paper(args):
@@ -70,17 +74,16 @@ def _simulate(args):
     system, run = load_config(args.config)
     res = system.simulate(run.t_final, run.speed, run.throttle_opening, progress=args.progress,
                           **run.options)
-    args.out.mkdir(parents=True, exist_ok=True)
     stem = args.config.stem
     labels = list(res.output_labels)
     table = np.column_stack([res.time, *res.outputs])
-    with _atomic.atomic_path(args.out / f"{stem}.csv") as tmp:
-        np.savetxt(tmp, table, delimiter=",", header=",".join(["time", *labels]), comments="",
-                   fmt="%.12g")
-    with _atomic.atomic_path(args.out / f"{stem}.npz") as tmp:
-        np.savez(tmp, time=res.time, outputs=res.outputs, states=res.states, inputs=res.inputs,
-                 output_labels=labels, state_labels=list(res.state_labels),
-                 input_labels=list(res.input_labels), step=res.params["step"])
+    with _atomic.file_set(args.out) as staging:  # the CSV and the NPZ appear together
+        np.savetxt(staging / f"{stem}.csv", table, delimiter=",",
+                   header=",".join(["time", *labels]), comments="", fmt="%.12g")
+        np.savez(staging / f"{stem}.npz", time=res.time, outputs=res.outputs,
+                 states=res.states, inputs=res.inputs, output_labels=labels,
+                 state_labels=list(res.state_labels), input_labels=list(res.input_labels),
+                 step=res.params["step"])
     print(f"wrote {args.out / (stem + '.csv')} and {args.out / (stem + '.npz')} "
           f"({res.time.size} samples at {run.options['output_rate']:g} Hz)")
     try:

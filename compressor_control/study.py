@@ -100,8 +100,10 @@ def run_paper_study(out, *, record: float = 128.0, log=print):
                  switched_cutoff=SWITCHED),
         ]
     log("figures ...")
-    _figures(out, runs, lines, greitzer, coupled, t_start)
-    _atomic.write_text(out / "REPORT.md", _report(runs, lines, greitzer, coupled, record))
+    with _atomic.file_set(out) as staging:  # the figures and REPORT.md appear together
+        _figures(staging, runs, lines, greitzer, coupled, t_start)
+        (staging / "REPORT.md").write_text(_report(runs, lines, greitzer, coupled, record),
+                                           encoding="utf-8")
     log(f"wrote {out / 'REPORT.md'} and figures")
     return runs
 
@@ -111,7 +113,7 @@ def _figures(out, runs, lines, greitzer, coupled, t_start):
         sel = {r.model: r.response for r in runs if r.speed == speed}
         fig = plotting.surge_figure(sel, t_window=(t_start, t_start + 8.0), t_start=t_start)
         fig.suptitle(f"Surge at {speed:,.0f} rev/min: compressor outlet pressure")
-        _atomic.save_figure(fig, out / f"surge_{speed:.0f}.png", dpi=110)
+        fig.savefig(out / f"surge_{speed:.0f}.png", dpi=110)
         plt.close(fig)
     fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.5), layout="constrained", sharey=True)
     for ax, speed in zip(axes, PAPER_SPEEDS, strict=True):
@@ -123,7 +125,7 @@ def _figures(out, runs, lines, greitzer, coupled, t_start):
         ax.set_title(f"{speed:,.0f} rev/min")
         ax.legend(fontsize="x-small")
     fig.suptitle("Surge limit cycles")
-    _atomic.save_figure(fig, out / "limit_cycles.png", dpi=110)
+    fig.savefig(out / "limit_cycles.png", dpi=110)
     plt.close(fig)
     ax = plotting.compressor_map_plot(greitzer.compressor)
     ax.set_ylim(0.0, 140.0)
@@ -135,7 +137,7 @@ def _figures(out, runs, lines, greitzer, coupled, t_start):
             ax.plot(*_equilibrium_point(greitzer, r), "kx")
     ax.legend(fontsize="small", loc="upper left")
     ax.set_title("Reconstructed map, load lines and surge lines (x: simulated surge points)")
-    _atomic.save_figure(ax.figure, out / "surge_line.png", dpi=110)
+    ax.figure.savefig(out / "surge_line.png", dpi=110)
     plt.close(ax.figure)
     omega = np.logspace(-1, np.log10(300.0), 600)
     pick = ("p_c", "throttle_opening")
@@ -147,7 +149,7 @@ def _figures(out, runs, lines, greitzer, coupled, t_start):
         cplt = ct.bode_plot(frd, label=label, ax=None if cplt is None else cplt.axes,
                             title=f"throttle opening → p_c, linearised at "
                                   f"{PAPER_SPEEDS[0]:,.0f} rev/min, y = 0.5")
-    _atomic.save_figure(cplt.figure, out / "bode.png", dpi=110)
+    cplt.figure.savefig(out / "bode.png", dpi=110)
     plt.close(cplt.figure)
 
 

@@ -6,6 +6,7 @@ Each test here failed on main before the fix it guards.
 import math
 from fractions import Fraction
 from math import factorial
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -172,3 +173,141 @@ def test_a_line_without_low_pass_simulates_without_warnings():
     labels = list(res.output_labels)
     assert np.all(outputs[labels.index("omega_l")] == math.inf)
     assert np.all(np.isfinite(np.delete(outputs, labels.index("omega_l"), axis=0)))
+
+
+# -- size limits -------------------------------------------------------------------------------
+
+@pytest.mark.parametrize(("t_final", "options", "name"), [
+    (1e7, {}, "t_final"),                          # 5e9 steps
+    (10.0, {"output_rate": 1e9}, "output_rate"),   # 1e10 samples
+    (10.0, {"max_step": 1e-9}, "max_step"),        # 1e10 steps
+    (60.0, {"max_step": 2e-7}, "max_step"),        # 3e8 steps: 10 GiB of tabulated input
+])
+def test_runs_too_big_for_memory_are_refused_before_they_start(t_final, options, name):
+    """They ended in numpy's MemoryError, sometimes after the run."""
+    from compressor_control.simulation.simulator import MAX_BYTES, MAX_STEPS
+
+    assert MAX_BYTES == 4 * 1024**3 and MAX_STEPS == 10**9  # as documented
+    rig = van_helvoirt_2007(pipeline=True)
+    with pytest.raises(ParameterError, match=f"^{name}:.*MAX_"):
+        rig.simulate(t_final, SPEED, lambda t: 0.5 + 0.0 * t, **options)
+
+
+# -- results on disk ---------------------------------------------------------------------------
+
+EXAMPLE = Path(__file__).parent.parent / "examples" / "van_helvoirt_2007.toml"
+
+
+def short_rig_file(tmp_path, t_final=2.0, **replace):
+    text = EXAMPLE.read_text().replace("t_final = 60.0", f"t_final = {t_final}")
+    for old, new in replace.items():
+        text = text.replace(old, new)
+    path = tmp_path / "rig.toml"
+    path.write_text(text)
+    return path
+
+
+def listing(directory):
+    return sorted(p.name for p in directory.iterdir())
+
+
+def test_an_interrupted_write_leaves_the_previous_set_untouched(tmp_path, monkeypatch, capsys):
+    from compressor_control import cli
+
+    out = tmp_path / "out"
+    config = short_rig_file(tmp_path)
+    assert cli.main(["simulate", str(config), "--out", str(out)]) == 0
+    before = {name: (out / name).read_bytes() for name in listing(out)}
+    assert list(before) == ["rig.csv", "rig.npz"]
+
+    def interrupted(*args, **kwargs):  # Ctrl-C while the NPZ is written, after the CSV
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli.np, "savez", interrupted)
+    config.write_text(config.read_text().replace("speed = 15723.0", "speed = 19512.0"))
+    assert cli.main(["simulate", str(config), "--out", str(out)]) == 130
+    assert capsys.readouterr().err.strip().count("\n") == 0  # one line
+    assert listing(out) == ["rig.csv", "rig.npz"]  # no temporary or partial file
+    assert {name: (out / name).read_bytes() for name in listing(out)} == before
+
+
+def test_a_result_set_appears_whole_with_normal_permissions(tmp_path):
+    import os
+
+    from compressor_control import _atomic
+
+    out = tmp_path / "out"
+    stale = out / f"{_atomic.STAGING}killed"  # a killed run's staging folder
+    stale.mkdir(parents=True)
+    (stale / "rig.csv").write_text("partial")
+    with _atomic.file_set(out) as staging:
+        (staging / "a.csv").write_text("1")
+        (staging / "a.npz").write_bytes(b"2")
+        assert listing(out) == [staging.name]  # nothing visible before the end
+    assert listing(out) == ["a.csv", "a.npz"]  # the stale folder is gone too
+    umask = os.umask(0)
+    os.umask(umask)
+    assert (out / "a.csv").stat().st_mode & 0o777 == 0o666 & ~umask
+
+
+def test_result_sets_of_two_runs_commit_one_after_the_other(tmp_path):
+    """Two runs into one folder: the second waits for the first's commit (a lock on the
+    folder), so the files of one set are never mixed with the other's."""
+    import threading
+
+    from compressor_control import _atomic
+
+    out = tmp_path / "out"
+    out.mkdir()
+    committed = threading.Event()
+
+    def run():
+        with _atomic.file_set(out) as staging:
+            (staging / "a.csv").write_text("second")
+            (staging / "a.npz").write_text("second")
+        committed.set()
+
+    with _atomic._locked(out, blocking=True):  # a first run, committing
+        worker = threading.Thread(target=run)
+        worker.start()
+        assert not committed.wait(0.5)
+        assert not (out / "a.csv").exists()
+    worker.join(5.0)
+    assert committed.is_set() and (out / "a.npz").read_text() == "second"
+
+
+def test_a_failed_paper_study_leaves_no_figures_without_their_report(tmp_path, monkeypatch):
+    from compressor_control import study
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("report failed")
+
+    monkeypatch.setattr(study, "_report", broken)
+    with pytest.raises(RuntimeError, match="report failed"):
+        study.run_paper_study(tmp_path / "out", record=30.0, log=lambda message: None)
+    assert listing(tmp_path / "out") == []
+
+
+def test_ctrl_c_stops_a_long_run_within_a_second(tmp_path):
+    """Ctrl-C was honoured only when the kernel returned (14.7 s late)."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    # 50,000 s: minutes of stepping, at 1 Hz outputs (a small record).
+    config = short_rig_file(tmp_path, t_final=50000.0,
+                            **{"output_rate = 256.0": "output_rate = 1.0"})
+    van_helvoirt_2007(pipeline=True).simulate(1.0, SPEED, 0.5)  # the kernel is compiled
+    process = subprocess.Popen(
+        [sys.executable, "-m", "compressor_control.cli", "simulate", str(config), "--out",
+         str(tmp_path / "out")], stderr=subprocess.PIPE, text=True)
+    time.sleep(6.0)  # imports and the cached kernel's loading: well into the run
+    assert process.poll() is None
+    process.send_signal(signal.SIGINT)
+    sent = time.perf_counter()
+    _, err = process.communicate(timeout=30)
+    assert time.perf_counter() - sent < 1.0
+    assert process.returncode == 130
+    assert err.strip() == "compressor-control: interrupted; no results written"
+    assert not (tmp_path / "out").exists() or listing(tmp_path / "out") == []

@@ -102,10 +102,15 @@ def breakpoints(name, value, t_final):
 
 
 def table(name, value, n_grid, h, corners):
-    """(times in step units, values, kink flags) of an input: one sample for a constant,
-    else the half steps of the ``n_grid`` steps and the input's corners."""
+    """(times in step units, values, kink flags) of an input: one sample for a constant; its
+    corners and both ends for a :class:`PiecewiseLinear` (read between them linearly, exactly:
+    every sample is a kink); else the half steps of the ``n_grid`` steps and the corners."""
     if not callable(value):
         return np.zeros(1), np.array([_checks.real(name, value)]), np.zeros(1, dtype=np.int8)
+    if isinstance(value, PiecewiseLinear):
+        times = np.union1d(corners / h, [0.0, float(n_grid)])
+        times = times[(times >= 0.0) & (times <= n_grid)]
+        return times, _evaluate(name, value, times * h), np.ones(times.size, dtype=np.int8)
     u_corners = corners / h
     times = np.union1d(0.5 * np.arange(2 * n_grid + 1), u_corners)
     return times, _evaluate(name, value, times * h), np.isin(times, u_corners).astype(np.int8)

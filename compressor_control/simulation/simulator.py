@@ -36,6 +36,14 @@ from . import kernel, pack, structures
 
 __all__ = ["simulate"]
 
+#: The most memory a run may take for its tabulated inputs, or for its records with
+#: python-control's copy of them: above it simulate() refuses the run before it starts
+#: (4 GiB: at 256 Hz about 16 hours of a coupled rig's 14 signals).
+MAX_BYTES = 4 * 1024**3
+#: The most steps a run may take (minutes of computing).
+MAX_STEPS = 1_000_000_000
+_DEFAULT_MAX_STEP, _DEFAULT_OUTPUT_RATE = 2e-3, 256.0
+
 _STATUS = {
     structures.NONFINITE: "the state became non-finite",
     structures.BAD_PRESSURE: "the plenum pressure p_2 fell to zero or below",
@@ -48,7 +56,8 @@ _STATUS = {
 
 
 def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv_opening=1.0,
-             controller=None, initial_state=None, output_rate=256.0, max_step=2e-3,
+             controller=None, initial_state=None, output_rate=_DEFAULT_OUTPUT_RATE,
+             max_step=_DEFAULT_MAX_STEP,
              pressure_dependent=False, switched_cutoff=None,
              progress=None) -> ct.TimeResponseData:
     """Time simulation of ``system`` with the line's delays exact (no Padé).
@@ -100,7 +109,10 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     Raises
     ------
     ParameterError
-        Naming the argument, for an invalid one.
+        Naming the argument, for an invalid one; and before it starts, for a run of more
+        than :data:`MAX_STEPS` steps or whose records or tabulated inputs would take more
+        than :data:`MAX_BYTES` (the argument named is ``max_step`` or ``output_rate`` when
+        it is finer than its default, else ``t_final``).
     ConvergenceError
         If the run fails (with the time and the reason).
     """
@@ -109,9 +121,9 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     max_step = _checks.positive("max_step", max_step)
     if switched_cutoff is not None and not isinstance(switched_cutoff, SwitchedCutoff):
         raise ParameterError("switched_cutoff", "must be a SwitchedCutoff or None")
-    if not isinstance(pressure_dependent, bool):
-        raise ParameterError("pressure_dependent", f"must be True or False, got "
-                             f"{pressure_dependent!r}")
+    _checks.boolean("pressure_dependent", pressure_dependent)
+    if progress is not None:
+        _checks.boolean("progress", progress)
     coupled = system.pipeline is not None
     if (pressure_dependent or switched_cutoff is not None) and not coupled:
         raise ParameterError("pressure_dependent" if pressure_dependent else "switched_cutoff",
@@ -126,6 +138,8 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
         raise ParameterError("t_final", "must span at least 3 simulation steps")
     values = {"speed": speed, "throttle_opening": throttle_opening,
               "bleed_opening": bleed_opening, "ccv_opening": ccv_opening}
+    _check_steps(n_grid, sum(callable(v) and not isinstance(v, pack.PiecewiseLinear)
+                             for v in values.values()), max_step)
     system.check_valve_commands(bleed_opening=bleed_opening, ccv_opening=ccv_opening)
     corners = {name: pack.breakpoints(name, value, t_final) for name, value in values.items()}
     tables = [pack.table(name, values[name], n_grid, h, corners[name])
@@ -148,9 +162,11 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     pre = 2 * steps_per_delay + 8 if coupled else 2
     grid = pack.grid(2 * pre + 1024, len(names))  # a window: it slides (small = no page faults)
     _fill_start(system, grid, pre, x0, op, pressure_dependent, coupled)
+    wanted, keep = _chosen(system, names, switched_cutoff)
+    _check_record(math.floor(t_final * output_rate * (1 + 1e-12)) + 1,
+                  len(wanted) + len(keep) + 1 + len(system.inputs), output_rate)
     t = np.arange(0.0, t_final + 0.5 / output_rate, 1.0 / output_rate)
     t = t[t <= t_final * (1 + 1e-12)]
-    wanted, keep = _chosen(system, names, switched_cutoff)
     result = pack.record(t / h, keep, [SIMULATION_OUTPUTS.index(name) for name in wanted])
     mode = 1 if x0[0] >= 0 else -1
     state = pack.progress(len(names), pre, mode, *declared)
@@ -158,6 +174,29 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
          pack.stages(len(names)), result, n_grid, h, progress)
     return _response(system, result, state, h, t, values, wanted, [names[k] for k in keep],
                      steps_per_delay, output_rate)
+
+
+def _check_steps(n_grid, n_tabulated, max_step):
+    """Refuse a run of too many steps, or whose inputs tabulated at every half step (times,
+    values, kink flags: 17 bytes a sample) would not fit."""
+    name = "max_step" if max_step < _DEFAULT_MAX_STEP else "t_final"
+    if n_grid > MAX_STEPS:
+        raise ParameterError(name, f"the run would take {n_grid:.3g} steps, more than "
+                                   f"MAX_STEPS = {MAX_STEPS:.0e}")
+    need = n_tabulated * (2 * n_grid + 1) * 17
+    if need > MAX_BYTES:
+        raise ParameterError(name, f"the inputs given as functions, tabulated at "
+                                   f"{2 * n_grid:.3g} half steps, would take "
+                                   f"{need / 1024**3:.1f} GiB, more than MAX_BYTES = 4 GiB")
+
+
+def _check_record(n_samples, n_rows, output_rate):
+    """Refuse a record that would not fit: the kernel's rows and python-control's copy."""
+    need = 2 * n_samples * n_rows * 8
+    if need > MAX_BYTES:
+        name = "output_rate" if output_rate > _DEFAULT_OUTPUT_RATE else "t_final"
+        raise ParameterError(name, f"{n_samples:.3g} samples of {n_rows} signals would take "
+                                   f"{need / 1024**3:.1f} GiB, more than MAX_BYTES = 4 GiB")
 
 
 def _check_ranges(system, tables):
@@ -249,10 +288,15 @@ def _declared_kinks(corners, feedback, explicit_start, t_final, h):
     return np.array(keys) / h, np.array([table[k] for k in keys], dtype=np.int64)
 
 
+#: Steps per call of the kernel (0.15-0.5 s): between calls Python sees a Ctrl-C.
+CHUNK_STEPS = 1_000_000
+
+
 def _run(model, inputs, grid, state, work, stages, result, n_grid, h, progress):
-    """Call the kernel, in chunks with a progress bar on stderr for long runs."""
+    """Call the kernel in chunks (so that a KeyboardInterrupt stops a long run within a
+    second), with a progress bar on stderr for long runs."""
     show = progress if progress is not None else (n_grid > 2_000_000 and sys.stderr.isatty())
-    chunks = 40 if show else 1
+    chunks = max(40 if show else 1, math.ceil(n_grid / CHUNK_STEPS))
     for k in range(chunks):
         u_stop = n_grid * (k + 1) / chunks if k + 1 < chunks else float(n_grid)
         status = kernel.run(model, inputs, grid, state, work, stages, result, u_stop,

@@ -21,7 +21,7 @@ from .components import (
     pade_ss,
     pade_tf,
 )
-from .errors import ConvergenceError, ParameterError
+from .errors import ConfigError, ConvergenceError, ParameterError
 from .model import CompressionSystem, OperatingPoint, SurgeLine
 from .simulation import PiecewiseLinear, piecewise_linear, simulate
 
@@ -29,6 +29,7 @@ __all__ = [
     "Actuator",
     "CompressionSystem",
     "CompressorMap",
+    "ConfigError",
     "ConvergenceError",
     "Delay",
     "Gas",

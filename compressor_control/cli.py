@@ -3,8 +3,9 @@
 ``compressor-control paper --out DIR`` runs the paper's surge study;
 ``compressor-control simulate CONFIG.toml --out DIR`` simulates a user's rig
 and writes its CSV and NPZ results as one set (both or neither). Exit status 0 on success,
-1 with a one-line reason on failure, 2 for usage errors (from argparse), 130 on Ctrl-C (within
-a second; no results written).
+1 with a one-line reason on failure, 2 for usage errors (argparse's) and invalid rig files (a
+line naming the key as written and the value given), 130 on Ctrl-C (within a second; no
+results written).
 """
 
 import argparse
@@ -15,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__, _atomic
-from .errors import ConvergenceError, ParameterError
+from .errors import ConfigError, ConvergenceError, ParameterError
 
 
 def _parser():
@@ -45,6 +46,9 @@ def main(argv=None) -> int:
         if args.command == "paper":
             return _paper(args)
         return _simulate(args)
+    except ConfigError as exc:  # a bad rig file: a usage error
+        print(f"compressor-control: error: {args.config}: {exc}", file=sys.stderr)
+        return 2
     except (ParameterError, ConvergenceError, OSError) as exc:
         print(f"compressor-control: error: {exc}", file=sys.stderr)
         return 1

@@ -32,7 +32,7 @@ from .components.characteristic import CompressorMap
 from .components.gas import Gas
 from .components.line import SwitchedCutoff, TransmissionLine
 from .components.valves import IECValve, SquareRootThrottle
-from .errors import ParameterError
+from .errors import ConfigError, ParameterError
 from .model.system import CompressionSystem
 from .simulation.pack import piecewise_linear
 
@@ -56,10 +56,12 @@ SECTIONS = {
             "pressure_dependent", "switched_cutoff"},
 }
 REQUIRED = ("ambient", "duct", "plenum", "compressor", "throttle", "run")
-
-
-class ConfigError(ParameterError):
-    """An invalid rig file; ``name`` is the dotted key."""
+#: The keys of each throttle type (``type`` included).
+THROTTLE_KEYS = {"iec": {"type", "kv", "x_t", "temperature", "characteristic", "rangeability"},
+                 "square_root": {"type", "gain"}}
+#: The keys of the run's inline tables.
+INLINE_KEYS = {"throttle_opening": {"time", "opening"},
+               "switched_cutoff": {"positive", "negative", "hysteresis"}}
 
 
 @dataclass(frozen=True)
@@ -87,8 +89,14 @@ def load_config(path) -> tuple[CompressionSystem, RunSettings]:
         If ``path`` does not exist.
     """
     path = Path(path)
+    raw = path.read_bytes()
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(str(path), f"is not UTF-8 text (byte {raw[exc.start]:#04x} at "
+                                     f"position {exc.start})") from exc
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(str(path), f"is not valid TOML: {exc}") from exc
     unknown = sorted(set(data) - set(SECTIONS))
@@ -119,20 +127,30 @@ def _number(data, section, key, default=None, *, positive=True):
     return float(value)
 
 
-def _checked(name, build):
-    """Call ``build``; re-raise a ParameterError under the config key ``name``."""
+def _checked(name, build, keys=()):
+    """Call ``build``; re-raise a ParameterError under the config key it concerns: ``name``
+    (a section, or a key) or, for an argument of the object built that is one of ``keys``
+    (a mapping from argument names to keys of the section), that key."""
     try:
         return build()
     except ConfigError:
         raise
     except ParameterError as exc:
+        keys = dict(keys)
+        if exc.name in keys:
+            raise ConfigError(f"{name}.{keys[exc.name]}", exc.message) from exc
         raise ConfigError(name, str(exc)) from exc
+
+
+def _same(*names):
+    """Arguments named as their keys."""
+    return {name: name for name in names}
 
 
 def _build(data):
     gas = _checked("gas", lambda: Gas(
         gas_constant=_number(data, "gas", "gas_constant", 287.05),
-        gamma=_number(data, "gas", "gamma", 1.4)))
+        gamma=_number(data, "gas", "gamma", 1.4)), _same("gas_constant", "gamma"))
     p1 = _number(data, "ambient", "pressure")
     t2 = _number(data, "plenum", "temperature")
     system = _checked("rig", lambda: CompressionSystem(
@@ -161,27 +179,35 @@ def _compressor(table):
         raise ConfigError("compressor.shutoff_pressure", "expected a number (Pa) or a list of "
                           "[speed, pressure] pairs")
     degree = table.get("degree", 3)
+    if isinstance(degree, bool) or not isinstance(degree, int):
+        raise ConfigError("compressor.degree", f"expected an integer, got {degree!r}")
     extrapolate = table.get("extrapolate", False)
     if not isinstance(extrapolate, bool):
-        raise ConfigError("compressor.extrapolate", "expected true or false")
+        raise ConfigError("compressor.extrapolate", f"expected true or false, got "
+                          f"{extrapolate!r}")
     return _checked("compressor", lambda: CompressorMap.from_points(
-        points, shutoff_pressure=shutoff, degree=degree, extrapolate=extrapolate))
+        points, shutoff_pressure=shutoff, degree=degree, extrapolate=extrapolate),
+        _same("points", "shutoff_pressure", "degree"))
 
 
 def _throttle(table, gas):
     kind = table.get("type")
+    if not isinstance(kind, str) or kind not in THROTTLE_KEYS:
+        raise ConfigError("throttle.type", f'expected "iec" or "square_root", got {kind!r}')
+    extra = sorted(set(table) - THROTTLE_KEYS[kind])
+    if extra:
+        raise ConfigError(f"throttle.{extra[0]}", f"not a key of a {kind!r} throttle; expected "
+                          f"one of {sorted(THROTTLE_KEYS[kind])}")
+    d = {"throttle": table}
     if kind == "square_root":
         return _checked("throttle", lambda: SquareRootThrottle(
-            gain=_number({"throttle": table}, "throttle", "gain")))
-    if kind == "iec":
-        return _checked("throttle", lambda: IECValve(
-            kv=_number({"throttle": table}, "throttle", "kv"),
-            x_t=_number({"throttle": table}, "throttle", "x_t", 0.7),
-            temperature=_number({"throttle": table}, "throttle", "temperature", 293.15),
-            characteristic=table.get("characteristic", "linear"),
-            rangeability=_number({"throttle": table}, "throttle", "rangeability", 50.0),
-            gas=gas))
-    raise ConfigError("throttle.type", f'expected "iec" or "square_root", got {kind!r}')
+            gain=_number(d, "throttle", "gain")), _same("gain"))
+    return _checked("throttle", lambda: IECValve(
+        kv=_number(d, "throttle", "kv"), x_t=_number(d, "throttle", "x_t", 0.7),
+        temperature=_number(d, "throttle", "temperature", 293.15),
+        characteristic=table.get("characteristic", "linear"),
+        rangeability=_number(d, "throttle", "rangeability", 50.0), gas=gas),
+        _same("kv", "x_t", "temperature", "characteristic", "rangeability"))
 
 
 def _line(table, gas):
@@ -191,7 +217,8 @@ def _line(table, gas):
     omega_l_tau = table.get("omega_l_tau", 2.0)
     if omega_l_tau == "inf":
         omega_l_tau = math.inf
-    elif isinstance(omega_l_tau, bool) or not isinstance(omega_l_tau, int | float):
+    elif (isinstance(omega_l_tau, bool) or not isinstance(omega_l_tau, int | float)
+          or not 0 < omega_l_tau < math.inf):
         raise ConfigError("line.omega_l_tau", f'expected a number > 0 or "inf", got '
                           f"{omega_l_tau!r}")
     if ("resistance" in table) == ("resistance_per_length" in table):
@@ -199,15 +226,25 @@ def _line(table, gas):
                           "and resistance_per_length (Table 2's R', kg/(m³ s))")
     length, area = _number(d, "line", "length"), _number(d, "line", "area")
     p, t = _number(d, "line", "pressure"), _number(d, "line", "temperature")
-    if "resistance" in table:
-        resistance = _number(d, "line", "resistance", positive=False)
-    else:
-        resistance = _number(d, "line", "resistance_per_length", positive=False) * length / area
+    key = "resistance" if "resistance" in table else "resistance_per_length"
+    given = _number(d, "line", key, positive=False)
+    if given < 0:
+        raise ConfigError(f"line.{key}", f"expected a number >= 0, got {given!r}")
+    resistance = given if key == "resistance" else given * length / area
     c0 = gas.speed_of_sound(t)
     return _checked("line", lambda: TransmissionLine(
         length=length, area=area, density=gas.density(p, t), speed_of_sound=c0,
         resistance=resistance, kappa=_number(d, "line", "kappa", 1.25),
-        omega_l=omega_l_tau * c0 / length))
+        omega_l=omega_l_tau * c0 / length),
+        {"length": "length", "area": "area", "kappa": "kappa", "resistance": key,
+         "density": "pressure", "speed_of_sound": "temperature", "omega_l": "omega_l_tau"})
+
+
+def _inline_keys(key, table):
+    extra = sorted(set(table) - INLINE_KEYS[key])
+    if extra:
+        raise ConfigError(f"run.{key}.{extra[0]}", f"unknown key; expected one of "
+                          f"{sorted(INLINE_KEYS[key])}")
 
 
 def _run_settings(data, system):
@@ -217,6 +254,7 @@ def _run_settings(data, system):
     _checked("run.speed", lambda: system.compressor.pressure_rise(0.0, speed))  # inside the map
     opening = run.get("throttle_opening")
     if isinstance(opening, dict):
+        _inline_keys("throttle_opening", opening)
         try:
             times = np.asarray(opening["time"], dtype=float)
             values = np.asarray(opening["opening"], dtype=float)
@@ -237,20 +275,22 @@ def _run_settings(data, system):
                "max_step": _number(data, "run", "max_step", 2e-3)}
     dependent = run.get("pressure_dependent", False)
     if not isinstance(dependent, bool):
-        raise ConfigError("run.pressure_dependent", "expected true or false")
+        raise ConfigError("run.pressure_dependent", f"expected true or false, got {dependent!r}")
     if dependent:
         options["pressure_dependent"] = True
     switched = run.get("switched_cutoff")
     if switched is not None:
-        if not isinstance(switched, dict) or set(switched) - {"positive", "negative",
-                                                               "hysteresis"}:
-            raise ConfigError("run.switched_cutoff", "expected {positive = ..., negative = ..., "
-                              "hysteresis = ...} (ω_l·τ values and kg/s)")
-        sw = {"switched_cutoff": switched}
+        if not isinstance(switched, dict):
+            raise ConfigError("run.switched_cutoff", f"expected {{positive = ..., negative = "
+                              f"..., hysteresis = ...}} (ω_l·τ values and kg/s), got "
+                              f"{switched!r}")
+        _inline_keys("switched_cutoff", switched)
+        sw = {"run.switched_cutoff": switched}
         options["switched_cutoff"] = _checked("run.switched_cutoff", lambda: SwitchedCutoff(
-            positive=_number(sw, "switched_cutoff", "positive"),
-            negative=_number(sw, "switched_cutoff", "negative"),
-            hysteresis=_number(sw, "switched_cutoff", "hysteresis", 0.05, positive=False)))
+            positive=_number(sw, "run.switched_cutoff", "positive"),
+            negative=_number(sw, "run.switched_cutoff", "negative"),
+            hysteresis=_number(sw, "run.switched_cutoff", "hysteresis", 0.05,
+                               positive=False)), _same("positive", "negative", "hysteresis"))
     if (dependent or switched is not None) and system.pipeline is None:
         raise ConfigError("run.pressure_dependent" if dependent else "run.switched_cutoff",
                           "needs a [line] section")

@@ -5,7 +5,7 @@ whose message starts with the argument's name; numerical failures raise
 :class:`ConvergenceError` (a :class:`RuntimeError`).
 """
 
-__all__ = ["ConvergenceError", "ParameterError"]
+__all__ = ["ConfigError", "ConvergenceError", "ParameterError"]
 
 
 class ParameterError(ValueError):
@@ -21,7 +21,12 @@ class ParameterError(ValueError):
 
     def __init__(self, name: str, message: str):
         self.name = name
+        self.message = message
         super().__init__(f"{name}: {message}")
+
+
+class ConfigError(ParameterError):
+    """An invalid rig file; ``name`` is the key as written in the file (``line.kappa``)."""
 
 
 class ConvergenceError(RuntimeError):

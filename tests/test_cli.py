@@ -57,7 +57,7 @@ def test_failed_run_leaves_no_file(tmp_path, capsys):
     ("omega_l_tau = 2.0", 'omega_l_tau = "two"', "line.omega_l_tau"),
     ("speed = 15723.0", "speed = 30000.0", "run.speed"),
     ("opening = [0.6, 0.25]", "opening = [0.6, 1.25]", "run.throttle_opening"),
-    ("degree = 3", "degree = 1", "compressor"),
+    ("degree = 3", "degree = 1", "compressor.degree"),
     ("points = [", "points = [[1.0, 2.0],", "compressor.points"),
     ("pressure_dependent = false", "pressure_dependent = 1", "run.pressure_dependent"),
     ("resistance_per_length = 0.674", "resistance = 5.0\nresistance_per_length = 0.674",

@@ -311,3 +311,81 @@ def test_ctrl_c_stops_a_long_run_within_a_second(tmp_path):
     assert process.returncode == 130
     assert err.strip() == "compressor-control: interrupted; no results written"
     assert not (tmp_path / "out").exists() or listing(tmp_path / "out") == []
+
+
+# -- rig files ---------------------------------------------------------------------------------
+
+def example_keys():
+    """(section, key, line number) of every one-line ``key = value`` of the example file."""
+    section, found = None, []
+    for number, line in enumerate(EXAMPLE.read_text().splitlines()):
+        text = line.split("#")[0].strip()
+        if text.startswith("["):
+            section = text.strip("[] ")
+        elif "=" in text and not text.endswith("[") and section:
+            found.append((section, text.split("=")[0].strip(), number))
+    return found
+
+
+BAD_VALUES = ['"text"', "[1, 2]", '["a"]', "{ x = 1 }", "true", "nan", "-inf", "-1.0"]
+
+
+@pytest.mark.parametrize(("section", "key", "number"), example_keys(),
+                         ids=[f"{s}.{k}" for s, k, _ in example_keys()])
+def test_every_bad_value_of_every_key_is_named_as_written(tmp_path, section, key, number):
+    """A list where a string belongs once gave a traceback, an omega_l_tau of -1 an error
+    about a derived ω_l of -22.64."""
+    import tomllib
+
+    from compressor_control.config import ConfigError, load_config
+
+    accepted = {("run", "pressure_dependent", "true"), ("compressor", "extrapolate", "true")}
+    for value in BAD_VALUES:
+        if (section, key, value) in accepted:
+            continue
+        lines = EXAMPLE.read_text().splitlines()
+        lines[number] = f"{key} = {value}"
+        config = tmp_path / "rig.toml"
+        config.write_text("\n".join(lines))
+        given = tomllib.loads(f"v = {value}")["v"]
+        try:
+            load_config(config)
+        except ConfigError as exc:
+            assert exc.name == f"{section}.{key}" or exc.name.startswith(f"{section}.{key}."), \
+                (value, str(exc))
+            if "unknown key" not in str(exc):  # else the key itself is what is wrong
+                assert repr(given)[:20] in str(exc), (value, str(exc))
+        else:
+            pytest.fail(f"{section}.{key} = {value} was accepted")
+
+
+@pytest.mark.parametrize(("old", "new", "key"), [
+    ("opening = [0.6, 0.25] }", 'opening = [0.6, 0.25], kind = "step" }',
+     "run.throttle_opening.kind"),
+    ('characteristic = "linear"', 'characteristic = "linear"\ngain = 0.04', "throttle.gain"),
+    ("omega_l_tau = 2.0", "omega_l_tau = -1", "line.omega_l_tau"),
+    ("kappa = 1.25", "kappa = 0.0", "line.kappa"),
+    ("x_t = 0.4", "x_t = 1.5", "throttle.x_t"),
+])
+def test_rig_file_errors_name_the_key_as_written(tmp_path, old, new, key):
+    from compressor_control.config import ConfigError, load_config
+
+    assert old in EXAMPLE.read_text()
+    config = tmp_path / "rig.toml"
+    config.write_text(EXAMPLE.read_text().replace(old, new, 1))
+    with pytest.raises(ConfigError, match=f"^{key}:"):
+        load_config(config)
+
+
+def test_a_bad_rig_file_exits_2_with_one_line(tmp_path, capsys):
+    from compressor_control.cli import main
+
+    config = tmp_path / "rig.toml"
+    config.write_bytes(EXAMPLE.read_bytes().replace(b"Table 1", b"Table \xff"))  # not UTF-8
+    assert main(["simulate", str(config), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "not UTF-8" in err and "\n" not in err
+    config.write_text(EXAMPLE.read_text().replace('type = "iec"', 'type = ["iec"]'))
+    assert main(["simulate", str(config), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "throttle.type" in err and "['iec']" in err and "\n" not in err

@@ -190,15 +190,16 @@ class TransmissionLine:
 
     # -- the Krus filters (Eqs. 12-14) -------------------------------------------------
     def H(self) -> ct.TransferFunction:
-        """H(s) = R/(κτs + 1), Eq. 12, from volume flow (m³/s) to pressure (Pa)."""
+        """H(s) = R/(κτs + 1), Eq. 12, from volume flow ``q`` (m³/s) to pressure ``p`` (Pa)."""
         return self._end_filter("H")
 
     def K(self) -> ct.TransferFunction:
-        """K(s) = Z0, Eq. 13, in Pa·s/m³."""
-        return ct.tf([self.Z0], [1.0])
+        """K(s) = Z0, Eq. 13, in Pa·s/m³: from volume flow ``q`` to pressure ``p``."""
+        return ct.tf([self.Z0], [1.0], inputs="q", outputs="p", name="K")
 
     def G(self) -> ct.TransferFunction:
-        """G(s) = (s/ω_n + 1)/((s/ω_l + 1)(s/ω_d + 1)), Eq. 14 (dimensionless)."""
+        """G(s) = (s/ω_n + 1)/((s/ω_l + 1)(s/ω_d + 1)), Eq. 14 (dimensionless): from the
+        delayed wave ``c`` arriving at an end to its pressure part ``psi`` (both Pa)."""
         return self._end_filter("G")
 
     def _end_filter(self, which):
@@ -214,7 +215,8 @@ class TransmissionLine:
         column = 1 if which == "H" else 0
         sys = ct.ss(A[np.ix_(keep, keep)], B[keep, column:column + 1], C[:, keep],
                     D[:, column:column + 1])
-        return ct.tf(sys)
+        signals = {"H": ("q", "p"), "G": ("c", "psi")}[which]
+        return ct.tf(sys, inputs=signals[0], outputs=signals[1], name=which)
 
     @property
     def _has_lowpass(self) -> bool:

@@ -31,10 +31,12 @@ states, in order            meaning (unit)                     present
 
 Outputs: ``m_c``, ``p_c``, ``p_2``, ``m_t`` and, with a bleed valve, ``m_b`` in the
 python-control models; :func:`~compressor_control.simulate` adds ``m_p`` (flow into the
-plenum) after ``m_t``, ``omega_l`` with a line, and the valve positions.
+plenum) after ``m_t``, ``omega_l`` with a line, the valve positions and, with a feedback
+controller, every valve's command (``throttle_command``, ...).
 """
 
 __all__ = [
+    "COMMANDS",
     "GREITZER_STATES",
     "MEASUREMENTS",
     "POSITIONS",
@@ -52,15 +54,21 @@ VALVE_INPUTS = ("throttle_opening", "bleed_opening", "ccv_opening")
 #: Valve positions (states of dynamic actuators, outputs of simulate), by slot.
 POSITIONS = ("throttle_position", "bleed_position", "ccv_position")
 
+#: Valve commands as the actuators receive them (outputs of simulate with a controller: the
+#: controlled valve's from the controller once it is active, the others' the inputs), by slot.
+COMMANDS = ("throttle_command", "bleed_command", "ccv_command")
+
 #: Signals a feedback controller can measure; ``scl_deviation`` = ṁ_SCL(Δp_c) - ṁ_c needs a
 #: surge control line.
 MEASUREMENTS = ("m_c", "p_c", "p_2", "m_t", "m_b", "scl_deviation")
 
 #: Every output the kernel computes, in the kernel's slots (simulate keeps those that apply).
-SIMULATION_OUTPUTS = ("m_c", "p_c", "p_2", "m_t", "m_p", "omega_l", "m_b", *POSITIONS)
+SIMULATION_OUTPUTS = ("m_c", "p_c", "p_2", "m_t", "m_p", "omega_l", "m_b", *POSITIONS,
+                      *COMMANDS)
 
 # Kernel output slots (indices into SIMULATION_OUTPUTS) and measurement codes.
-OUT_M_C, OUT_P_C, OUT_P_2, OUT_M_T, OUT_M_P, OUT_OMEGA_L, OUT_M_B, OUT_POSITION = range(8)
+OUT_M_C, OUT_P_C, OUT_P_2, OUT_M_T, OUT_M_P, OUT_OMEGA_L, OUT_M_B = range(7)
+OUT_POSITION, OUT_COMMAND = 7, 10
 N_OUTPUTS = len(SIMULATION_OUTPUTS)
 SCL_DEVIATION = MEASUREMENTS.index("scl_deviation")
 
@@ -75,5 +83,6 @@ def line_states(prefix: str = "line", *, lowpass: bool = True) -> tuple:
                  if lowpass or not name.endswith("lowpass"))
 
 
-if SIMULATION_OUTPUTS[OUT_POSITION] != POSITIONS[0] or MEASUREMENTS[:4] != SIMULATION_OUTPUTS[:4]:
+if (SIMULATION_OUTPUTS[OUT_POSITION] != POSITIONS[0] or SIMULATION_OUTPUTS[OUT_COMMAND] !=
+        COMMANDS[0] or MEASUREMENTS[:4] != SIMULATION_OUTPUTS[:4]):
     raise ImportError("signals: the kernel's output slots and measurement codes disagree")

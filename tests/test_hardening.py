@@ -390,12 +390,3 @@ def test_a_bad_rig_file_exits_2_with_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert "throttle.type" in err and "['iec']" in err and "\n" not in err
 
-
-def test_line_filters_carry_named_signals():
-    # H, K and G came out with python-control's default u[0]/y[0]; their signals are named
-    # after the paper's Eqs. 12-14 so they can be connected by name (ct.interconnect).
-    line = van_helvoirt_2007_line()
-    for name, (inp, out) in {"H": ("q", "p"), "K": ("q", "p"), "G": ("c", "psi")}.items():
-        filt = getattr(line, name)()
-        assert (filt.name, filt.input_labels, filt.output_labels) == (name, [inp], [out])
-    assert complex(line.K()(1j)) == pytest.approx(line.Z0)

@@ -243,9 +243,24 @@ class LimitCycle:
         return ax
 
 
-def limit_cycle(response, p_ambient: float, *, cycles: int = 1, label: str = "") -> LimitCycle:
-    """The last ``cycles`` complete surge cycles (between downward reversals) of ``response``."""
+def limit_cycle(response, p_ambient=None, *, cycles: int = 1, label: str = "") -> LimitCycle:
+    """The last ``cycles`` complete surge cycles (between downward reversals) of ``response``.
+
+    Parameters
+    ----------
+    response : control.TimeResponseData
+        With outputs ``m_c`` and ``p_c``.
+    p_ambient : float or CompressionSystem, optional
+        The suction pressure p_1 in Pa (the pressure rise is p_c - p_1), or the system
+        simulated; default: the ``p_ambient`` that :func:`~compressor_control.simulate`
+        records in ``response.params``.
+    cycles : int, default 1
+        How many cycles.
+    label : str, optional
+        Legend label for :meth:`LimitCycle.plot`.
+    """
     cycles = _checks.integer("cycles", cycles, 1)
+    p_ambient = _ambient(response, p_ambient)
     t, m = _output(response, "m_c")
     _, p = _output(response, "p_c")
     down = _crossings(t, m, upward=False)
@@ -256,5 +271,17 @@ def limit_cycle(response, p_ambient: float, *, cycles: int = 1, label: str = "")
     first = max(int(np.searchsorted(t, down[-cycles - 1])) - 1, 0)
     last = min(int(np.searchsorted(t, down[-1])) + 1, t.size)
     idx = np.append(np.arange(first, last), first)
-    return LimitCycle(m[idx], p[idx] - _checks.positive("p_ambient", p_ambient),
+    return LimitCycle(m[idx], p[idx] - p_ambient,
                       float(np.mean(np.diff(down[-cycles - 1:]))), label)
+
+
+def _ambient(response, p_ambient):
+    """p_1 in Pa: given, of the system given, or recorded by simulate."""
+    if p_ambient is None:
+        p_ambient = (getattr(response, "params", None) or {}).get("p_ambient")
+        if p_ambient is None:
+            raise ParameterError("p_ambient", "the response does not record it (it is not "
+                                 "from simulate): give p_1 in Pa or the system")
+    elif hasattr(p_ambient, "p_ambient"):
+        p_ambient = p_ambient.p_ambient
+    return _checks.positive("p_ambient", p_ambient)

@@ -10,7 +10,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ..components.line import TransmissionLine
-from .features import power_spectrum
+from ..errors import ParameterError
+from .features import LimitCycle, limit_cycle, power_spectrum
 
 __all__ = [
     "compressor_map_plot",
@@ -146,8 +147,31 @@ def power_spectrum_plot(spectrum, *, ax=None, f_max: float = 20.0, **kwargs):
     return spectrum.plot(ax=ax, f_max=f_max, **kwargs)
 
 
-def limit_cycle_plot(cycle, *, ax=None, **kwargs):
-    """Plot a :class:`~compressor_control.analysis.LimitCycle` in the (ṁ, Δp_c) plane."""
+def limit_cycle_plot(data, p_ambient=None, *, cycles: int = 1, ax=None, **kwargs):
+    """Plot a surge limit cycle in the (ṁ, Δp_c) plane.
+
+    Parameters
+    ----------
+    data : LimitCycle or control.TimeResponseData
+        A :class:`~compressor_control.analysis.LimitCycle`, or a simulated response whose
+        last ``cycles`` cycles :func:`~compressor_control.analysis.limit_cycle` takes (with
+        ``p_ambient`` as it takes it).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; a new figure otherwise.
+    **kwargs
+        Passed to ``Axes.plot`` (``label`` replaces the cycle's own).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
+    if isinstance(data, LimitCycle):
+        if p_ambient is not None or cycles != 1:
+            raise ParameterError("p_ambient" if p_ambient is not None else "cycles",
+                                 "applies to a response; a LimitCycle is already taken")
+        cycle = data
+    else:
+        cycle = limit_cycle(data, p_ambient, cycles=cycles)
     return cycle.plot(ax=ax, **kwargs)
 
 

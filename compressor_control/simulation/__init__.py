@@ -5,6 +5,6 @@
 """
 
 from .pack import PiecewiseLinear, piecewise_linear
-from .simulator import simulate
+from .simulator import MAX_BYTES, MAX_STEPS, simulate
 
-__all__ = ["PiecewiseLinear", "piecewise_linear", "simulate"]
+__all__ = ["MAX_BYTES", "MAX_STEPS", "PiecewiseLinear", "piecewise_linear", "simulate"]

@@ -31,6 +31,7 @@ from ..components.greitzer import CONVERGED, greitzer_rates
 from ..components.line_law import leaving, line_ends, line_rates, line_state, with_cutoff
 from ..components.map_law import map_weights
 from ..signals import (
+    OUT_COMMAND,
     OUT_M_B,
     OUT_M_C,
     OUT_M_P,
@@ -216,6 +217,7 @@ def rhs(m, inputs, grid, last, u, regime, mode, x, dx, row, work, full):
             else:
                 u_2 = command
     if full:
+        Y[row, OUT_COMMAND], Y[row, OUT_COMMAND + 1], Y[row, OUT_COMMAND + 2] = u_0, u_1, u_2
         work.events[0] = x[0] + m.relay.hysteresis if mode > 0 else x[0] - m.relay.hysteresis
     if states[0] >= 0:
         _actuate(m.actuators, 0, u_0, x, dx, work.events, full)

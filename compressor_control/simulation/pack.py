@@ -68,8 +68,11 @@ class PiecewiseLinear:
 
     @property
     def breakpoints(self) -> np.ndarray:
-        """The corners: every given time."""
-        return self.times
+        """The corners: the times where the slope changes, the input being constant outside
+        the times given (samples on a straight line, to 1e-9 of the steepest slope, are not
+        corners)."""
+        slopes = np.concatenate(([0.0], np.diff(self.values) / np.diff(self.times), [0.0]))
+        return self.times[np.abs(np.diff(slopes)) > 1e-9 * np.max(np.abs(slopes))]
 
     def __call__(self, t):
         return np.interp(t, self.times, self.values)

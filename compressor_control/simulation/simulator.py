@@ -31,7 +31,7 @@ import numpy as np
 from .. import _checks
 from ..components.line import SwitchedCutoff
 from ..errors import ConvergenceError, ParameterError
-from ..signals import OUT_P_C, POSITIONS, SIMULATION_OUTPUTS, VALVE_INPUTS
+from ..signals import COMMANDS, OUT_P_C, POSITIONS, SIMULATION_OUTPUTS, VALVE_INPUTS
 from . import kernel, pack, structures
 
 __all__ = ["simulate"]
@@ -56,7 +56,7 @@ _STATUS = {
 
 
 def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv_opening=1.0,
-             controller=None, initial_state=None, output_rate=_DEFAULT_OUTPUT_RATE,
+             controller=None, initial_state=None, output_rate=None,
              max_step=_DEFAULT_MAX_STEP,
              pressure_dependent=False, switched_cutoff=None,
              progress=None) -> ct.TimeResponseData:
@@ -66,13 +66,16 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     ----------
     system : CompressionSystem
         The model.
-    t_final : float
-        End time in s.
-    speed, throttle_opening, bleed_opening, ccv_opening : float or callable
-        Constants, or functions of time t (s) returning rev/min and openings in
-        [0, 1] (the valve commands; ``bleed_opening``/``ccv_opening`` where the
-        system has those valves). A function with a ``breakpoints`` attribute (times in s
-        where it has corners, as :func:`piecewise_linear` gives) has its corners tracked.
+    t_final : float or array_like
+        End time in s; or, as python-control's ``T``, the times in s (increasing, from
+        t >= 0) at which the outputs are reported and array inputs are given (the run
+        starts at t = 0 and ends at the last).
+    speed, throttle_opening, bleed_opening, ccv_opening : float, callable or array_like
+        Constants, functions of time t (s), or samples at the times ``T`` (python-control's
+        ``U``, read linearly between them) of rev/min and openings in [0, 1] (the valve
+        commands; ``bleed_opening``/``ccv_opening`` where the system has those valves). A
+        function with a ``breakpoints`` attribute (times in s where it has corners, as
+        :func:`piecewise_linear` gives) has its corners tracked; so have the samples.
     controller : FeedbackController, optional
         Feedback from measured outputs to one valve command, active from its
         ``start_time`` (see :mod:`compressor_control.surge_control`); the valve it
@@ -82,8 +85,9 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
         state, wave history and actuator position consistent, so no start-up
         transient appears. ``[m_c, p_2]`` starts there with the line in steady
         flow m_c (a kink at t = 0, which is tracked).
-    output_rate : float, default 256.0
-        Output sampling rate in Hz (the paper's acquisition rate).
+    output_rate : float, optional
+        Output sampling rate in Hz; default 256.0 (the paper's acquisition rate) unless the
+        times ``T`` are given.
     max_step : float, default 2e-3
         Largest integration step in s; the step is τ/N, N >= 8, so that it
         divides the line's delay.
@@ -101,10 +105,12 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
         Outputs ``m_c`` (kg/s), ``p_c``, ``p_2`` (Pa), ``m_t`` (throttle
         flow), ``m_p`` (flow into the plenum), with a line ``omega_l``
         (rad/s), with a bleed valve ``m_b``, and ``<valve>_position`` for
-        valves with a dynamic actuator; states as
-        :meth:`~compressor_control.CompressionSystem.states`, then the controller's
-        ``controller_x0``, ...; inputs ``speed`` and the valve commands. ``params`` records
-        the step, the steps per delay and the number of kinks the steps landed on.
+        valves with a dynamic actuator, with a controller ``<valve>_command`` for every
+        valve (the command its actuator receives: the controller's from its start); states
+        as :meth:`~compressor_control.CompressionSystem.states`, then the controller's
+        ``controller_x0``, ...; inputs ``speed`` and the open-loop valve commands, as given.
+        ``params`` records the step, the steps per delay, the number of kinks the steps
+        landed on and the system's ``p_ambient`` (Pa).
 
     Raises
     ------
@@ -116,8 +122,16 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     ConvergenceError
         If the run fails (with the time and the reason).
     """
-    t_final = _checks.positive("t_final", t_final)
-    output_rate = _checks.positive("output_rate", output_rate)
+    T = _time_grid(t_final)
+    if T is None:
+        t_final = _checks.positive("t_final", t_final)
+        output_rate = _checks.positive("output_rate", _DEFAULT_OUTPUT_RATE
+                                       if output_rate is None else output_rate)
+    elif output_rate is not None:
+        raise ParameterError("output_rate", "give the output times T (as t_final) or an "
+                             "output_rate, not both")
+    else:
+        t_final = float(T[-1])
     max_step = _checks.positive("max_step", max_step)
     if switched_cutoff is not None and not isinstance(switched_cutoff, SwitchedCutoff):
         raise ParameterError("switched_cutoff", "must be a SwitchedCutoff or None")
@@ -136,11 +150,13 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     n_grid = math.ceil(t_final / h - 1e-9)
     if n_grid < 3:
         raise ParameterError("t_final", "must span at least 3 simulation steps")
-    values = {"speed": speed, "throttle_opening": throttle_opening,
-              "bleed_opening": bleed_opening, "ccv_opening": ccv_opening}
+    values = {name: _sampled(name, value, T) for name, value in (
+        ("speed", speed), ("throttle_opening", throttle_opening),
+        ("bleed_opening", bleed_opening), ("ccv_opening", ccv_opening))}
     _check_steps(n_grid, sum(callable(v) and not isinstance(v, pack.PiecewiseLinear)
                              for v in values.values()), max_step)
-    system.check_valve_commands(bleed_opening=bleed_opening, ccv_opening=ccv_opening)
+    system.check_valve_commands(bleed_opening=values["bleed_opening"],
+                                ccv_opening=values["ccv_opening"])
     corners = {name: pack.breakpoints(name, value, t_final) for name, value in values.items()}
     tables = [pack.table(name, values[name], n_grid, h, corners[name])
               for name in ("speed", *VALVE_INPUTS)]
@@ -162,11 +178,16 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     pre = 2 * steps_per_delay + 8 if coupled else 2
     grid = pack.grid(2 * pre + 1024, len(names))  # a window: it slides (small = no page faults)
     _fill_start(system, grid, pre, x0, op, pressure_dependent, coupled)
-    wanted, keep = _chosen(system, names, switched_cutoff)
-    _check_record(math.floor(t_final * output_rate * (1 + 1e-12)) + 1,
-                  len(wanted) + len(keep) + 1 + len(system.inputs), output_rate)
-    t = np.arange(0.0, t_final + 0.5 / output_rate, 1.0 / output_rate)
-    t = t[t <= t_final * (1 + 1e-12)]
+    wanted, keep = _chosen(system, names, switched_cutoff, feedback is not None)
+    n_rows = len(wanted) + len(keep) + 1 + len(system.inputs)
+    if T is None:
+        _check_record(math.floor(t_final * output_rate * (1 + 1e-12)) + 1, n_rows,
+                      "output_rate" if output_rate > _DEFAULT_OUTPUT_RATE else "t_final")
+        t = np.arange(0.0, t_final + 0.5 / output_rate, 1.0 / output_rate)
+        t = t[t <= t_final * (1 + 1e-12)]
+    else:
+        _check_record(T.size, n_rows, "t_final")
+        t = T
     result = pack.record(t / h, keep, [SIMULATION_OUTPUTS.index(name) for name in wanted])
     mode = 1 if x0[0] >= 0 else -1
     state = pack.progress(len(names), pre, mode, *declared)
@@ -190,13 +211,51 @@ def _check_steps(n_grid, n_tabulated, max_step):
                                    f"{need / 1024**3:.1f} GiB, more than MAX_BYTES = 4 GiB")
 
 
-def _check_record(n_samples, n_rows, output_rate):
+def _check_record(n_samples, n_rows, name):
     """Refuse a record that would not fit: the kernel's rows and python-control's copy."""
     need = 2 * n_samples * n_rows * 8
     if need > MAX_BYTES:
-        name = "output_rate" if output_rate > _DEFAULT_OUTPUT_RATE else "t_final"
         raise ParameterError(name, f"{n_samples:.3g} samples of {n_rows} signals would take "
                                    f"{need / 1024**3:.1f} GiB, more than MAX_BYTES = 4 GiB")
+
+
+def _time_grid(t_final):
+    """python-control's ``T`` given as ``t_final``, checked; None for an end time."""
+    if np.ndim(t_final) == 0:
+        return None
+    try:
+        T = np.array(t_final, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError("t_final", "must be an end time in s or a 1-D array of times "
+                             "T") from None
+    if T.ndim != 1 or T.size < 2 or not np.all(np.isfinite(T)):
+        raise ParameterError("t_final", "as times T: must be a 1-D array of at least 2 finite "
+                             "times in s")
+    if T[0] < 0 or np.any(np.diff(T) <= 0):
+        raise ParameterError("t_final", "as times T: must be strictly increasing from t >= 0")
+    T.setflags(write=False)
+    return T
+
+
+def _sampled(name, value, T):
+    """An input given as samples at the times ``T`` (python-control's ``U``) as the
+    :class:`PiecewiseLinear` that reads them; constants and functions unchanged."""
+    if callable(value) or np.ndim(value) == 0:
+        return value
+    if T is None:
+        raise ParameterError(name, "samples need their times: give T (an array of times in "
+                             "s) as t_final, or a constant or a function of time")
+    try:
+        samples = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(name, "must be a number, a function of time or samples at "
+                             "the times T") from None
+    if samples.shape != T.shape:
+        raise ParameterError(name, f"has samples of shape {samples.shape}; the times T "
+                             f"have {T.shape}")
+    if not np.all(np.isfinite(samples)):
+        raise ParameterError(name, "must be finite at every time")
+    return pack.PiecewiseLinear(T, samples)
 
 
 def _check_ranges(system, tables):
@@ -313,13 +372,16 @@ def _run(model, inputs, grid, state, work, stages, result, n_grid, h, progress):
         sys.stderr.write("\n")
 
 
-def _chosen(system, names, switched_cutoff):
+def _chosen(system, names, switched_cutoff, controlled):
     """(output names, indices of the kernel states) the response reports: the outputs that
-    apply to the system, and the states but the low-pass's without a low-pass."""
+    apply to the system (with a controller, every valve's command), and the states but the
+    low-pass's without a low-pass."""
     coupled = system.pipeline is not None
     wanted = ["m_c", "p_c", "p_2", "m_t", "m_p", *(["omega_l"] if coupled else []),
               *(["m_b"] if system.bleed_valve is not None else [])]
     wanted += [name for name in POSITIONS if name in names]
+    if controlled:
+        wanted += [COMMANDS[VALVE_INPUTS.index(name)] for name in system.valve_inputs]
     lowpass = coupled and (math.isfinite(system.pipeline.omega_l) or switched_cutoff is not None)
     keep = [k for k, name in enumerate(names) if lowpass or not name.endswith("_lowpass")]
     return wanted, keep
@@ -338,4 +400,4 @@ def _response(system, result, state, h, t, values, wanted, state_names, steps_pe
         sysname="compression_system",
         params={"step": h, "steps_per_delay": steps_per_delay, "output_rate": output_rate,
                 "samples": int(state.ints[structures.SAMPLES]) + 1,
-                "kinks": int(state.ints[structures.KINKS])})
+                "kinks": int(state.ints[structures.KINKS]), "p_ambient": system.p_ambient})

@@ -4,10 +4,12 @@ Surge-controller design on the coupled model
 
 A blow-off (bleed) valve at the compressor outlet, driven by a proportional controller on the
 plenum pressure p_2, stabilises the van Helvoirt & de Jager (2007) rig at 15,723 rev/min with
-the throttle at 0.30 — 3 % of compressor flow beyond the natural surge line. The design is done
-on the Greitzer model (Table 1) and on the coupled Greitzer-pipeline model (Table 2): root
-locus on the Padé model, Bode and Nyquist with exact delays, stability from closed-loop poles
-and from the Nyquist count with the open-loop unstable poles. A gain chosen on the Greitzer
+the throttle at 0.30 — 3.3 % of compressor flow beyond the Greitzer model's natural surge line,
+2.7 % beyond the coupled model's. The design is done on the Greitzer model (Table 1) and on the
+coupled Greitzer-pipeline model (Table 2): root locus on the Padé model, Bode and Nyquist with
+exact delays, stability from closed-loop poles and from the Nyquist count with the open-loop
+unstable poles, and the sign of stable integral action on either side of the surge line. A
+gain chosen on the Greitzer
 model is then checked on the coupled one, a line-aware gain is designed, and both are verified
 by nonlinear simulation: holding the point beyond the surge line, quenching surge that is under
 way, and an industrial anti-surge PI on a surge control line holding the rig off surge while it
@@ -55,15 +57,16 @@ def main(out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
     rigs = {"Greitzer": rig(False), "Greitzer + line": rig(True)}
     ops = {k: r.equilibrium(SPEED, THROTTLE, bleed_opening=BIAS) for k, r in rigs.items()}
-    natural = rigs["Greitzer"].surge_line([SPEED])
+    # Each model has its own natural surge line (the line moves it: Sect. 4 of the paper).
+    natural = {key: r.surge_line([SPEED]).m_dot[0] for key, r in rigs.items()}
     print(f"Operating point: {SPEED:,.0f} rev/min, throttle {THROTTLE}, bleed {BIAS}")
     windows = {}
     for key, r in rigs.items():
         op = ops[key]
         windows[key] = sc.stable_gain_range(r, op, actuator="bleed_opening", measurement="p_2")
         print(f"  {key}: compressor flow {op.m_dot:.3f} kg/s "
-              f"({100 * (1 - op.m_dot / natural.m_dot[0]):.1f} % below the surge line's "
-              f"{natural.m_dot[0]:.3f}); open-loop poles {np.round(r.poles(op)[:2], 3)}; "
+              f"({100 * (1 - op.m_dot / natural[key]):.1f} % below its natural surge line's "
+              f"{natural[key]:.3f}); open-loop poles {np.round(r.poles(op)[:2], 3)}; "
               f"stable P gains {windows[key][0]:.3g} to {windows[key][1]:.3g} per Pa")
     k_greitzer = float(np.sqrt(np.prod(windows["Greitzer"])))
     k_line = float(np.sqrt(np.prod(windows["Greitzer + line"])))
@@ -87,21 +90,44 @@ def main(out: Path) -> None:
                                                      p_control(k_line, ops["Greitzer + line"]))
     print(f"Stable range with the line-aware controller (coupled model): down to throttle "
           f"{y_cl:.4f}, compressor flow {m_cl:.3f} kg/s "
-          f"({100 * (1 - m_cl / natural.m_dot[0]):.1f} % below the natural surge line"
-          f"{'' if found else ', the end of the scanned range'})")
+          f"({100 * (1 - m_cl / natural['Greitzer + line']):.1f} % below the coupled model's "
+          f"natural surge line, {100 * (1 - m_cl / natural['Greitzer']):.1f} % below the "
+          f"Greitzer model's{'' if found else '; the end of the scanned range'})")
+    _integral_action(rigs["Greitzer + line"], k_line)
     _root_locus(rigs, ops, designs, windows, out)
     _frequency_plots(analyses, out)
     _closed_loop(rigs, ops, k_line, k_aggressive, out)
     _anti_surge(out)
 
 
+def _integral_action(coupled, kp):
+    """The DC gain from bleed to p_2 changes sign at the surge line: so does the sign of
+    integral action that is stable."""
+    print("PI on the coupled model (kp of the line-aware design, ki = ±1e-6 per Pa s):")
+    for throttle in (0.45, THROTTLE):
+        op = coupled.equilibrium(SPEED, throttle, bleed_opening=BIAS)
+        g0 = np.real(sc.plant(coupled, op, actuator="bleed_opening", measurement="p_2")(0))
+        verdicts = []
+        for ki in (1e-6, -1e-6):
+            pi = sc.pi_controller(kp, ki, measurement="p_2", actuator="bleed_opening",
+                                  setpoint=op.p_2, bias=BIAS)
+            a = sc.analyse_loop(coupled, op, pi)
+            verdicts.append(f"ki = {ki:+.0e}: {'stable' if a.stable else 'UNSTABLE'} "
+                            f"(P = {a.open_loop_unstable}, N = {a.encirclements})")
+        print(f"  throttle {throttle}: DC gain {g0:+.0f} Pa per unit opening; "
+              + "; ".join(verdicts))
+
+
 def _root_locus(rigs, ops, designs, windows, out):
     fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.5), layout="constrained", sharey=True)
     for ax, (key, r) in zip(axes, rigs.items(), strict=True):
         G = sc.plant(r, ops[key], actuator="bleed_opening", measurement="p_2")
-        # u = K y is negative feedback around -G with gain K >= 0.
+        # From the closed loop's state matrix over the gains (the Padé-8 transfer function's
+        # coefficients span fifty decades): python-control's PoleZeroData.
         gains = np.linspace(0.0, 2.0 * windows[key][1], 600)
-        ct.root_locus_plot(-G, gains=gains, ax=ax, title=None)
+        locus = sc.root_locus(r, ops[key], actuator="bleed_opening", measurement="p_2",
+                              gains=gains)
+        locus.plot(ax=ax, title=None)
         handles = []
         for name, gain in designs.items():
             poles = ct.feedback(G, gain, sign=1).poles()
@@ -110,6 +136,8 @@ def _root_locus(rigs, ops, designs, windows, out):
         ax.set_xlim(-25, 10)
         ax.set_ylim(-45, 45)
         ax.set_title(f"{key}: root locus of the P gain (Padé 8)")
+        ax.set_xlabel("Re s (rad/s)")
+        ax.set_ylabel("Im s (rad/s)")
         ax.legend(handles=handles, fontsize="x-small", loc="lower left")
     fig.savefig(out / "surge_control_root_locus.png", dpi=110)
 

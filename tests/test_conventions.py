@@ -96,3 +96,86 @@ def test_limit_cycles_take_the_system_or_what_simulate_recorded():
     assert ax.get_lines()[0].get_label() == "given"
     with pytest.raises(ParameterError, match="^p_ambient:"):
         limit_cycle_plot(by_value, rig)
+
+
+# -- loops with integral action, root loci ------------------------------------------------------
+
+BLEED = IECValve(kv=300.0, x_t=0.7, temperature=302.6)
+
+
+def bleed_rig(pipeline):
+    return dataclasses.replace(van_helvoirt_2007(pipeline=pipeline), bleed_valve=BLEED,
+                               actuators={"bleed_opening": Actuator(time_constant=0.02)})
+
+
+@pytest.mark.parametrize("pipeline", [False, True])
+@pytest.mark.parametrize("throttle", [0.45, 0.30])  # either side of the surge line (0.333)
+@pytest.mark.parametrize("ki", [1e-6, -1e-6])
+def test_pi_loops_get_one_verdict_from_nyquist_and_from_the_pade_poles(pipeline, throttle, ki):
+    # analyse_loop crashed on a PI (L infinite at ω = 0), and without the indentation the
+    # count missed the integrator's pole. kp = 1.2e-4 /Pa lies in the stable P range of all
+    # four plants.
+    rig = bleed_rig(pipeline)
+    op = rig.equilibrium(SPEED, throttle, bleed_opening=0.1)
+    kp = 1.2e-4
+    pi = sc.pi_controller(kp, ki, measurement="p_2", actuator="bleed_opening",
+                          setpoint=op.p_2, bias=0.1)
+    a = sc.analyse_loop(rig, op, pi)
+    assert a.nyquist_stable == a.pole_stable
+    assert a.indented.tolist() == [0.0] and a.loop.omega[0] > 0
+    assert not np.isnan([a.gain_margin, a.phase_margin]).any()
+    # The DC gain from bleed to p_2 changes sign at the surge line, and with it the sign of
+    # integral action that is stable: the slow closed-loop pole is, to first order in ki,
+    # s = ki G(0) / (1 - kp G(0)) (2 %: the next order is ~ s / the nearest other pole).
+    g0 = float(np.real(sc.plant(rig, op, actuator="bleed_opening", measurement="p_2")(0)))
+    assert (g0 > 0) == (throttle < 0.333)
+    slow = ki * g0 / (1 - kp * g0)
+    nearest = a.closed_loop_poles[np.argmin(np.abs(a.closed_loop_poles - slow))]
+    assert nearest.real == pytest.approx(slow, rel=2e-2) and nearest.imag == 0
+    assert a.stable == (ki * g0 < 0)
+
+
+def test_the_root_locus_from_the_state_space_is_python_controls_and_plots():
+    import control as ct
+
+    greitzer, coupled = bleed_rig(False), bleed_rig(True)
+    op = greitzer.equilibrium(SPEED, 0.30, bleed_opening=0.1)
+    rl = sc.root_locus(greitzer, op, actuator="bleed_opening", measurement="p_2")
+    assert isinstance(rl, ct.PoleZeroData)
+    # The Greitzer plant is of third order: python-control's polynomial root locus is
+    # accurate there, and the two agree (sorted roots, 1e-9 of the largest, ~50 rad/s).
+    G = sc.plant(greitzer, op, actuator="bleed_opening", measurement="p_2")
+    ref = ct.root_locus_map(-G, gains=rl.gains)
+    np.testing.assert_allclose(np.sort_complex(rl.loci), np.sort_complex(ref.loci), atol=5e-8)
+    # The Padé-8 coupled plant: the loci cross into the left half-plane exactly over the
+    # stable gain range.
+    op = coupled.equilibrium(SPEED, 0.30, bleed_opening=0.1)
+    lo, hi = sc.stable_gain_range(coupled, op, actuator="bleed_opening", measurement="p_2")
+    rl = sc.root_locus(coupled, op, actuator="bleed_opening", measurement="p_2")
+    stable = np.max(rl.loci.real, axis=1) < 0
+    np.testing.assert_array_equal(stable, (rl.gains > lo) & (rl.gains < hi))
+    edges = sc.root_locus(coupled, op, actuator="bleed_opening", measurement="p_2",
+                          gains=[lo, hi])
+    np.testing.assert_allclose(np.max(edges.loci.real, axis=1), 0.0, atol=1e-7)
+    rl.plot()
+
+
+def test_stable_gain_range_scales_any_dynamic_controller():
+    rig = bleed_rig(True)
+    op = rig.equilibrium(SPEED, 0.30, bleed_opening=0.1)
+    pi = sc.pi_controller(1.2e-4, -1e-6, measurement="p_2", actuator="bleed_opening",
+                          setpoint=op.p_2, bias=0.1)
+    lo, hi = sc.stable_gain_range(rig, op, controller=pi)
+    assert lo < 1.0 < hi  # the design itself is stable (the test above)
+    edges = sc.root_locus(rig, op, pi, gains=[lo, hi])
+    np.testing.assert_allclose(np.max(edges.loci.real, axis=1), 0.0, atol=1e-7)
+    # A proportional controller of gain 1 is the proportional range itself.
+    one = sc.proportional(1.0, measurement="p_2", actuator="bleed_opening", setpoint=op.p_2,
+                          bias=0.1)
+    np.testing.assert_allclose(
+        sc.stable_gain_range(rig, op, controller=one, gains=np.geomspace(1e-6, 1e-2, 400)),
+        sc.stable_gain_range(rig, op, actuator="bleed_opening", measurement="p_2"), rtol=1e-8)
+    with pytest.raises(ParameterError, match="^actuator:"):
+        sc.stable_gain_range(rig, op, controller=pi, actuator="bleed_opening")
+    with pytest.raises(ParameterError, match="^controller:"):
+        sc.root_locus(rig, op)

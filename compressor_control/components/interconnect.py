@@ -22,7 +22,7 @@ from scipy.linalg import block_diag
 from ..errors import ConvergenceError
 from .delay import Delay
 
-__all__ = ["frequency_response", "linear_law_matrices", "state_space"]
+__all__ = ["frequency_response", "linear_law_matrices", "state_space", "transfer_matrix"]
 
 
 def state_space(blocks: Sequence, inputs: Sequence[str], outputs: Sequence[str], *,
@@ -82,9 +82,18 @@ def frequency_response(blocks: Sequence, inputs: Sequence[str], outputs: Sequenc
         Response of shape (len(outputs), len(inputs), len(omega)).
     """
     omega = np.asarray(omega, dtype=float)
-    s = 1j * omega
+    response = transfer_matrix(blocks, inputs, outputs, 1j * omega)
+    kwargs = {"name": name} if name is not None else {}
+    return ct.frd(response, omega, inputs=list(inputs), outputs=list(outputs), **kwargs)
+
+
+def transfer_matrix(blocks: Sequence, inputs: Sequence[str], outputs: Sequence[str],
+                    s) -> np.ndarray:
+    """The interconnection's transfer matrix at the complex frequencies ``s`` (rad/s), every
+    :class:`Delay` exact: shape (len(outputs), len(inputs), len(s))."""
+    s = np.asarray(s, dtype=complex).reshape(-1)
     M, N, out_index = _wiring(blocks, inputs, outputs)
-    D = np.zeros((len(omega), M.shape[1], M.shape[0]), dtype=complex)
+    D = np.zeros((len(s), M.shape[1], M.shape[0]), dtype=complex)
     row = col = 0
     for b in blocks:
         if isinstance(b, Delay):
@@ -101,9 +110,7 @@ def frequency_response(blocks: Sequence, inputs: Sequence[str], outputs: Sequenc
         Y = np.linalg.solve(eye - D @ M, D @ N)
     except np.linalg.LinAlgError as exc:
         raise ConvergenceError("the interconnection's static loop is singular") from exc
-    response = np.moveaxis(Y[:, out_index, :], 0, -1)
-    kwargs = {"name": name} if name is not None else {}
-    return ct.frd(response, omega, inputs=list(inputs), outputs=list(outputs), **kwargs)
+    return np.moveaxis(Y[:, out_index, :], 0, -1)
 
 
 def _signals(block):

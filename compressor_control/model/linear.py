@@ -23,7 +23,7 @@ from ..components.valves import valve_flow
 from ..errors import ParameterError
 from ..signals import GREITZER_STATES
 
-__all__ = ["frequency_response", "linear_blocks", "linearize"]
+__all__ = ["frequency_response", "linear_blocks", "linearize", "transfer_matrix"]
 
 
 def linear_blocks(system, op):
@@ -127,3 +127,15 @@ def frequency_response(system, op, omega, *, delay: str = "exact",
                       outputs=system.outputs, name="linearized")
     return interconnect.frequency_response(linear_blocks(system, op), system.inputs,
                                            system.outputs, omega, name="linearized")
+
+
+def transfer_matrix(system, op, s) -> np.ndarray:
+    """The linearisation's transfer matrix at complex frequencies ``s`` (rad/s), the line's
+    delays exact: shape (outputs, inputs, len(s)), in the order of
+    :attr:`~compressor_control.CompressionSystem.outputs` and ``inputs``. Off the imaginary
+    axis it serves contours that avoid poles on it (the Nyquist indentation)."""
+    s = np.asarray(s, dtype=complex).reshape(-1)
+    if not np.all(np.isfinite(s)):
+        raise ParameterError("s", "must be finite complex frequencies")
+    return interconnect.transfer_matrix(linear_blocks(system, op), system.inputs,
+                                        system.outputs, s)

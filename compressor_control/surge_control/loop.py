@@ -8,7 +8,7 @@ Z = P - N (N counter-clockwise encirclements of -1).
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import control as ct
 import numpy as np
@@ -16,6 +16,7 @@ from scipy.optimize import brentq
 
 from .. import _checks
 from ..errors import ConvergenceError, ParameterError
+from ..model import linear
 from .controllers import FeedbackController
 
 __all__ = [
@@ -26,6 +27,7 @@ __all__ = [
     "nyquist_encirclements",
     "operating_values",
     "plant",
+    "root_locus",
     "stable_gain_range",
 ]
 
@@ -52,13 +54,20 @@ def nyquist_encirclements(loop) -> int:
     The FRD must start at ω = 0 (or close to it, with L real there), be fine
     enough that the phase of 1 + L moves by less than π/4 between points, and
     end where the loop gain is below 0.5 (then the rest of the curve cannot encircle -1).
+    For a loop with poles on the imaginary axis (integral action), :func:`analyse_loop`
+    counts along a contour indented around them.
 
     Raises
     ------
     ConvergenceError
         If the grid is too coarse, too short, or the curve passes through -1.
     """
-    response = np.asarray(loop.frdata).reshape(-1)
+    return _winding(np.asarray(loop.frdata).reshape(-1))
+
+
+def _winding(response):
+    """Encirclements of -1 by the closed Nyquist curve whose upper half is ``response``: L
+    along the contour from the real axis (L real there) up the imaginary axis."""
     ret = 1.0 + response
     if np.min(np.abs(ret)) < 1e-9:
         raise ConvergenceError("the Nyquist curve passes through -1 (closed-loop pole on jω)")
@@ -89,7 +98,11 @@ class LoopAnalysis:
     crossover : float
         Gain crossover frequency in rad/s (NaN if the loop gain never crosses 1).
     loop : control.FrequencyResponseData
-        L(jω) with exact delays.
+        L(jω) with exact delays, at the frequencies asked for but those of poles on the
+        imaginary axis (ω = 0 with integral action).
+    indented : numpy.ndarray
+        Frequencies ω >= 0 in rad/s of the open-loop poles on the imaginary axis, which the
+        Nyquist contour passes on the right by ``indent_radius``; they do not count in P.
     """
 
     open_loop_unstable: int
@@ -99,9 +112,11 @@ class LoopAnalysis:
     phase_margin: float
     crossover: float
     loop: ct.FrequencyResponseData
+    indented: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def __post_init__(self):
         _checks.freeze(self, "closed_loop_poles")
+        _checks.freeze(self, "indented")
 
     @property
     def nyquist_stable(self) -> bool:
@@ -125,7 +140,8 @@ def default_omega(system):
     return np.concatenate([[0.0], np.logspace(-3, np.log10(top), 6000)])
 
 
-def analyse_loop(system, op, controller, *, omega=None, pade_order=8) -> LoopAnalysis:
+def analyse_loop(system, op, controller, *, omega=None, pade_order=8,
+                 indent_radius=1e-6) -> LoopAnalysis:
     """Stability and margins of ``controller`` around ``system`` linearised at ``op``.
 
     Parameters
@@ -138,6 +154,17 @@ def analyse_loop(system, op, controller, *, omega=None, pade_order=8) -> LoopAna
         Frequencies for the exact-delay loop (default :func:`default_omega`).
     pade_order : int, default 8
         Padé order of the closed-loop pole computation.
+    indent_radius : float, default 1e-6
+        Radius in rad/s of the semicircles by which the Nyquist contour passes open-loop
+        poles on the imaginary axis (the integrator of a PI at s = 0): a closed-loop pole
+        closer than this to one is not counted (the Padé poles still show it).
+
+    Notes
+    -----
+    P counts the right-half-plane poles of the plant (Padé model) and of the controller;
+    poles on the imaginary axis are passed on the right and do not count. N is counted on
+    the exact-delay L(s) = -K(s) G(s) along that contour. Margins are taken from ``loop``,
+    which leaves out the frequencies of those poles (L is infinite there).
     """
     if not isinstance(controller, FeedbackController):
         raise ParameterError("controller", "must be a FeedbackController")
@@ -147,16 +174,52 @@ def analyse_loop(system, op, controller, *, omega=None, pade_order=8) -> LoopAna
                              f"{system.outputs}")
     measurement, actuator = K.input_labels[0], controller.actuator
     omega = default_omega(system) if omega is None else _checks.frequencies("omega", omega)
+    radius = _checks.positive("indent_radius", indent_radius)
     G = plant(system, op, actuator=actuator, measurement=measurement, pade_order=pade_order)
-    g_frd = _plant_frd(system, op, omega, actuator, measurement)
-    k_resp = K(1j * omega, squeeze=False)[0, 0]
-    loop = ct.frd(-k_resp * g_frd.frdata[0, 0], omega, name="L")
+    open_poles = np.concatenate([np.linalg.eigvals(G.A), np.linalg.eigvals(K.A)])
+    on_axis = np.abs(open_poles.real) <= 1e-10 * np.maximum(1.0, np.abs(open_poles))
+    axis = np.unique(np.round(np.abs(open_poles[on_axis].imag), 12))
+    p_open = int(np.sum((open_poles.real > 0) & ~on_axis))
+    row, col = system.outputs.index(measurement), system.inputs.index(actuator)
+
+    def loop_gain(s):
+        g = linear.transfer_matrix(system, op, s)[row, col]
+        return -K(s, squeeze=False)[0, 0] * g
+
+    away = np.all(np.abs(omega[:, None] - axis[None, :]) > radius, axis=1)
+    loop = ct.frd(loop_gain(1j * omega[away]), omega[away], name="L")
     closed = ct.feedback(G, ct.ss(K.A, K.B, K.C, K.D), sign=+1)
     poles = np.linalg.eigvals(closed.A)
     poles = poles[np.argsort(-poles.real, kind="stable")]
-    p_open = int(np.sum(np.linalg.eigvals(G.A).real > 0))
     gm, pm, wgc = _margins(loop)
-    return LoopAnalysis(p_open, nyquist_encirclements(loop), poles, gm, pm, wgc, loop)
+    encircled = _winding(loop_gain(_contour(omega, axis, radius)))
+    return LoopAnalysis(p_open, encircled, poles, gm, pm, wgc, loop, axis)
+
+
+def _contour(omega, axis, radius, arc_points=65):
+    """The upper half of the Nyquist contour: from the real axis up jω over ``omega``'s
+    span, passing each pole jω_k (ω_k in ``axis``) on the right by a semicircle of
+    ``radius`` (a quarter circle at s = 0), with log-spaced points approaching each."""
+    top = float(omega[-1])
+    upward = [np.asarray(omega, dtype=float)]
+    for w in axis:  # dense approach to each indentation, where L grows like 1/|s - jω_k|
+        near = w + np.geomspace(radius, max(top - w, 2 * radius), 80)[1:]
+        upward.append(near)
+        if w > radius:
+            upward.append(w - np.geomspace(radius, w, 80)[1:])
+    w_all = np.unique(np.concatenate(upward))
+    w_all = w_all[np.all(np.abs(w_all[:, None] - axis[None, :]) > radius, axis=1)]
+    if axis.size == 0 or axis[0] > radius:
+        w_all = np.union1d([0.0], w_all)
+    pieces, k = [], 0
+    for w in axis:
+        below = w_all[k:][w_all[k:] < w]
+        pieces.append(1j * below)
+        k += below.size
+        theta = np.linspace(0.0 if w <= radius else -np.pi / 2, np.pi / 2, arc_points)
+        pieces.append(1j * w + radius * np.exp(1j * theta))
+    pieces.append(1j * w_all[k:])
+    return np.concatenate(pieces)
 
 
 def _margins(loop):
@@ -173,18 +236,53 @@ def _margins(loop):
     return float(gm), float(pm), float(wgc)
 
 
-def _spectral_abscissa(G, gain):
-    closed = ct.feedback(G, ct.ss([], [], [], [[gain]]), sign=+1)
+def _abscissa(G, K, gain):
+    """The closed loop's spectral abscissa (largest real part of a pole) with ``gain`` K."""
+    closed = ct.feedback(G, gain * K, sign=+1)
     return float(np.max(np.linalg.eigvals(closed.A).real))
 
 
-def stable_gain_range(system, op, *, actuator, measurement, gains=None, pade_order=8):
-    """The interval of proportional gains K (u = K (y - y0)) that stabilise the loop.
+def _gain_loop(system, op, controller, actuator, measurement, pade_order):
+    """(plant G, controller K as a StateSpace, its name): the P controller u = k (y - y0)
+    when no ``controller`` is given."""
+    if controller is None:
+        if actuator is None or measurement is None:
+            raise ParameterError("controller", "give a FeedbackController, or the actuator "
+                                 "and measurement of a proportional gain")
+        K = ct.ss([], [], [], [[1.0]])
+    else:
+        if not isinstance(controller, FeedbackController):
+            raise ParameterError("controller", "must be a FeedbackController")
+        if actuator is not None or measurement is not None:
+            raise ParameterError("actuator" if actuator is not None else "measurement",
+                                 "is the controller's own; give one or the other")
+        if controller.system.ninputs != 1:
+            raise ParameterError("controller", "needs one measured plant output")
+        actuator, measurement = controller.actuator, controller.system.input_labels[0]
+        K = controller.system
+        K = ct.ss(K.A, K.B, K.C, K.D)
+    G = plant(system, op, actuator=actuator, measurement=measurement, pade_order=pade_order)
+    return G, K, measurement
 
-    The closed-loop spectral abscissa is scanned over ``gains`` (default: 400
-    log-spaced magnitudes from 1e-4 to 1e3 divided by the measurement's value
-    at ``op``, both signs) and each edge of the first stable interval is
-    solved with Brent's method.
+
+def _gains(gains):
+    gains = _checks.frozen_array("gains", gains, ndim=1)
+    if gains.size == 0:
+        raise ParameterError("gains", "must hold at least one gain")
+    return gains
+
+
+def stable_gain_range(system, op, *, actuator=None, measurement=None, controller=None,
+                      gains=None, pade_order=8):
+    """The interval of gains k that stabilise the loop u = k K (y - y0).
+
+    K is a proportional gain of 1 (give ``actuator`` and ``measurement``), or any dynamic
+    ``controller`` (a :class:`FeedbackController`, whose valve and measurement it takes),
+    scaled by k: k = 1 is the controller as designed. The closed-loop spectral abscissa is
+    scanned over ``gains`` (default: 400 log-spaced magnitudes, both signs, from 1e-4 to 1e3
+    divided by the measurement's value at ``op`` for a proportional gain, from 1e-3 to 1e3
+    for a controller) and each edge of the first stable interval is solved with Brent's
+    method.
 
     Returns
     -------
@@ -197,15 +295,18 @@ def stable_gain_range(system, op, *, actuator, measurement, gains=None, pade_ord
     ConvergenceError
         If no scanned gain stabilises the loop.
     """
-    G = plant(system, op, actuator=actuator, measurement=measurement, pade_order=pade_order)
+    G, K, measurement = _gain_loop(system, op, controller, actuator, measurement, pade_order)
     if gains is None:
-        scale = abs(operating_values(op, [measurement])[measurement]) or 1.0
-        magnitudes = np.logspace(-4, 3, 400) / scale
+        if controller is None:
+            scale = abs(operating_values(op, [measurement])[measurement]) or 1.0
+            magnitudes = np.logspace(-4, 3, 400) / scale
+        else:
+            magnitudes = np.logspace(-3, 3, 400)
         candidates = [sign * magnitudes for sign in (1.0, -1.0)]
     else:
-        candidates = [np.asarray(gains, dtype=float)]
+        candidates = [_gains(gains)]
     for grid in candidates:
-        alpha = np.array([_spectral_abscissa(G, k) for k in grid])
+        alpha = np.array([_abscissa(G, K, k) for k in grid])
         stable = np.flatnonzero(alpha < 0)
         if stable.size == 0:
             continue
@@ -213,15 +314,53 @@ def stable_gain_range(system, op, *, actuator, measurement, gains=None, pade_ord
         last = first
         while last + 1 < grid.size and alpha[last + 1] < 0:
             last += 1
+
         def abscissa(k):
-            return _spectral_abscissa(G, k)
+            return _abscissa(G, K, k)
 
         lo = grid[first] if first == 0 else brentq(
             abscissa, grid[first - 1], grid[first], xtol=1e-12 * abs(grid[first]), rtol=1e-10)
         hi = math.copysign(math.inf, grid[last]) if last == grid.size - 1 else brentq(
             abscissa, grid[last], grid[last + 1], xtol=1e-12 * abs(grid[last]), rtol=1e-10)
         return (lo, hi) if abs(lo) <= abs(hi) else (hi, lo)
-    raise ConvergenceError("no proportional gain on the grid stabilises the loop")
+    raise ConvergenceError("no gain on the grid stabilises the loop")
+
+
+def root_locus(system, op, controller=None, *, actuator=None, measurement=None, gains=None,
+               pade_order=8) -> ct.PoleZeroData:
+    """Root locus of the loop u = k K (y - y0) around ``system`` linearised at ``op``, from the
+    state space: the closed loop's eigenvalues at each gain k.
+
+    python-control's ``root_locus_map`` works on the transfer function, whose coefficients
+    for a Padé model of the line span fifty decades; the eigenvalues of the closed-loop
+    state matrix stay accurate.
+
+    Parameters
+    ----------
+    system : CompressionSystem
+    op : OperatingPoint
+    controller : FeedbackController, optional
+        K, scaled by k; or a proportional gain of 1 from ``measurement`` to ``actuator``.
+    gains : array_like, optional
+        The gains k (either sign); default 0 and 300 log-spaced gains from 1e-2 to 1e2 of the
+        gain at which the loop's largest gain |K(jω) G(jω)| is 1.
+    pade_order : int, default 8
+
+    Returns
+    -------
+    control.PoleZeroData
+        As ``ct.root_locus_map`` returns it: ``poles`` and ``zeros`` of the loop K G,
+        ``gains``, ``loci`` (gain index, locus index); ``.plot()`` draws it.
+    """
+    G, K, _ = _gain_loop(system, op, controller, actuator, measurement, pade_order)
+    loop = ct.series(K, G)
+    if gains is None:
+        omega = default_omega(system)[1:]
+        peak = np.max(np.abs(loop(1j * omega, squeeze=True)))
+        gains = np.concatenate([[0.0], np.geomspace(1e-2, 1e2, 300) / peak])
+    gains = _gains(gains)
+    loci = np.array([np.linalg.eigvals(ct.feedback(G, k * K, sign=+1).A) for k in gains])
+    return ct.PoleZeroData(loop.poles(), loop.zeros(), gains, loci, sysname="L", sys=-loop)
 
 
 def operating_values(op, names):

@@ -21,12 +21,13 @@ from .components import (
     pade_ss,
     pade_tf,
 )
-from .errors import ConfigError, ConvergenceError, ParameterError
+from .errors import ApproximationWarning, ConfigError, ConvergenceError, ParameterError
 from .model import CompressionSystem, OperatingPoint, SurgeLine
 from .simulation import PiecewiseLinear, piecewise_linear, simulate
 
 __all__ = [
     "Actuator",
+    "ApproximationWarning",
     "CompressionSystem",
     "CompressorMap",
     "ConfigError",

@@ -17,6 +17,7 @@ import numpy as np
 
 from . import __version__, _atomic
 from .errors import ConfigError, ConvergenceError, ParameterError
+from .signals import unit
 
 
 def _parser():
@@ -82,11 +83,14 @@ def _simulate(args):
     labels = list(res.output_labels)
     table = np.column_stack([res.time, *res.outputs])
     with _atomic.file_set(args.out) as staging:  # the CSV and the NPZ appear together
-        np.savetxt(staging / f"{stem}.csv", table, delimiter=",",
-                   header=",".join(["time", *labels]), comments="", fmt="%.12g")
+        np.savetxt(staging / f"{stem}.csv", table, delimiter=",", comments="", fmt="%.12g",
+                   header=",".join(f"{name} [{unit(name)}]" for name in ["time", *labels]))
         np.savez(staging / f"{stem}.npz", time=res.time, outputs=res.outputs,
                  states=res.states, inputs=res.inputs, output_labels=labels,
                  state_labels=list(res.state_labels), input_labels=list(res.input_labels),
+                 output_units=[unit(name) for name in labels],
+                 state_units=[unit(name) for name in res.state_labels],
+                 input_units=[unit(name) for name in res.input_labels],
                  step=res.params["step"])
     print(f"wrote {args.out / (stem + '.csv')} and {args.out / (stem + '.npz')} "
           f"({res.time.size} samples at {run.options['output_rate']:g} Hz)")

@@ -2,10 +2,11 @@
 
 Every invalid argument raises :class:`ParameterError` (a :class:`ValueError`)
 whose message starts with the argument's name; numerical failures raise
-:class:`ConvergenceError` (a :class:`RuntimeError`).
+:class:`ConvergenceError` (a :class:`RuntimeError`). A result that is an approximation the
+user may not expect comes with an :class:`ApproximationWarning`.
 """
 
-__all__ = ["ConfigError", "ConvergenceError", "ParameterError"]
+__all__ = ["ApproximationWarning", "ConfigError", "ConvergenceError", "ParameterError"]
 
 
 class ParameterError(ValueError):
@@ -31,3 +32,9 @@ class ConfigError(ParameterError):
 
 class ConvergenceError(RuntimeError):
     """A numerical solution (equilibrium, boundary, simulation) could not be found."""
+
+
+class ApproximationWarning(UserWarning):
+    """A result rests on an approximation the user may not expect: the compressor map
+    continued beyond its largest measured flow, a Padé order too low for the frequencies
+    asked for. ``warnings.simplefilter("error", ApproximationWarning)`` makes them errors."""

@@ -41,8 +41,10 @@ __all__ = [
     "MEASUREMENTS",
     "POSITIONS",
     "SIMULATION_OUTPUTS",
+    "UNITS",
     "VALVE_INPUTS",
     "line_states",
+    "unit",
 ]
 
 #: States of the Greitzer block.
@@ -71,6 +73,28 @@ OUT_M_C, OUT_P_C, OUT_P_2, OUT_M_T, OUT_M_P, OUT_OMEGA_L, OUT_M_B = range(7)
 OUT_POSITION, OUT_COMMAND = 7, 10
 N_OUTPUTS = len(SIMULATION_OUTPUTS)
 SCL_DEVIATION = MEASUREMENTS.index("scl_deviation")
+
+#: SI unit of every signal and state, as the CSV headers write them (``p_c [Pa]``; ``1`` for
+#: fractions: openings, positions, commands). Prefixed names (``line_...``, ``controller_x...``)
+#: are looked up by :func:`unit`.
+UNITS = {
+    "time": "s", "m_c": "kg/s", "p_c": "Pa", "p_2": "Pa", "m_t": "kg/s", "m_p": "kg/s",
+    "m_b": "kg/s", "omega_l": "rad/s", "speed": "rev/min", "scl_deviation": "kg/s",
+    **{name: "1" for name in (*VALVE_INPUTS, *POSITIONS, *COMMANDS)},
+}
+
+
+def unit(name: str) -> str:
+    """The SI unit of signal or state ``name``: line filter and Padé states are pressures
+    (Pa); a controller's states are in its own units, given as ``1``."""
+    if name in UNITS:
+        return UNITS[name]
+    if name.startswith("line_"):
+        return "Pa"
+    if name.startswith("controller_x"):
+        return "1"
+    raise KeyError(f"no unit known for signal {name!r}")
+
 
 #: Line filter states at each end, in order: the wave arriving at the compressor end i (from
 #: j), H at i, then the wave arriving at the plenum end j (from i), H at j.

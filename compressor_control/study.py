@@ -149,6 +149,8 @@ def _figures(out, runs, lines, greitzer, coupled, t_start):
         cplt = ct.bode_plot(frd, label=label, ax=None if cplt is None else cplt.axes,
                             title=f"throttle opening → p_c, linearised at "
                                   f"{PAPER_SPEEDS[0]:,.0f} rev/min, y = 0.5")
+    plotting.label_bode_axes(cplt, *pick)
+    cplt.axes[0, 0].legend(loc="lower left", fontsize="small")  # below the curves
     cplt.figure.savefig(out / "bode.png", dpi=110)
     plt.close(cplt.figure)
 

@@ -12,6 +12,7 @@ Run: ``python examples/bode_coupled.py [--out DIR]``
 """
 
 import argparse
+import warnings
 from pathlib import Path
 
 import matplotlib
@@ -21,6 +22,8 @@ matplotlib.use("Agg")
 import control as ct
 import numpy as np
 
+from compressor_control import ApproximationWarning
+from compressor_control.analysis import label_bode_axes
 from compressor_control.rigs import van_helvoirt_2007
 
 SPEED, OPENING = 15723.0, 0.5
@@ -32,14 +35,16 @@ def responses(omega):
     op_g = greitzer.equilibrium(SPEED, OPENING)
     op_c = coupled.equilibrium(SPEED, OPENING)
     pick = ("p_c", "throttle_opening")
-    return {
-        "Greitzer (Table 1)": greitzer.frequency_response(op_g, omega)[pick],
-        "Greitzer + line, exact delay": coupled.frequency_response(op_c, omega)[pick],
-        "Greitzer + line, Padé 2": coupled.frequency_response(
-            op_c, omega, delay="pade", pade_order=2)[pick],
-        "Greitzer + line, Padé 8": coupled.frequency_response(
-            op_c, omega, delay="pade", pade_order=8)[pick],
-    }
+    frds = {"Greitzer (Table 1)": greitzer.frequency_response(op_g, omega)[pick],
+            "Greitzer + line, exact delay": coupled.frequency_response(op_c, omega)[pick]}
+    # The Padé models are shown beyond the frequencies their delays are good for (1 % up to
+    # ωτ = 1.5 for order 2, 10.6 for order 8): the point of the figure, so not warned of.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ApproximationWarning)
+        for order in (2, 8):
+            frds[f"Greitzer + line, Padé {order}"] = coupled.frequency_response(
+                op_c, omega, delay="pade", pade_order=order)[pick]
+    return frds
 
 
 def main(out: Path) -> None:
@@ -59,6 +64,8 @@ def main(out: Path) -> None:
         cplt = ct.bode_plot(frd, label=label, dB=True, ax=axes, title=title,
                             **styles.get(label, {}))
         axes = cplt.axes
+    label_bode_axes(cplt, "p_c", "throttle_opening", dB=True)
+    axes[0, 0].legend(loc="lower left", fontsize="small")  # below the curves, off the data
     fig = cplt.figure
     fig.set_size_inches(8.5, 6.5)
     out.mkdir(parents=True, exist_ok=True)

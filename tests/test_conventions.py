@@ -179,3 +179,81 @@ def test_stable_gain_range_scales_any_dynamic_controller():
         sc.stable_gain_range(rig, op, controller=pi, actuator="bleed_opening")
     with pytest.raises(ParameterError, match="^controller:"):
         sc.root_locus(rig, op)
+
+
+# -- warnings where a result is an approximation ------------------------------------------------
+
+@pytest.mark.parametrize("order", [1, 3, 8, 20])
+def test_the_pade_bandwidth_is_where_the_approximant_leaves_the_delay_by_one_percent(order):
+    from test_hardening import exact_pade
+
+    from compressor_control.components.delay import pade_bandwidth
+
+    x = pade_bandwidth(order)
+    # The exact approximant (its coefficients in fractions) is off by 1e-2 there, less below.
+    errors = np.abs(exact_pade(order, [x, 0.99 * x]) - np.exp(-1j * np.array([x, 0.99 * x])))
+    assert errors[0] == pytest.approx(1e-2, rel=1e-9)
+    assert errors[1] < 1e-2
+
+
+def test_pade_responses_beyond_their_bandwidth_warn():
+    from compressor_control import ApproximationWarning
+    from compressor_control.components.delay import pade_bandwidth
+
+    rig = van_helvoirt_2007(pipeline=True)
+    op = rig.equilibrium(SPEED, 0.5)
+    top = pade_bandwidth(8) / rig.pipeline.tau  # 240 rad/s
+    rig.frequency_response(op, np.linspace(0.0, 0.999 * top, 50), delay="pade")  # silent
+    with pytest.warns(ApproximationWarning, match="^pade_order=8: .* 240.5 rad/s"):
+        rig.frequency_response(op, np.linspace(0.0, 1.01 * top, 50), delay="pade")
+    rig.frequency_response(op, np.linspace(0.0, 2 * top, 50))  # exact delays: silent
+
+
+def test_the_map_beyond_its_measured_flows_warns_once_where_it_is_used():
+    from compressor_control import ApproximationWarning
+
+    rig = van_helvoirt_2007(pipeline=True)
+    assert rig.compressor.measured_flow(SPEED) == pytest.approx(6.4236, rel=1e-4)
+    rig.equilibrium(SPEED, 0.6)  # 5.38 kg/s: silent
+    with pytest.warns(ApproximationWarning, match="^equilibrium: compressor flow 7.2"):
+        rig.equilibrium(SPEED, 1.0)
+    opening = piecewise_linear([0.0, 1.0], [0.6, 0.9])
+    with pytest.warns(ApproximationWarning, match="^simulate, at t = ") as caught:
+        rig.simulate(3.0, SPEED, opening)
+    assert len(caught) == 1
+    rig.surge_line([SPEED])  # its scan starts at opening 1 but finds the boundary: silent
+
+
+# -- units ---------------------------------------------------------------------------------------
+
+def test_every_signal_has_a_unit_and_a_row_in_the_units_table():
+    from pathlib import Path
+
+    from compressor_control.signals import MEASUREMENTS, SIMULATION_OUTPUTS, UNITS, unit
+
+    table = (Path(__file__).parents[1] / "docs" / "units.rst").read_text()
+    for name in {*UNITS, *SIMULATION_OUTPUTS, *MEASUREMENTS}:
+        assert f"``{name}``" in table, name
+    rig = bleed_rig(True)
+    op = rig.equilibrium(SPEED, 0.3, bleed_opening=0.1)
+    pi = sc.pi_controller(1.2e-4, -1e-6, measurement="p_2", actuator="bleed_opening",
+                          setpoint=op.p_2, bias=0.1)
+    res = rig.simulate(0.5, SPEED, 0.3, bleed_opening=0.1, controller=pi)
+    for name in [*res.output_labels, *res.state_labels, *res.input_labels]:
+        assert unit(name) in {"kg/s", "Pa", "rad/s", "rev/min", "1"}, name
+
+
+def test_bode_axes_carry_units():
+    import control as ct
+
+    from compressor_control.analysis import label_bode_axes
+
+    rig = van_helvoirt_2007(pipeline=True)
+    frd = rig.frequency_response(rig.equilibrium(SPEED, 0.5), np.logspace(-1, 2, 20))
+    cplt = label_bode_axes(ct.bode_plot(frd["p_c", "throttle_opening"]), "p_c",
+                           "throttle_opening")
+    axes = cplt.axes.reshape(-1)
+    assert axes[0].get_ylabel() == "|p_c / throttle_opening| (Pa per unit)"
+    assert (axes[1].get_ylabel(), axes[1].get_xlabel()) == ("phase (deg)", "ω (rad/s)")
+    cplt = label_bode_axes(ct.bode_plot(frd["m_c", "speed"], dB=True), "m_c", "speed", dB=True)
+    assert cplt.axes[0, 0].get_ylabel() == "|m_c / speed| (dB re 1 kg/s per rev/min)"

@@ -1,11 +1,13 @@
 import itertools
 import math
+import warnings
 
 import control as ct
 import numpy as np
 import pytest
 
-from compressor_control import ParameterError
+from compressor_control import ApproximationWarning, ParameterError
+from compressor_control.components.delay import pade_bandwidth
 from compressor_control.model.system import CompressionSystem
 from compressor_control.rigs import van_helvoirt_2007
 
@@ -28,7 +30,11 @@ def test_helmholtz_frequency_of_table1_rig(greitzer):
 
 @pytest.mark.parametrize("opening", [0.25, 0.33, 0.5, 1.0])
 def test_greitzer_poles_are_eigenvalues_of_the_hand_jacobian(greitzer, opening):
-    op = greitzer.equilibrium(SPEED, opening)
+    if opening == 1.0:  # 7.25 kg/s: beyond the measured 6.42 kg/s, and said so
+        with pytest.warns(ApproximationWarning, match="beyond the largest measured flow"):
+            op = greitzer.equilibrium(SPEED, opening)
+    else:
+        op = greitzer.equilibrium(SPEED, opening)
     expected = np.linalg.eigvals(hand_jacobian(greitzer, op))
     np.testing.assert_allclose(np.sort_complex(greitzer.poles(op)), np.sort_complex(expected),
                                rtol=1e-12)
@@ -120,8 +126,14 @@ def test_coupled_pade_response_converges_to_exact_delay(coupled):
     omega = np.linspace(0.0, 4.0 / coupled.pipeline.tau, 401)
     exact = coupled.frequency_response(op, omega).frdata
     scale = np.max(np.abs(exact), axis=2, keepdims=True)
-    errors = [np.max(np.abs(coupled.frequency_response(op, omega, delay="pade", pade_order=n)
-                            .frdata - exact) / scale) for n in range(1, 11)]
+    errors = []
+    for n in range(1, 11):
+        # Orders whose delays are not within 1 % of e^{-jωτ} up to 4/τ say so.
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", ApproximationWarning)
+            pade = coupled.frequency_response(op, omega, delay="pade", pade_order=n)
+        assert (len(caught) == 1) == (pade_bandwidth(n) < 4.0)
+        errors.append(np.max(np.abs(pade.frdata - exact) / scale))
     # Measured 0.47, 7e-2, 1.2e-2, 8.9e-4, 4e-5, 1.2e-6, 2.6e-8, 4.2e-10, 5.3e-12, 5.4e-14:
     # monotone to the rounding floor; order 8 below 1e-8 relative.
     assert all(b < a for a, b in itertools.pairwise(errors))

@@ -11,11 +11,13 @@ import numpy as np
 
 from ..components.line import TransmissionLine
 from ..errors import ParameterError
+from ..signals import unit
 from .features import LimitCycle, limit_cycle, power_spectrum
 
 __all__ = [
     "compressor_map_plot",
     "input_impedance_plot",
+    "label_bode_axes",
     "limit_cycle_plot",
     "power_spectrum_plot",
     "surge_figure",
@@ -208,3 +210,31 @@ def surge_figure(responses, *, t_window=(20.0, 30.0), t_start=None, output="p_c"
     ax_f.set_title("(b) power spectral density")
     ax_t.legend(fontsize="small")
     return fig
+
+
+def label_bode_axes(cplt, output: str, input: str, *, dB: bool = False):
+    """Label the axes of a ``ct.bode_plot`` of ``output`` against ``input`` with their units:
+    magnitude ``|p_c / throttle_opening| (Pa per unit)``, phase in degrees, ω in rad/s.
+
+    Parameters
+    ----------
+    cplt : control.ControlPlot
+        What ``ct.bode_plot`` returned (one input, one output).
+    output, input : str
+        Signal names (their units from :data:`compressor_control.signals.UNITS`).
+    dB : bool, default False
+        The magnitude is in dB (``dB=True`` of ``ct.bode_plot``).
+
+    Returns
+    -------
+    control.ControlPlot
+    """
+    per = "unit" if unit(input) == "1" else unit(input)
+    magnitude = f"{unit(output)} per {per}"
+    if dB:
+        magnitude = f"dB re 1 {magnitude}"
+    axes = np.asarray(cplt.axes).reshape(-1)
+    axes[0].set_ylabel(f"|{output} / {input}| ({magnitude})")
+    axes[-1].set_ylabel("phase (deg)")
+    axes[-1].set_xlabel("ω (rad/s)")
+    return cplt

@@ -23,6 +23,7 @@ continuous at the measured speeds. With two lines it is linear in N.
 Speeds are in rev/min, mass flows in kg/s, pressures in Pa.
 """
 
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -30,7 +31,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .. import _checks
-from ..errors import ParameterError
+from ..errors import ApproximationWarning, ParameterError
 from .map_law import MapTable, map_points, map_table, map_weights, speed_line_points
 
 __all__ = ["CompressorMap", "SpeedLine"]
@@ -330,6 +331,26 @@ class CompressorMap:
         nearest line.
         """
         return self._evaluate(m_dot, speed, derivative="speed")
+
+    def measured_flow(self, speed) -> float:
+        """The largest measured flow at ``speed`` in kg/s: that of each speed line carrying
+        weight there, scaled by the fan law ṁ ∝ N, the smallest of them. Beyond it the map
+        continues the measured points linearly (an :class:`ApproximationWarning` where an
+        equilibrium or a simulation goes there)."""
+        speed = self._check_speed(speed)
+        weights, _ = self._weights(speed)
+        return float(min(line.max_flow * speed / line.speed
+                         for line, c in zip(self.lines, weights, strict=True) if c != 0.0))
+
+    def warn_beyond_measured(self, m_dot, speed, what: str, *, stacklevel: int = 3) -> None:
+        """An :class:`ApproximationWarning` if ``m_dot`` (kg/s) exceeds :meth:`measured_flow`
+        at ``speed``; ``what`` says where the flow comes from."""
+        limit = self.measured_flow(speed)
+        if m_dot > limit:  # never for a line measured to infinity (Moore–Greitzer)
+            warnings.warn(ApproximationWarning(
+                f"{what}: compressor flow {m_dot:.4g} kg/s at {speed:g} rev/min is beyond the "
+                f"largest measured flow there, {limit:.4g} kg/s; the map continues its "
+                "measured points linearly"), stacklevel=stacklevel)
 
     def peak(self, speed):
         """(ṁ_peak, Δp_peak) of the characteristic at ``speed``: the top of the speed line.

@@ -10,16 +10,19 @@ a cascade of first- and second-order all-pass sections built from the roots
 of N, so the entries of A scale as 1/τ with moderate constants.
 """
 
+import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import control as ct
 import numpy as np
+from scipy.optimize import brentq
 
 from .. import _checks
 from ..errors import ParameterError
 
-__all__ = ["MAX_ORDER", "MAX_TF_ORDER", "Delay", "checked_order", "pade_poles", "pade_ss",
-           "pade_tf"]
+__all__ = ["MAX_ORDER", "MAX_TF_ORDER", "Delay", "checked_order", "pade_bandwidth",
+           "pade_poles", "pade_ss", "pade_tf"]
 
 #: The highest Padé order of the state-space realisations: up to it they match the exact
 #: [n/n] approximant to 1e-13 (tested); beyond it nothing is tested.
@@ -59,6 +62,31 @@ def pade_poles(order: int) -> np.ndarray:
         recurrence[k, k + 1] = 1.0 / (2 * k + 1) if k else 1.0
     poles = 2.0 / np.linalg.eigvals(recurrence)
     return poles[np.argsort(poles.imag, kind="stable")]
+
+
+@lru_cache(maxsize=64)
+def pade_bandwidth(order: int, tolerance: float = 1e-2) -> float:
+    """The largest ωτ up to which the [n/n] Padé approximant P of e^{-τs} is within
+    ``tolerance`` of it: abs(P(jω) - e^{-jωτ}) <= tolerance.
+
+    P is an all-pass, so the error is 2 abs(sin(e/2)) with e(x) = x - 2 Σ_k arg(jx - p_k) the
+    phase it lacks at x = ωτ (p_k its poles for τ = 1); e grows monotonically (the group
+    delay of P, maximally flat at x = 0, falls from τ), so the bound is one root.
+
+    Examples
+    --------
+    >>> round(pade_bandwidth(8), 2)   # 1 % up to ωτ = 10.6: 1.7 periods of the delay
+    10.62
+    """
+    order = checked_order(order, "order")
+    tolerance = _checks.positive("tolerance", tolerance)
+    poles = pade_poles(order)
+    target = 2.0 * math.asin(min(tolerance, 2.0) / 2.0)
+
+    def excess(x):
+        return x - 2.0 * float(np.sum(np.angle(1j * x - poles))) - target
+
+    return float(brentq(excess, 0.0, order * math.pi + target + 1.0, xtol=1e-12, rtol=1e-12))
 
 
 def pade_tf(tau: float, order: int) -> ct.TransferFunction:

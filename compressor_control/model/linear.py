@@ -10,17 +10,18 @@ exact-delay frequency response.
 """
 
 import math
+import warnings
 
 import control as ct
 import numpy as np
 
 from .. import _checks
 from ..components import interconnect
-from ..components.delay import checked_order
+from ..components.delay import checked_order, pade_bandwidth
 from ..components.greitzer import compressor_rise, greitzer_core
 from ..components.map_law import map_weights
 from ..components.valves import valve_flow
-from ..errors import ParameterError
+from ..errors import ApproximationWarning, ParameterError
 from ..signals import GREITZER_STATES
 
 __all__ = ["frequency_response", "linear_blocks", "linearize", "transfer_matrix"]
@@ -123,10 +124,24 @@ def frequency_response(system, op, omega, *, delay: str = "exact",
     _checks.choice("delay", delay, {"exact", "pade"})
     if delay == "pade":
         sys = linearize(system, op, pade_order=pade_order)
+        _warn_if_pade_too_short(system, pade_order, omega)
         return ct.frd(sys(1j * omega, squeeze=False), omega, inputs=system.inputs,
                       outputs=system.outputs, name="linearized")
     return interconnect.frequency_response(linear_blocks(system, op), system.inputs,
                                            system.outputs, omega, name="linearized")
+
+
+def _warn_if_pade_too_short(system, pade_order, omega):
+    """An ApproximationWarning when ``omega`` reaches beyond where the Padé delays are within
+    1 % of e^{-jωτ}."""
+    if system.pipeline is None:
+        return
+    top = pade_bandwidth(pade_order) / system.pipeline.tau
+    if omega[-1] > top:
+        warnings.warn(ApproximationWarning(
+            f"pade_order={pade_order}: the line's Padé delays are within 1 % of e^(-jωτ) up "
+            f"to ω = {top:.4g} rad/s only, and omega reaches {omega[-1]:.4g} rad/s (raise "
+            "pade_order or use delay='exact')"), stacklevel=4)
 
 
 def transfer_matrix(system, op, s) -> np.ndarray:

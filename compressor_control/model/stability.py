@@ -70,6 +70,13 @@ def spectral_abscissa(system, speed, throttle_opening, pade_order=8) -> float:
     return float(system.poles(op, pade_order=pade_order)[0].real)
 
 
+def _scanned_abscissa(system, speed, throttle_opening, pade_order):
+    """:func:`spectral_abscissa` for the scan: its sign only, so without equilibrium()'s
+    warning where the map is continued (the surge point itself is checked)."""
+    op = system._equilibrium(speed, throttle_opening, 0.0, 1.0)
+    return float(system.poles(op, pade_order=pade_order)[0].real)
+
+
 def surge_line(system, speeds, *, pade_order: int = 8, openings=None) -> SurgeLine:
     """Find, for each speed, the throttle opening where the equilibrium loses stability.
 
@@ -107,7 +114,7 @@ def surge_line(system, speeds, *, pade_order: int = 8, openings=None) -> SurgeLi
     rows = []
     for speed in speeds:
         def alpha(y, speed=speed):
-            return spectral_abscissa(system, speed, y, pade_order)
+            return _scanned_abscissa(system, speed, y, pade_order)
 
         values = []
         for y in grid:

@@ -287,7 +287,18 @@ class CompressionSystem:
             For a speed outside the map or an opening outside [0, 1].
         ConvergenceError
             If no equilibrium with non-negative flow exists.
+
+        Warns
+        -----
+        ApproximationWarning
+            If the compressor flow lies beyond the map's largest measured flow.
         """
+        op = self._equilibrium(speed, throttle_opening, bleed_opening, ccv_opening)
+        self.compressor.warn_beyond_measured(op.m_dot, op.speed, "equilibrium")
+        return op
+
+    def _equilibrium(self, speed, throttle_opening, bleed_opening, ccv_opening):
+        """:meth:`equilibrium` without its warning (simulate checks its whole run)."""
         speed = _checks.positive("speed", speed)
         y, y_b, y_c = (_checks.fraction(name, value) for name, value in (
             ("throttle_opening", throttle_opening), ("bleed_opening", bleed_opening),

@@ -193,8 +193,10 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     state = pack.progress(len(names), pre, mode, *declared)
     _run(model, pack.inputs(tables), grid, state, pack.work(system, n_controller or 1),
          pack.stages(len(names)), result, n_grid, h, progress)
-    return _response(system, result, state, h, t, values, wanted, [names[k] for k in keep],
-                     steps_per_delay, output_rate)
+    response = _response(system, result, state, h, t, values, wanted,
+                         [names[k] for k in keep], steps_per_delay, output_rate)
+    _warn_beyond_measured(system, response)
+    return response
 
 
 def _check_steps(n_grid, n_tabulated, max_step):
@@ -293,13 +295,13 @@ def _initial(system, initial_state, tables, pressure_dependent, n_states, actuat
 
 
 def _equilibrium(system, speed, openings, pressure_dependent):
-    kwargs = {"bleed_opening": openings[1], "ccv_opening": openings[2]}
-    op = system.equilibrium(speed, openings[0], **kwargs)
+    # Without equilibrium()'s warning beyond the measured map: the run's end checks it all.
+    op = system._equilibrium(speed, *openings)
     if pressure_dependent:  # the line's steady drop depends on p_c: iterate
         for _ in range(20):
             shifted = replace(system, pipeline=system.pipeline.at_pressure(
                 op.p_c, gamma=system.gas.gamma))
-            new = shifted.equilibrium(speed, openings[0], **kwargs)
+            new = shifted._equilibrium(speed, *openings)
             done = abs(new.p_c - op.p_c) < 1e-9 * op.p_c
             op = new
             if done:
@@ -385,6 +387,20 @@ def _chosen(system, names, switched_cutoff, controlled):
     lowpass = coupled and (math.isfinite(system.pipeline.omega_l) or switched_cutoff is not None)
     keep = [k for k, name in enumerate(names) if lowpass or not name.endswith("_lowpass")]
     return wanted, keep
+
+
+def _warn_beyond_measured(system, response):
+    """An ApproximationWarning when the run's compressor flow went beyond the map's largest
+    measured flow (checked at the largest flow of each speed the run held)."""
+    speeds, flows = np.asarray(response.inputs[0]), np.asarray(response.outputs[0])
+    lines = system.compressor.lines
+    below = speeds * min(line.max_flow / line.speed for line in lines)  # <= the limit
+    for k in np.flatnonzero(flows > below):
+        if flows[k] > system.compressor.measured_flow(float(speeds[k])):
+            system.compressor.warn_beyond_measured(float(flows[k]), float(speeds[k]),
+                                                   f"simulate, at t = {response.time[k]:.4g} s",
+                                                   stacklevel=5)
+            return
 
 
 def _response(system, result, state, h, t, values, wanted, state_names, steps_per_delay,

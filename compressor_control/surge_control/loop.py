@@ -343,7 +343,7 @@ def root_locus(system, op, controller=None, *, actuator=None, measurement=None, 
         K, scaled by k; or a proportional gain of 1 from ``measurement`` to ``actuator``.
     gains : array_like, optional
         The gains k (either sign); default 0 and 300 log-spaced gains from 1e-2 to 1e2 of the
-        gain at which the loop's largest gain |K(jω) G(jω)| is 1.
+        gain at which the loop's largest gain, max over ω of abs(K(jω) G(jω)), is 1.
     pade_order : int, default 8
 
     Returns

@@ -77,6 +77,7 @@ def _simulate(args):
     from .config import load_config
 
     system, run = load_config(args.config)
+    print(f"simulating {args.config.name}: {run.t_final:g} s", flush=True)
     res = system.simulate(run.t_final, run.speed, run.throttle_opening, progress=args.progress,
                           **run.options)
     stem = args.config.stem

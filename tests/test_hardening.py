@@ -301,8 +301,11 @@ def test_ctrl_c_stops_a_long_run_within_a_second(tmp_path):
     van_helvoirt_2007(pipeline=True).simulate(1.0, SPEED, 0.5)  # the kernel is compiled
     process = subprocess.Popen(
         [sys.executable, "-m", "compressor_control.cli", "simulate", str(config), "--out",
-         str(tmp_path / "out")], stderr=subprocess.PIPE, text=True)
-    time.sleep(6.0)  # imports and the cached kernel's loading: well into the run
+         str(tmp_path / "out")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # The run starts after its announcement (imports and file checks done); the cached
+    # kernel loads within a second or two of it, so 3 s later it is stepping.
+    assert process.stdout.readline().startswith("simulating rig.toml: 50000 s")
+    time.sleep(3.0)
     assert process.poll() is None
     process.send_signal(signal.SIGINT)
     sent = time.perf_counter()

@@ -391,13 +391,16 @@ def _chosen(system, names, switched_cutoff, controlled):
 
 def _warn_beyond_measured(system, response):
     """An ApproximationWarning when the run's compressor flow went beyond the map's largest
-    measured flow (checked at the largest flow of each speed the run held)."""
+    measured flow: checked at each speed the run held where the flow passed a bound below
+    it (the smallest measured flow per rev/min of the speed lines)."""
     speeds, flows = np.asarray(response.inputs[0]), np.asarray(response.outputs[0])
-    lines = system.compressor.lines
-    below = speeds * min(line.max_flow / line.speed for line in lines)  # <= the limit
-    for k in np.flatnonzero(flows > below):
-        if flows[k] > system.compressor.measured_flow(float(speeds[k])):
-            system.compressor.warn_beyond_measured(float(flows[k]), float(speeds[k]),
+    per_rpm = min(line.max_flow / line.speed for line in system.compressor.lines)
+    candidates = flows > speeds * per_rpm
+    for speed in np.unique(speeds[candidates]):
+        at = candidates & (speeds == speed)
+        k = np.flatnonzero(at)[np.argmax(flows[at])]
+        if flows[k] > system.compressor.measured_flow(float(speed)):
+            system.compressor.warn_beyond_measured(float(flows[k]), float(speed),
                                                    f"simulate, at t = {response.time[k]:.4g} s",
                                                    stacklevel=5)
             return

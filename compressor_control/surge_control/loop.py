@@ -43,11 +43,6 @@ def plant(system, op, *, actuator, measurement, pade_order=8):
     return system.linearize(op, pade_order=pade_order)[measurement, actuator]
 
 
-def _plant_frd(system, op, omega, actuator, measurement):
-    plant(system, op, actuator=actuator, measurement=measurement, pade_order=1)  # validates
-    return system.frequency_response(op, omega)[measurement, actuator]
-
-
 def nyquist_encirclements(loop) -> int:
     """Counter-clockwise encirclements of -1 by L(jω), ω over (-∞, ∞), from an FRD on [0, ω_max].
 

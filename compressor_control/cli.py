@@ -37,6 +37,9 @@ def _parser():
     simulate.add_argument("--out", type=Path, required=True, help="output folder")
     simulate.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                           help="progress bar (default: for long runs on a terminal)")
+    check = sub.add_parser("check", help="check a rig file and print its derived quantities "
+                                         "(no simulation)")
+    check.add_argument("config", type=Path, help="rig file (see examples/*.toml)")
     return parser
 
 
@@ -46,6 +49,8 @@ def main(argv=None) -> int:
     try:
         if args.command == "paper":
             return _paper(args)
+        if args.command == "check":
+            return _check(args)
         return _simulate(args)
     except ConfigError as exc:  # a bad rig file: a usage error
         print(f"compressor-control: error: {args.config}: {exc}", file=sys.stderr)
@@ -69,6 +74,17 @@ def _paper(args):
     start = time.perf_counter()
     run_paper_study(args.out, record=args.record, log=lambda msg: print(msg, flush=True))
     print(f"done in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+def _check(args):
+    from .config import load_config
+    from .config.check import check_report
+
+    system, run = load_config(args.config)
+    print(f"{args.config}: valid")
+    for line in check_report(system, run):
+        print(f"  {line}")
     return 0
 
 

@@ -8,6 +8,11 @@ import matplotlib
 matplotlib.use("Agg")
 sys.path.insert(0, str(Path(__file__).parent))  # for _gallery
 
+# The rig-file page is generated from the schema, so the two cannot drift.
+from compressor_control.config.schema import reference
+
+(Path(__file__).parent / "rigfile.rst").write_text(reference(), encoding="utf-8")
+
 project = "compressor_control"
 author = "compressor_control developers"
 copyright = "2026, compressor_control developers"

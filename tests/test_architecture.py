@@ -9,7 +9,7 @@ PACKAGE = Path(__file__).parent.parent / "compressor_control"
 
 #: Layer of each module or subpackage (docs/architecture.rst): a module imports only modules of
 #: lower layers, of its own subpackage, or (top-level modules) top-level modules of its layer;
-#: the two subpackages of layer 4 do not import each other.
+#: the two subpackages of layer 4 do not import each other; the app's (5) parts may.
 LAYERS = {
     "errors": 0, "_checks": 0, "_atomic": 0, "_figures": 0, "_jit": 0, "signals": 0,
     "components": 1,
@@ -18,6 +18,9 @@ LAYERS = {
     "surge_control": 4, "analysis": 4,
     "rigs": 5, "study": 5, "config": 5, "cli": 5, "__init__": 5,
 }
+
+#: The app layer: its modules and subpackages may import each other (no circles, still).
+APP = 5
 
 #: Calls that change global state, refused at the top level of any module.
 GLOBAL_SETTERS = {("matplotlib", "use"), ("np", "seterr"), ("numpy", "seterr"),
@@ -86,8 +89,10 @@ def test_imports_go_down_the_layers():
         for target in targets:
             same_package = name.split(".")[0] == target.split(".")[0]
             both_top_level = "." not in name and "." not in target
+            app = layer(name) == layer(target) == APP  # the app's parts use each other
             if layer(target) > layer(name) or (layer(target) == layer(name)
-                                                and not (same_package or both_top_level)):
+                                                and not (same_package or both_top_level
+                                                         or app)):
                 wrong.append(f"{name} -> {target}")
     assert wrong == []
 

@@ -319,34 +319,40 @@ def test_ctrl_c_stops_a_long_run_within_a_second(tmp_path):
 # -- rig files ---------------------------------------------------------------------------------
 
 def example_keys():
-    """(section, key, line number) of every one-line ``key = value`` of the example file."""
-    section, found = None, []
-    for number, line in enumerate(EXAMPLE.read_text().splitlines()):
-        text = line.split("#")[0].strip()
-        if text.startswith("["):
-            section = text.strip("[] ")
-        elif "=" in text and not text.endswith("[") and section:
-            found.append((section, text.split("=")[0].strip(), number))
+    """(file, section, key, line number) of every one-line ``key = value`` of the example
+    files (the open-loop study and the closed-loop anti-surge scenario)."""
+    found = []
+    for path in (EXAMPLE, EXAMPLE.parent / "anti_surge.toml"):
+        section = None
+        for number, line in enumerate(path.read_text().splitlines()):
+            text = line.split("#")[0].strip()
+            if text.startswith("["):
+                section = text.strip("[] ")
+            elif "=" in text and not text.endswith("[") and section:
+                found.append((path, section, text.split("=")[0].strip(), number))
     return found
 
 
 BAD_VALUES = ['"text"', "[1, 2]", '["a"]', "{ x = 1 }", "true", "nan", "-inf", "-1.0"]
 
 
-@pytest.mark.parametrize(("section", "key", "number"), example_keys(),
-                         ids=[f"{s}.{k}" for s, k, _ in example_keys()])
-def test_every_bad_value_of_every_key_is_named_as_written(tmp_path, section, key, number):
+@pytest.mark.parametrize(("path", "section", "key", "number"), example_keys(),
+                         ids=[f"{p.stem}:{s}.{k}" for p, s, k, _ in example_keys()])
+def test_every_bad_value_of_every_key_is_named_as_written(tmp_path, path, section, key,
+                                                          number):
     """A list where a string belongs once gave a traceback, an omega_l_tau of -1 an error
     about a derived ω_l of -22.64."""
     import tomllib
 
     from compressor_control.config import ConfigError, load_config
 
-    accepted = {("run", "pressure_dependent", "true"), ("compressor", "extrapolate", "true")}
+    accepted = {("run", "pressure_dependent", "true"), ("compressor", "extrapolate", "true"),
+                ("controller", "anti_windup", "true"),
+                ("controller", "kp", "-1.0"), ("controller", "ki", "-1.0")}  # signed gains
     for value in BAD_VALUES:
         if (section, key, value) in accepted:
             continue
-        lines = EXAMPLE.read_text().splitlines()
+        lines = path.read_text().splitlines()
         lines[number] = f"{key} = {value}"
         config = tmp_path / "rig.toml"
         config.write_text("\n".join(lines))

@@ -265,7 +265,8 @@ class CompressorMap:
 
     @classmethod
     def from_points(cls, points, *, shutoff_pressure, degree: int = 3,
-                    extrapolate: bool = False) -> "CompressorMap":
+                    extrapolate: bool = False,
+                    reverse_coefficient=None) -> "CompressorMap":
         """Build a map from measured points.
 
         Parameters
@@ -280,8 +281,15 @@ class CompressorMap:
             Polynomial degree of each stable branch.
         extrapolate : bool, default False
             See the class.
+        reverse_coefficient : mapping of speed to float, optional
+            k_r of the reverse-flow branch per line in Pa/(kg/s)² (see :meth:`SpeedLine.fit`);
+            lines not in it take the default.
         """
         arr = np.asarray(points, dtype=float)
+        reverse = {} if reverse_coefficient is None else reverse_coefficient
+        if not isinstance(reverse, Mapping):
+            raise ParameterError("reverse_coefficient", f"must map speeds to k_r, got "
+                                 f"{reverse_coefficient!r}")
         if arr.ndim != 2 or arr.shape[1] != 3:
             raise ParameterError("points", "must have shape (n, 3): speed, m_dot, pressure_rise")
         speeds = np.unique(arr[:, 0])
@@ -296,7 +304,10 @@ class CompressorMap:
                 dp0 = _checks.positive("shutoff_pressure", shutoff_pressure) * (
                     speed / speeds[0]) ** 2
             lines.append(SpeedLine.fit(speed, rows[:, 1], rows[:, 2], shutoff_pressure=dp0,
-                                       degree=degree))
+                                       degree=degree, reverse_coefficient=reverse.get(speed)))
+        unused = sorted(set(reverse) - set(speeds.tolist()))
+        if unused:
+            raise ParameterError("reverse_coefficient", f"no speed line at {unused[0]:g}")
         return cls(tuple(lines), extrapolate=extrapolate)
 
     @classmethod

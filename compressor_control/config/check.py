@@ -1,0 +1,75 @@
+"""What ``compressor-control check RIG.toml`` prints: the derived quantities a user checks
+before running a rig file."""
+
+import math
+
+from ..errors import ConvergenceError, ParameterError
+from ..simulation.pack import PiecewiseLinear
+
+__all__ = ["check_report"]
+
+
+def check_report(system, run) -> list[str]:
+    """Lines describing ``system`` and ``run``: the rig's parts, its time scales, the surge
+    line at the run's speed, and the operating points at the start and the end of the run's
+    commands, each placed against the surge line."""
+    lines = [f"rig: {'Greitzer + line' if system.pipeline is not None else 'Greitzer'} model; "
+             f"valve inputs {list(system.valve_inputs)}"
+             + (f"; actuators on {sorted(system.actuators)}" if system.actuators else "")]
+    w_h = system.helmholtz_frequency
+    text = f"Helmholtz frequency ω_H = {w_h:.4g} rad/s ({w_h / (2 * math.pi):.4g} Hz)"
+    if system.impeller_diameter is not None:
+        text += f"; Greitzer B = {system.greitzer_b(run.speed):.4g} at {run.speed:g} rev/min"
+    lines.append(text)
+    line = system.pipeline
+    if line is not None:
+        lines.append(f"line: τ = {1e3 * line.tau:.4g} ms, Z0 = {line.Z0:.5g} Pa·s/m³, "
+                     f"R/Z0 = {line.resistance / line.Z0:.3g}, quarter-wave "
+                     f"{1 / (4 * line.tau):.4g} Hz")
+        lines.append(f"line filters: ω_n = {line.omega_n:.4g}, ω_d = {line.omega_d:.4g}, "
+                     f"ω_l = {line.omega_l:.4g} rad/s (ω_l τ = {line.omega_l * line.tau:.3g})")
+    try:
+        surge = system.surge_line([run.speed])
+        m_surge = float(surge.m_dot[0])
+        lines.append(f"surge line at {run.speed:g} rev/min: throttle opening "
+                     f"{surge.throttle_opening[0]:.4g}, ṁ_c = {m_surge:.4g} kg/s, Δp_c = "
+                     f"{surge.pressure_rise[0] / 1e3:.4g} kPa, {surge.frequency[0]:.4g} rad/s")
+    except ConvergenceError as exc:
+        m_surge = None
+        lines.append(f"surge line at {run.speed:g} rev/min: not found ({exc})")
+    for when, pick in (("start", 0), ("end", -1)):
+        lines.append(_operating_point(system, run, when, pick, m_surge))
+    controller = run.options.get("controller")
+    if controller is not None:
+        K = controller.system
+        lines.append(f"controller: {list(K.input_labels)} → {controller.actuator}, "
+                     f"{K.nstates} state(s), set-point {dict(controller.setpoint)}, bias "
+                     f"{controller.bias:g}, from t = {controller.start_time:g} s"
+                     + (f", control line {100 * controller.control_line.margin:g} % from the "
+                        "surge line" if controller.control_line is not None else ""))
+    return lines
+
+
+def _command(value, pick):
+    if isinstance(value, PiecewiseLinear):
+        return float(value.values[pick])
+    return float(value(0.0)) if callable(value) else float(value)
+
+
+def _operating_point(system, run, when, pick, m_surge):
+    commands = {"throttle_opening": _command(run.throttle_opening, pick)}
+    for name, default in (("bleed_opening", 0.0), ("ccv_opening", 1.0)):
+        if name in system.valve_inputs:
+            commands[name] = _command(run.options.get(name, default), pick)
+    given = ", ".join(f"{k} {v:g}" for k, v in commands.items())
+    try:
+        op = system.equilibrium(run.speed, commands.pop("throttle_opening"), **commands)
+    except (ParameterError, ConvergenceError) as exc:
+        return f"operating point at the {when} ({given}): none ({exc})"
+    text = (f"operating point at the {when} ({given}): ṁ_c = {op.m_dot:.4g} kg/s, p_c = "
+            f"{op.p_c / 1e3:.5g} kPa, p_2 = {op.p_2 / 1e3:.5g} kPa")
+    if m_surge is not None:
+        side = op.m_dot / m_surge - 1.0
+        text += (f"; {100 * abs(side):.3g} % "
+                 f"{'right of' if side >= 0 else 'BEYOND'} the surge line")
+    return text

@@ -1,0 +1,308 @@
+"""The rig-file schema: every section and key, its type, unit, default and meaning, in one place.
+
+The loader (:mod:`.load`) validates and reads files by it, :func:`~.save.save_rig` writes by
+it, the docs page of the format is generated from it (``docs/_rigfile.py``), and
+``tests/test_rigfile.py`` checks it against the dataclasses it builds: every field of each is a
+key here or is listed, with its reason, as derived — so the Python API cannot gain a field that
+the file format does not know.
+"""
+
+from dataclasses import dataclass, field
+
+from ..signals import MEASUREMENTS, VALVE_INPUTS
+
+__all__ = ["PARTS", "REQUIRED", "SCHEMA", "Key", "Section", "section"]
+
+#: The default of a key that must be given.
+REQUIRED = "required"
+
+#: The kinds of value a key takes, as the docs name them.
+KINDS = {
+    "number": "number", "positive": "number > 0", "nonnegative": "number >= 0",
+    "fraction": "number in [0, 1]", "positive_or_inf": 'number > 0 or "inf"',
+    "integer": "integer", "boolean": "true or false", "choice": "string",
+    "points": "[[speed, m_dot, dp], ...]", "pairs": "number or [[speed, value], ...]",
+    "schedule": "number in [0, 1] or {time = [...], opening = [...]}",
+    "numbers": "[number, ...]", "matrix": "[[number, ...], ...]", "names": "[string, ...]",
+    "setpoint": 'number, "equilibrium", or {measurement = number, ...}',
+    "inline": "inline table",
+}
+
+
+@dataclass(frozen=True)
+class Key:
+    """One key: ``kind`` (see :data:`KINDS`), ``unit`` (SI, ``1`` for fractions), ``default``
+    (:data:`REQUIRED`, ``None`` for optional, or the value), the dataclass ``field`` it sets as
+    given (``None``: it is converted first), ``choices`` and ``keys`` of an inline table."""
+
+    name: str
+    kind: str
+    unit: str
+    doc: str
+    default: object = REQUIRED
+    field: str | None = None
+    choices: tuple = ()
+    keys: tuple = ()
+
+
+@dataclass(frozen=True)
+class Section:
+    """A section: the classes it ``builds`` (their fields are keys or ``derived``), its keys,
+    ``variants`` (the keys allowed for each value of its ``type`` key), groups of keys of which
+    exactly one must be given (``one_of``), and ``per_valve`` for ``[actuators.<input>]``."""
+
+    name: str
+    doc: str
+    builds: tuple
+    keys: tuple
+    required: bool = False
+    derived: dict = field(default_factory=dict)
+    variants: dict = field(default_factory=dict)
+    one_of: tuple = ()
+    per_valve: bool = False
+
+    def key(self, name) -> Key:
+        return next(k for k in self.keys if k.name == name)
+
+    @property
+    def names(self) -> tuple:
+        return tuple(k.name for k in self.keys)
+
+
+def _valve(name, doc, *, types=("iec", "square_root")):
+    keys = (
+        Key("type", "choice", "", "the valve law", REQUIRED, choices=types),
+        Key("kv", "positive", "m³/h", "rated flow coefficient (iec)", REQUIRED, "kv"),
+        Key("x_t", "positive", "1", "pressure-ratio factor at choking (iec)", 0.7, "x_t"),
+        Key("temperature", "positive", "K", "inlet temperature (iec)", 293.15, "temperature"),
+        Key("characteristic", "choice", "", "trim (iec)", "linear", "characteristic",
+            choices=("linear", "equal_percentage")),
+        Key("rangeability", "positive", "1", "rangeability of the equal-percentage trim (iec)",
+            50.0, "rangeability"),
+        Key("gain", "positive", "kg/(s·√Pa)", "k of ṁ = k u √Δp (square_root)", REQUIRED,
+            "gain"),
+    )
+    variants = {"iec": ("type", "kv", "x_t", "temperature", "characteristic", "rangeability"),
+                "square_root": ("type", "gain")}
+    return Section(name, doc, ("IECValve", "SquareRootThrottle"),
+                   tuple(k for k in keys if any(k.name in variants[t] for t in types)),
+                   required=name == "throttle", derived={"gas": "the [gas] section"},
+                   variants={t: variants[t] for t in types})
+
+
+SCHEMA = (
+    Section("gas", "The working fluid (air by default).", ("Gas",), (
+        Key("gas_constant", "positive", "J/(kg·K)", "specific gas constant R", 287.05,
+            "gas_constant"),
+        Key("gamma", "positive", "1", "ratio of specific heats γ", 1.4, "gamma"))),
+    Section("ambient", "Suction and throttle exit.", ("CompressionSystem",), (
+        Key("pressure", "positive", "Pa", "p_1", REQUIRED, "p_ambient"),), required=True),
+    Section("duct", "The compressor duct.", ("CompressionSystem",), (
+        Key("length", "positive", "m", "L_c", REQUIRED, "duct_length"),
+        Key("area", "positive", "m²", "A_c", REQUIRED, "duct_area")), required=True),
+    Section("plenum", "The plenum; give its temperature or its speed of sound.",
+            ("CompressionSystem",), (
+        Key("volume", "positive", "m³", "V_2", REQUIRED, "plenum_volume"),
+        Key("temperature", "positive", "K", "sets c_2 = √(γ R T)", None),
+        Key("sound_speed", "positive", "m/s", "c_2", None, "sound_speed")),
+        required=True, one_of=(("temperature", "sound_speed"),)),
+    Section("compressor", "The compressor map: measured points (fitted as the paper's Fig. 3) "
+            "or a Moore–Greitzer cubic.", ("CompressorMap", "SpeedLine", "CompressionSystem"), (
+        Key("type", "choice", "", "how the map is given", "points",
+            choices=("points", "moore_greitzer")),
+        Key("points", "points", "rev/min, kg/s, Pa", "stable operating points, rows of "
+            "(speed, ṁ, Δp_c)", REQUIRED, "points"),
+        Key("shutoff_pressure", "pairs", "Pa", "Δp_0 at zero flow: per speed line, or one "
+            "value at the lowest speed scaled ∝ N²", REQUIRED, "shutoff_pressure"),
+        Key("degree", "integer", "1", "degree of each stable branch's polynomial", 3),
+        Key("reverse_coefficient", "pairs", "Pa/(kg/s)²", "k_r of each line's reverse-flow "
+            "branch, per speed line (default: the cubic's curvature)", None,
+            "reverse_coefficient"),
+        Key("extrapolate", "boolean", "", "scale the nearest line outside the measured speeds",
+            False, "extrapolate"),
+        Key("speed", "positive", "rev/min", "speed of the cubic (moore_greitzer)", REQUIRED,
+            "speed"),
+        Key("semi_height", "positive", "Pa", "H: the peak is Δp_0 + 2H (moore_greitzer)",
+            REQUIRED),
+        Key("semi_width", "positive", "kg/s", "W: the peak lies at 2W (moore_greitzer)",
+            REQUIRED),
+        Key("impeller_diameter", "positive", "m", "tip diameter, for Greitzer's B", None,
+            "impeller_diameter")),
+        required=True,
+        variants={"points": ("type", "points", "shutoff_pressure", "degree",
+                             "reverse_coefficient", "extrapolate", "impeller_diameter"),
+                  "moore_greitzer": ("type", "speed", "shutoff_pressure", "semi_height",
+                                     "semi_width", "impeller_diameter")},
+        derived={"lines": "fitted from the points (or the cubic)",
+                 "stable": "fitted", "peak_flow": "fitted", "peak_pressure": "fitted",
+                 "max_flow": "the largest flow of the points", "cubic_stable": "the type"}),
+    _valve("throttle", "Plenum to ambient."),
+    _valve("bleed_valve", "Blow-off valve from the compressor outlet to ambient (optional); "
+           "adds the input bleed_opening."),
+    _valve("close_coupled_valve", "Loss in series with the compressor (optional); adds the "
+           "input ccv_opening.", types=("square_root",)),
+    Section("line", "The discharge line (omit it for the Greitzer model). Give pressure and "
+            "temperature or density and speed_of_sound; resistance_per_length or resistance; "
+            "omega_l_tau or omega_l.", ("TransmissionLine",), (
+        Key("length", "positive", "m", "L_p", REQUIRED, "length"),
+        Key("area", "positive", "m²", "A_p", REQUIRED, "area"),
+        Key("pressure", "positive", "Pa", "mean pressure: sets ρ_0 with the temperature", None),
+        Key("temperature", "positive", "K", "mean temperature: sets c_0 and ρ_0", None),
+        Key("density", "positive", "kg/m³", "ρ_0", None, "density"),
+        Key("speed_of_sound", "positive", "m/s", "c_0", None, "speed_of_sound"),
+        Key("resistance_per_length", "nonnegative", "kg/(m³·s)", "Table 2's R' (R = R' L/A)",
+            None),
+        Key("resistance", "nonnegative", "Pa·s/m³", "R, total", None, "resistance"),
+        Key("kappa", "positive", "1", "κ of H's time constant κτ", 1.25, "kappa"),
+        Key("omega_l_tau", "positive_or_inf", "1", "ω_l τ (the paper: 2; inf: no low-pass)",
+            2.0),
+        Key("omega_l", "positive_or_inf", "rad/s", "ω_l", None, "omega_l")),
+        one_of=(("pressure", "density"), ("temperature", "speed_of_sound"),
+                ("resistance_per_length", "resistance"), ("omega_l_tau", "omega_l"))),
+    Section("actuators", "A valve's actuator, as [actuators.throttle_opening], "
+            "[actuators.bleed_opening] or [actuators.ccv_opening] (optional: without one the "
+            "valve follows its command at once).", ("Actuator",), (
+        Key("time_constant", "nonnegative", "s", "first-order lag", 0.0, "time_constant"),
+        Key("opening_rate", "positive_or_inf", "1/s", "largest opening speed", float("inf"),
+            "opening_rate"),
+        Key("closing_rate", "positive_or_inf", "1/s", "largest closing speed", float("inf"),
+            "closing_rate")), per_valve=True),
+    Section("controller", "A feedback controller on one valve, u = bias + K (y - setpoint) "
+            "(optional; simulate runs the closed loop and writes the commands).",
+            ("FeedbackController", "SurgeControlLine"), (
+        Key("type", "choice", "", "the controller", REQUIRED,
+            choices=("proportional", "pi", "lead_lag", "anti_surge", "state_space")),
+        Key("actuator", "choice", "", "the valve input it drives", "bleed_opening",
+            choices=VALVE_INPUTS),
+        Key("measurement", "choice", "", "the measured signal", REQUIRED,
+            choices=MEASUREMENTS[:5]),
+        Key("gain", "number", "opening per SI unit", "K (proportional, lead_lag)", REQUIRED),
+        Key("kp", "number", "opening per SI unit", "proportional gain (pi, anti_surge)",
+            REQUIRED),
+        Key("ki", "number", "opening per SI unit·s", "integral gain (pi, anti_surge)",
+            REQUIRED),
+        Key("zero", "positive", "rad/s", "lead-lag zero", REQUIRED),
+        Key("pole", "positive", "rad/s", "lead-lag pole", REQUIRED),
+        Key("inputs", "names", "", "K's inputs, measurements (state_space)", REQUIRED,
+            choices=MEASUREMENTS),
+        Key("A", "matrix", "", "K's state matrix (state_space)", REQUIRED),
+        Key("B", "matrix", "", "K's input matrix", REQUIRED),
+        Key("C", "matrix", "", "K's output matrix", REQUIRED),
+        Key("D", "matrix", "", "K's feedthrough", REQUIRED),
+        Key("setpoint", "setpoint", "SI", 'y0; "equilibrium": the measurement at the run\'s '
+            "equilibrium at t = 0 (state_space: a table by input)", "equilibrium",
+            "setpoint"),
+        Key("bias", "number", "1", "the opening commanded at zero deviation", 0.0, "bias"),
+        Key("start_time", "nonnegative", "s", "active from this time", 0.0, "start_time"),
+        Key("anti_windup", "boolean", "", "stop integrating while the command is beyond "
+            "[0, 1] and pushing further", True, "anti_windup"),
+        Key("margin", "nonnegative", "1", "surge control line: relative flow margin to the "
+            "surge line (anti_surge, or scl_deviation)", 0.1, "margin"),
+        Key("surge_line_speeds", "numbers", "rev/min", "speeds at which this rig's surge line "
+            "is computed for the control line (default: the map's speed lines)", None)),
+        variants={"proportional": ("type", "actuator", "measurement", "gain", "setpoint", "bias",
+                                   "start_time", "anti_windup"),
+                  "pi": ("type", "actuator", "measurement", "kp", "ki", "setpoint", "bias",
+                         "start_time", "anti_windup"),
+                  "lead_lag": ("type", "actuator", "measurement", "gain", "zero", "pole",
+                               "setpoint", "bias", "start_time", "anti_windup"),
+                  "anti_surge": ("type", "actuator", "kp", "ki", "start_time", "anti_windup",
+                                 "margin", "surge_line_speeds"),
+                  "state_space": ("type", "actuator", "inputs", "A", "B", "C", "D", "setpoint",
+                                  "bias", "start_time", "anti_windup", "margin",
+                                  "surge_line_speeds")},
+        derived={"system": "from type and its gains (state_space: A, B, C, D, inputs)",
+                 "control_line": "margin and surge_line_speeds",
+                 "surge_line": "this rig's, at surge_line_speeds"}),
+    Section("run", "The simulation.", ("RunSettings", "SwitchedCutoff"), (
+        Key("t_final", "positive", "s", "end time", REQUIRED, "t_final"),
+        Key("speed", "positive", "rev/min", "rotor speed", REQUIRED, "speed"),
+        Key("throttle_opening", "schedule", "1", "throttle command (piecewise linear: its "
+            "corners are tracked)", REQUIRED, "throttle_opening"),
+        Key("bleed_opening", "schedule", "1", "bleed valve command (with a [bleed_valve]; "
+            "0, shut, if not given)", None),
+        Key("ccv_opening", "schedule", "1", "close-coupled valve command (with a "
+            "[close_coupled_valve]; 1, open, if not given)", None),
+        Key("initial_state", "numbers", "kg/s, Pa", "start from [m_c, p_2] with the line in "
+            "steady flow m_c (a kinked start; default: the equilibrium at t = 0)", None),
+        Key("output_rate", "positive", "Hz", "output sampling rate", 256.0),
+        Key("max_step", "positive", "s", "largest integration step", 2e-3),
+        Key("pressure_dependent", "boolean", "", "the line follows p_c (paper §4)", False),
+        Key("switched_cutoff", "inline", "", "ω_l τ switched by the flow's sign (paper §4)",
+            None, keys=(Key("positive", "positive", "1", "ω_l τ in forward flow", REQUIRED,
+                            "positive"),
+                        Key("negative", "positive", "1", "ω_l τ in reverse flow", REQUIRED,
+                            "negative"),
+                        Key("hysteresis", "nonnegative", "kg/s", "of the switch", 0.05,
+                            "hysteresis")))),
+        required=True, derived={"options": "the keys after speed and throttle_opening"}),
+)
+
+
+#: Fields of the rig set by whole sections.
+PARTS = {"CompressionSystem.compressor": "[compressor]",
+         "CompressionSystem.throttle": "[throttle]",
+         "CompressionSystem.pipeline": "[line]", "CompressionSystem.gas": "[gas]",
+         "CompressionSystem.bleed_valve": "[bleed_valve]",
+         "CompressionSystem.close_coupled_valve": "[close_coupled_valve]",
+         "CompressionSystem.actuators": "[actuators.<valve input>]",
+         "CompressionSystem.sound_speed": "[plenum] sound_speed, or its temperature"}
+
+
+def section(name) -> Section:
+    """The section called ``name``."""
+    return next(s for s in SCHEMA if s.name == name)
+
+
+def reference() -> str:
+    """The rig-file format as reStructuredText: every section and key with its type, unit,
+    default and meaning (the docs page "Rig files" is this text)."""
+    out = ["Rig files", "=========", "",
+           ".. This page is generated from compressor_control.config.schema.SCHEMA by "
+           "docs/conf.py: edit the schema, not this text.", "",
+           "A rig file is TOML: one table per section. Units are SI, speeds in rev/min; "
+           "``1`` marks a fraction or a ratio. ``compressor-control check RIG.toml`` validates "
+           "a file and prints what it describes; :func:`compressor_control.config.save_rig` "
+           "writes one. ``examples/van_helvoirt_2007.toml`` (open loop) and "
+           "``examples/anti_surge.toml`` (closed loop) are complete files.", ""]
+    for sec in SCHEMA:
+        title = f"[{sec.name}.<valve input>]" if sec.per_valve else f"[{sec.name}]"
+        out += [title, "-" * len(title), "",
+                sec.doc + (" Required." if sec.required else " Optional."), ""]
+        if sec.variants:
+            out += ["Keys by ``type``: " + "; ".join(
+                f"``{kind}``: {', '.join(f'``{k}``' for k in keys if k != 'type')}"
+                for kind, keys in sec.variants.items()) + ".", ""]
+        for group in sec.one_of:
+            out += [f"Give one of {' or '.join(f'``{k}``' for k in group)}.", ""]
+        out += _key_table(sec.keys)
+        for key in sec.keys:
+            if key.kind == "inline":
+                out += [f"``{key.name}`` takes the keys:", "", *_key_table(key.keys)]
+    return "\n".join(out) + "\n"
+
+
+def _key_table(keys):
+    rows = [("key", "type", "unit", "default", "meaning")]
+    for key in keys:
+        default = _default_text(key.default)
+        kind = KINDS[key.kind] + (f": {', '.join(map(repr, key.choices))}".replace("'", '"')
+                                  if key.choices else "")
+        rows.append((f"``{key.name}``", kind, key.unit or "—", default, key.doc))
+    out = [".. list-table::", "   :header-rows: 1", "   :widths: 18 22 12 10 38", ""]
+    for row in rows:
+        out.append(f"   * - {row[0]}")
+        out += [f"     - {cell}" for cell in row[1:]]
+    return [*out, ""]
+
+
+def _default_text(default):
+    if default is None:
+        return "—"
+    if default == REQUIRED:
+        return "required"
+    if isinstance(default, bool):
+        return "true" if default else "false"
+    if default == float("inf"):
+        return "inf"
+    return repr(default).replace("'", '"')

@@ -157,7 +157,8 @@ def test_check_prints_what_a_user_checks_first(capsys):
     assert main(["check", str(ANTI_SURGE)]) == 0
     out = capsys.readouterr().out
     assert out.startswith(f"{ANTI_SURGE}: valid")
-    for text in ("ω_H = 6.196 rad/s", "Greitzer B = 1.88", "τ = 44.16 ms", "Z0 = 8517.7", "ω_l τ = 2",
+    for text in ("ω_H = 6.196 rad/s", "Greitzer B = 1.88", "τ = 44.16 ms", "Z0 = 8517.7",
+                 "ω_l τ = 2",
                  "surge line at 15723 rev/min: throttle opening 0.3329",
                  "68 % right of the surge line", "42.4 % BEYOND the surge line",
                  "['scl_deviation'] → bleed_opening", "control line 10 % from"):

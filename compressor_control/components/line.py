@@ -72,8 +72,11 @@ def blasius_resistance(*, density: float, velocity: float, diameter: float,
 
     Examples
     --------
-    >>> round(blasius_resistance(density=1.2, velocity=10.0, diameter=0.3), 4)
-    0.1037
+    Air at 5 m/s in a 0.3 m pipe (Re = 9.9e4, inside the law's range): the same as the
+    Darcy form f ρ u/(2D) with Blasius' f = 0.316 Re^(-1/4).
+
+    >>> round(blasius_resistance(density=1.2, velocity=5.0, diameter=0.3), 4)
+    0.1782
     """
     rho = _checks.positive("density", density)
     u = abs(_checks.real("velocity", velocity))

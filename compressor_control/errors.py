@@ -27,7 +27,15 @@ class ParameterError(ValueError):
 
 
 class ConfigError(ParameterError):
-    """An invalid rig file; ``name`` is the key as written in the file (``line.kappa``)."""
+    """An invalid rig file.
+
+    Parameters
+    ----------
+    name : str
+        The key as written in the file (``line.kappa``), a section, or the file's path.
+    message : str
+        What was expected, and the value given.
+    """
 
 
 class ConvergenceError(RuntimeError):

@@ -35,6 +35,7 @@ __all__ = [
     "DISCHARGE_PRESSURE",
     "DISCHARGE_TEMPERATURE",
     "MEASURED_SPEEDS",
+    "butterfly_valve",
     "van_helvoirt_2007",
     "van_helvoirt_2007_line",
     "van_helvoirt_2007_map",
@@ -73,6 +74,11 @@ def _pressure_rise(phi, speed, gas):
 def van_helvoirt_2007_map_points(gas: Gas | None = None) -> np.ndarray:
     """Reconstructed stable operating points at the paper's five speeds (see module notes).
 
+    Parameters
+    ----------
+    gas : Gas, optional
+        The gas (air by default).
+
     Returns
     -------
     numpy.ndarray, shape (30, 3)
@@ -90,7 +96,13 @@ def van_helvoirt_2007_map_points(gas: Gas | None = None) -> np.ndarray:
 
 
 def van_helvoirt_2007_map(gas: Gas | None = None) -> CompressorMap:
-    """The reconstructed compressor map: cubic fits of the points, shut-off at 0.75 of the peak."""
+    """The reconstructed compressor map: cubic fits of the points, shut-off at 0.75 of the peak.
+
+    Parameters
+    ----------
+    gas : Gas, optional
+        The gas (air by default).
+    """
     gas = Gas() if gas is None else gas
     shutoff = {speed: _SHUTOFF_RATIO * _pressure_rise(_PHI_PEAK, speed, gas)
                for speed in MEASURED_SPEEDS}
@@ -129,6 +141,11 @@ def butterfly_valve(gas: Gas | None = None) -> IECValve:
 
     Kv = 1500 m³/h at full opening, x_T = 0.4 (a butterfly's low pressure
     recovery factor), linear trim, inlet at the discharge temperature.
+
+    Parameters
+    ----------
+    gas : Gas, optional
+        The gas (air by default).
     """
     gas = Gas() if gas is None else gas
     return IECValve(kv=1500.0, x_t=0.4, temperature=DISCHARGE_TEMPERATURE, gas=gas)

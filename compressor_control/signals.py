@@ -86,7 +86,13 @@ UNITS = {
 
 def unit(name: str) -> str:
     """The SI unit of signal or state ``name``: line filter and Padé states are pressures
-    (Pa); a controller's states are in its own units, given as ``1``."""
+    (Pa); a controller's states are in its own units, given as ``1``.
+
+    Parameters
+    ----------
+    name : str
+        A signal or state name.
+    """
     if name in UNITS:
         return UNITS[name]
     if name.startswith("line_"):
@@ -102,7 +108,15 @@ _LINE_FILTERS = ("G_ji_lowpass", "G_ji_leadlag", "H_i", "G_ij_lowpass", "G_ij_le
 
 
 def line_states(prefix: str = "line", *, lowpass: bool = True) -> tuple:
-    """Names of a line's filter states (without its delays), in the kernel's order."""
+    """Names of a line's filter states (without its delays), in the kernel's order.
+
+    Parameters
+    ----------
+    prefix : str, default "line"
+        Prefix of the names.
+    lowpass : bool, default True
+        Include the low-pass states (a line with a finite ω_l).
+    """
     return tuple(f"{prefix}_{name}" for name in _LINE_FILTERS
                  if lowpass or not name.endswith("lowpass"))
 

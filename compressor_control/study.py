@@ -38,7 +38,25 @@ MODELS = ("Greitzer (Table 1)", "Greitzer + line, ω_l = 2/τ", "Greitzer + line
 
 @dataclass(frozen=True, eq=False)
 class SurgeRun:
-    """One simulated surge experiment and its analysis."""
+    """One simulated surge experiment and its analysis.
+
+    Parameters
+    ----------
+    model : str
+        Which model ran (one of the study's three).
+    speed : float
+        Rotor speed in rev/min.
+    throttle_opening : float
+        The throttle opening the run closed to.
+    response : control.TimeResponseData
+        The simulation.
+    surge_frequency : float
+        In Hz (NaN without surge).
+    transient_frequency : float
+        Of the pipeline transients after the flow reversals, in Hz (NaN without them).
+    band_power : float
+        p_c's power in the 3-6 Hz band in dB re the Greitzer model's.
+    """
 
     model: str
     speed: float
@@ -135,7 +153,7 @@ def _figures(out, runs, lines, greitzer, coupled, t_start):
     for r in runs:
         if r.model == MODELS[0]:
             ax.plot(*_equilibrium_point(greitzer, r), "kx")
-    ax.legend(fontsize="small", loc="upper left")
+    ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0))  # off the map
     ax.set_title("Reconstructed map, load lines and surge lines (x: simulated surge points)")
     ax.figure.savefig(out / "surge_line.png", dpi=110)
     plt.close(ax.figure)

@@ -41,7 +41,9 @@ sphinx_gallery_conf = {
 }
 
 numpydoc_show_class_members = False
-numpydoc_validation_checks = set()
+numpydoc_validation_checks = {"GL08", "PR01", "PR02"}  # as tests/test_docs.py
+# The kernel's NamedTuple records document their fields by comments (docs/architecture.rst).
+numpydoc_validation_exclude = {r"\.simulation\.structures\."}
 autodoc_member_order = "bysource"
 plot_include_source = False
 plot_html_show_source_link = False

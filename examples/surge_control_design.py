@@ -174,7 +174,7 @@ def _frequency_plots(analyses, out):
 
 
 def _closed_loop(rigs, ops, k_line, k_aggressive, out):
-    fig, axes = plt.subplots(3, 1, figsize=(9.0, 8.0), layout="constrained", sharex=True)
+    fig, axes = plt.subplots(3, 1, figsize=(11.0, 8.0), layout="constrained", sharex=True)
     coupled, op = rigs["Greitzer + line"], ops["Greitzer + line"]
     runs = {
         "no control": coupled.simulate(60.0, SPEED, closing, bleed_opening=BIAS),
@@ -199,9 +199,9 @@ def _closed_loop(rigs, ops, k_line, k_aggressive, out):
         axes[2].plot(res.time, res.outputs[i], lw=1)
     axes[0].set_ylabel("ṁ_c (kg/s)")
     axes[1].set_ylabel("p_c (kPa)")
-    axes[2].set_ylabel("bleed position")
+    axes[2].set_ylabel("bleed position (fraction of travel)")
     axes[2].set_xlabel("time (s)")
-    axes[0].legend(fontsize="x-small", ncols=2)
+    axes[0].legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.01, 1.0))  # off data
     axes[0].set_title("Coupled model, 15,723 rev/min, throttle closed to 0.30")
     fig.savefig(out / "surge_control_closed_loop.png", dpi=110)
 
@@ -226,6 +226,7 @@ def _anti_surge(out):
     ax_t.plot(res.time, 100 * res.outputs[i], label="bleed position (%)")
     ax_t.plot(res.time, 100 * throttling(res.time), label="throttle (%)")
     ax_t.set_xlabel("time (s)")
+    ax_t.set_ylabel("percent (%)")
     ax_t.legend(fontsize="small")
     dp = np.linspace(30e3, 110e3, 100)
     ax_m.plot(surge_line.m_dot, surge_line.pressure_rise / 1e3, "k-s", label="surge line")

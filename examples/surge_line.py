@@ -42,7 +42,7 @@ def main(out: Path) -> None:
     throttle_lines_plot(coupled, [0.2, 0.3, 0.4, 0.6, 1.0], ax=ax)
     surge_line_plot(lines[0], ax=ax, color="k")
     surge_line_plot(lines[1], ax=ax, color="tab:red", ls="--", marker="^")
-    ax.legend(fontsize="small", loc="upper left")
+    ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0))  # off the map
     ax.set_title("van Helvoirt & de Jager (2007) rig: reconstructed map and surge lines")
     out.mkdir(parents=True, exist_ok=True)
     path = out / "surge_line.png"

@@ -49,7 +49,7 @@ def main(out: Path) -> None:
     ax = None
     for (label, res), rig in zip(responses.items(), rigs.values(), strict=True):
         ax = limit_cycle(res, rig.p_ambient, label=label).plot(ax=ax)
-    ax.legend()
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))  # beside the cycles, off them
     ax.set_title("Surge limit cycles")
     ax.figure.savefig(out / "surge_limit_cycles.png", dpi=110)
     print(f"wrote {out / 'surge_simulation.png'} and {out / 'surge_limit_cycles.png'}")

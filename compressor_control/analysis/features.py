@@ -46,7 +46,7 @@ def _window(t, y, t_start):
 class PowerSpectrum:
     """Welch power spectral density of one output.
 
-    Attributes
+    Parameters
     ----------
     frequency : numpy.ndarray
         Hz.
@@ -64,12 +64,24 @@ class PowerSpectrum:
     output: str
 
     def peak_frequency(self, f_min: float = 0.0) -> float:
-        """Frequency of the largest PSD value above ``f_min`` Hz."""
+        """Frequency of the largest PSD value above ``f_min`` Hz.
+
+        Parameters
+        ----------
+        f_min : float, default 0.0
+            Lowest frequency considered, in Hz.
+        """
         keep = self.frequency > f_min
         return float(self.frequency[keep][np.argmax(self.density[keep])])
 
     def band_power(self, f_low: float, f_high: float) -> float:
-        """Power in [f_low, f_high] Hz: the PSD integrated by the trapezoidal rule."""
+        """Power in [f_low, f_high] Hz: the PSD integrated by the trapezoidal rule.
+
+        Parameters
+        ----------
+        f_low, f_high : float
+            The band's edges in Hz.
+        """
         keep = (self.frequency >= f_low) & (self.frequency <= f_high)
         if keep.sum() < 2:
             raise ParameterError("f_low", f"the band {f_low:g}-{f_high:g} Hz holds fewer than "
@@ -77,7 +89,17 @@ class PowerSpectrum:
         return float(integrate.trapezoid(self.density[keep], self.frequency[keep]))
 
     def plot(self, ax=None, *, f_max: float = 20.0, **kwargs):
-        """Draw the PSD in dB up to ``f_max`` Hz; returns the axes."""
+        """Draw the PSD in dB up to ``f_max`` Hz; returns the axes.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw on; a new figure otherwise.
+        f_max : float, default 20.0
+            Highest frequency drawn, in Hz.
+        **kwargs
+            Passed to ``Axes.plot``.
+        """
         ax = _figures.axes(ax, figsize=(7.0, 3.5))
         keep = (self.frequency > 0) & (self.frequency <= f_max)
         ax.plot(self.frequency[keep], 10 * np.log10(self.density[keep]), **kwargs)
@@ -117,7 +139,7 @@ def power_spectrum(response, output: str = "p_c", *, t_start=None,
 class FlowReversals:
     """Instants where the compressor flow changes sign, and the line's transients after them.
 
-    Attributes
+    Parameters
     ----------
     to_reverse, to_forward : numpy.ndarray
         Times (s) of the downward (ṁ_c to < 0) and upward zero crossings.
@@ -191,6 +213,13 @@ def flow_reversals(response, *, t_start=None, window: float = 0.8,
 def surge_periods(response, *, t_start=None) -> np.ndarray:
     """Surge cycle periods in s: spacings of successive downward zero crossings of ``m_c``.
 
+    Parameters
+    ----------
+    response : control.TimeResponseData
+        With the output ``m_c``.
+    t_start : float, optional
+        Discard samples before this time (s), e.g. the drive into surge.
+
     Raises
     ------
     ConvergenceError
@@ -204,7 +233,15 @@ def surge_periods(response, *, t_start=None) -> np.ndarray:
 
 
 def surge_frequency(response, *, t_start=None) -> float:
-    """Surge frequency in Hz: the inverse of the mean cycle period of :func:`surge_periods`."""
+    """Surge frequency in Hz: the inverse of the mean cycle period of :func:`surge_periods`.
+
+    Parameters
+    ----------
+    response : control.TimeResponseData
+        With the output ``m_c``.
+    t_start : float, optional
+        Discard samples before this time (s).
+    """
     return float(1.0 / np.mean(surge_periods(response, t_start=t_start)))
 
 
@@ -212,7 +249,7 @@ def surge_frequency(response, *, t_start=None) -> float:
 class LimitCycle:
     """One or more surge cycles in the (ṁ_c, Δp_c) plane.
 
-    Attributes
+    Parameters
     ----------
     m_dot : numpy.ndarray
         Compressor mass flow in kg/s.
@@ -233,7 +270,15 @@ class LimitCycle:
         _checks.freeze(self, "m_dot", "pressure_rise")
 
     def plot(self, ax=None, **kwargs):
-        """Draw the cycle in the (ṁ, Δp_c) plane; returns the axes."""
+        """Draw the cycle in the (ṁ, Δp_c) plane; returns the axes.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw on; a new figure otherwise.
+        **kwargs
+            Passed to ``Axes.plot`` (``label`` defaults to the cycle's).
+        """
         ax = _figures.axes(ax, figsize=(6.0, 4.5))
         kwargs.setdefault("label", self.label or None)
         ax.plot(self.m_dot, self.pressure_rise / 1e3, **kwargs)

@@ -115,6 +115,17 @@ def throttle_lines_plot(system, openings, *, m_max=None, ax=None):
 
     Δp = p_2(ṁ) - p_1 + R ṁ/ρ_2, with p_2 from the throttle law and the
     line's steady drop when the system has a pipeline. Returns the axes.
+
+    Parameters
+    ----------
+    system : CompressionSystem
+        Its throttle (and line) give the load lines.
+    openings : sequence of float
+        Throttle openings in [0, 1].
+    m_max : float, optional
+        Largest mass flow drawn in kg/s (default: the axes' limit, or 10).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; a new figure otherwise.
     """
     if ax is None:
         _, ax = plt.subplots(figsize=(8.0, 5.0), layout="constrained")
@@ -140,12 +151,34 @@ def throttle_lines_plot(system, openings, *, m_max=None, ax=None):
 
 
 def surge_line_plot(surge_line, *, ax=None, **kwargs):
-    """Plot a :class:`~compressor_control.SurgeLine` in the (ṁ, Δp_c) plane (its ``.plot``)."""
+    """Plot a :class:`~compressor_control.SurgeLine` in the (ṁ, Δp_c) plane (its ``.plot``).
+
+    Parameters
+    ----------
+    surge_line : SurgeLine
+        From :meth:`CompressionSystem.surge_line`.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; a new figure otherwise.
+    **kwargs
+        Passed to ``Axes.plot``.
+    """
     return surge_line.plot(ax=ax, **kwargs)
 
 
 def power_spectrum_plot(spectrum, *, ax=None, f_max: float = 20.0, **kwargs):
-    """Plot a :class:`~compressor_control.analysis.PowerSpectrum` in dB up to ``f_max`` Hz."""
+    """Plot a :class:`~compressor_control.analysis.PowerSpectrum` in dB up to ``f_max`` Hz.
+
+    Parameters
+    ----------
+    spectrum : PowerSpectrum
+        From :func:`~compressor_control.analysis.power_spectrum`.
+    f_max : float, default 20.0
+        Highest frequency drawn, in Hz.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; a new figure otherwise.
+    **kwargs
+        Passed to ``Axes.plot``.
+    """
     return spectrum.plot(ax=ax, f_max=f_max, **kwargs)
 
 
@@ -162,6 +195,10 @@ def limit_cycle_plot(data, p_ambient=None, *, cycles: int = 1, ax=None, **kwargs
         Axes to draw on; a new figure otherwise.
     **kwargs
         Passed to ``Axes.plot`` (``label`` replaces the cycle's own).
+    p_ambient : float or CompressionSystem, optional
+        For a response: p_1 in Pa, or the system (default: what simulate recorded).
+    cycles : int, default 1
+        For a response: how many of its last cycles.
 
     Returns
     -------
@@ -208,7 +245,7 @@ def surge_figure(responses, *, t_window=(20.0, 30.0), t_start=None, output="p_c"
     ax_t.set_ylabel(f"{output} ({'kPa' if output.startswith('p') else 'kg/s'})")
     ax_t.set_title("(a) time series")
     ax_f.set_title("(b) power spectral density")
-    ax_t.legend(fontsize="small")
+    ax_f.legend(*ax_t.get_legend_handles_labels(), fontsize="small", loc="upper right")
     return fig
 
 

@@ -99,7 +99,15 @@ class Actuator:
                            float(self.closing_rate))
 
     def derivative(self, command, position):
-        """dx/dt of the position in 1/s for a command (saturated to [0, 1]), vectorised."""
+        """dx/dt of the position in 1/s for a command (saturated to [0, 1]), vectorised.
+
+        Parameters
+        ----------
+        command : float or array_like
+            Commanded opening (saturated to [0, 1]).
+        position : float or array_like
+            Valve position in [0, 1].
+        """
         if not self.is_dynamic:
             raise ParameterError("time_constant", "an instantaneous actuator has no state")
         u, x = np.broadcast_arrays(np.asarray(command, dtype=float),
@@ -113,6 +121,11 @@ class Actuator:
         """The lag 1/(T s + 1) from ``name`` to ``name + '_actual'`` (identity if T = 0).
 
         Its state is the valve position, named as in :mod:`compressor_control.signals`.
+
+        Parameters
+        ----------
+        name : str
+            The valve input (``"bleed_opening"``, ...): the block's input signal.
         """
         if not self.is_dynamic:
             return ct.ss([], [], [], [[1.0]], inputs=name, outputs=f"{name}_actual",
@@ -122,7 +135,13 @@ class Actuator:
                      states=position_state(name), name=f"{name}_actuator")
 
     def nonlinear_block(self, name: str) -> ct.NonlinearIOSystem:
-        """Lag, rate limits and saturation from ``name`` to ``name + '_actual'``."""
+        """Lag, rate limits and saturation from ``name`` to ``name + '_actual'``.
+
+        Parameters
+        ----------
+        name : str
+            The valve input (``"bleed_opening"``, ...): the block's input signal.
+        """
         if not self.is_dynamic:
             return ct.nlsys(None, lambda t, x, u, params: np.clip(u, 0.0, 1.0), inputs=name,
                             outputs=f"{name}_actual", name=f"{name}_actuator")

@@ -60,6 +60,8 @@ class SpeedLine:
         k_r in Pa/(kg/s)² of the reverse-flow branch.
     points : numpy.ndarray
         The (ṁ, Δp) points the line was fitted to, shape (n, 2).
+    cubic_stable : bool, default False
+        The stable branch is the Moore–Greitzer cubic itself (no linear continuation).
     """
 
     speed: float
@@ -188,11 +190,23 @@ class SpeedLine:
         object.__setattr__(self, "_table", map_table([self]))
 
     def pressure_rise(self, m_dot):
-        """Δp_c in Pa at mass flows ``m_dot`` (kg/s), vectorised (a float for a float)."""
+        """Δp_c in Pa at mass flows ``m_dot`` (kg/s), vectorised (a float for a float).
+
+        Parameters
+        ----------
+        m_dot : float or array_like
+            Mass flow in kg/s.
+        """
         return self._evaluate(m_dot)[0]
 
     def slope(self, m_dot):
-        """∂Δp_c/∂ṁ in Pa/(kg/s) at ``m_dot`` (kg/s), vectorised (a float for a float)."""
+        """∂Δp_c/∂ṁ in Pa/(kg/s) at ``m_dot`` (kg/s), vectorised (a float for a float).
+
+        Parameters
+        ----------
+        m_dot : float or array_like
+            Mass flow in kg/s.
+        """
         return self._evaluate(m_dot)[1]
 
     def _evaluate(self, m_dot):
@@ -316,6 +330,17 @@ class CompressorMap:
         """A single Moore–Greitzer cubic at ``speed`` (rev/min), fan-law scaled to other speeds.
 
         See :meth:`SpeedLine.moore_greitzer` for the parameters.
+
+        Parameters
+        ----------
+        speed : float
+            Speed of the cubic in rev/min.
+        shutoff_pressure : float
+            Δp_0 in Pa.
+        semi_height : float
+            H in Pa.
+        semi_width : float
+            W in kg/s.
         """
         line = SpeedLine.moore_greitzer(speed, shutoff_pressure=shutoff_pressure,
                                         semi_height=semi_height, semi_width=semi_width)
@@ -327,11 +352,27 @@ class CompressorMap:
         return np.array([line.speed for line in self.lines])
 
     def pressure_rise(self, m_dot, speed):
-        """Δp_c(ṁ, N) in Pa, broadcasting ``m_dot`` (kg/s) against ``speed`` (rev/min)."""
+        """Δp_c(ṁ, N) in Pa, broadcasting ``m_dot`` (kg/s) against ``speed`` (rev/min).
+
+        Parameters
+        ----------
+        m_dot : float or array_like
+            Mass flow in kg/s.
+        speed : float or array_like
+            Rotor speed in rev/min.
+        """
         return self._evaluate(m_dot, speed, derivative=None)
 
     def slope(self, m_dot, speed):
-        """∂Δp_c/∂ṁ in Pa/(kg/s), broadcasting like :meth:`pressure_rise`."""
+        """∂Δp_c/∂ṁ in Pa/(kg/s), broadcasting like :meth:`pressure_rise`.
+
+        Parameters
+        ----------
+        m_dot : float or array_like
+            Mass flow in kg/s.
+        speed : float or array_like
+            Rotor speed in rev/min.
+        """
         return self._evaluate(m_dot, speed, derivative="flow")
 
     def speed_derivative(self, m_dot, speed):
@@ -340,6 +381,13 @@ class CompressorMap:
         Continuous in N inside the measured range (the interpolation is C¹);
         outside it, with ``extrapolate=True``, the fan-law derivative of the
         nearest line.
+
+        Parameters
+        ----------
+        m_dot : float or array_like
+            Mass flow in kg/s.
+        speed : float or array_like
+            Rotor speed in rev/min.
         """
         return self._evaluate(m_dot, speed, derivative="speed")
 
@@ -347,7 +395,13 @@ class CompressorMap:
         """The largest measured flow at ``speed`` in kg/s: that of each speed line carrying
         weight there, scaled by the fan law ṁ ∝ N, the smallest of them. Beyond it the map
         continues the measured points linearly (an :class:`ApproximationWarning` where an
-        equilibrium or a simulation goes there)."""
+        equilibrium or a simulation goes there).
+
+        Parameters
+        ----------
+        speed : float
+            Rotor speed in rev/min.
+        """
         speed = self._check_speed(speed)
         weights, _ = self._weights(speed)
         return float(min(line.max_flow * speed / line.speed
@@ -355,7 +409,19 @@ class CompressorMap:
 
     def warn_beyond_measured(self, m_dot, speed, what: str, *, stacklevel: int = 3) -> None:
         """An :class:`ApproximationWarning` if ``m_dot`` (kg/s) exceeds :meth:`measured_flow`
-        at ``speed``; ``what`` says where the flow comes from."""
+        at ``speed``; ``what`` says where the flow comes from.
+
+        Parameters
+        ----------
+        m_dot : float
+            Mass flow in kg/s.
+        speed : float
+            Rotor speed in rev/min.
+        what : str
+            Where the flow comes from, to start the message.
+        stacklevel : int, default 3
+            As for ``warnings.warn``.
+        """
         limit = self.measured_flow(speed)
         if m_dot > limit:  # never for a line measured to infinity (Moore–Greitzer)
             warnings.warn(ApproximationWarning(
@@ -368,6 +434,11 @@ class CompressorMap:
 
         Found as the zero of the slope between the fan-law-scaled peaks of the
         lines that carry weight at ``speed``.
+
+        Parameters
+        ----------
+        speed : float
+            Rotor speed in rev/min.
         """
         speed = self._check_speed(speed)
         weights, _ = self._weights(speed)

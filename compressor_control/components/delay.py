@@ -34,7 +34,17 @@ MAX_TF_ORDER = 20
 
 
 def checked_order(order, name: str = "pade_order", maximum: int = MAX_ORDER) -> int:
-    """``order`` as a Padé order in 1..``maximum``, or a ParameterError naming ``name``."""
+    """``order`` as a Padé order in 1..``maximum``, or a ParameterError naming ``name``.
+
+    Parameters
+    ----------
+    order : int
+        The Padé order asked for.
+    name : str, default "pade_order"
+        The argument's name, for the error.
+    maximum : int, default MAX_ORDER
+        The highest order allowed.
+    """
     n = _checks.integer(name, order, 1)
     if n > maximum:
         raise ParameterError(name, f"must be <= {maximum}, the highest order this form of "
@@ -52,6 +62,11 @@ def pade_poles(order: int) -> np.ndarray:
     three-term recurrence y_{k+1} = (2k + 1) x y_k + y_{k-1}. (The roots of the monomial
     coefficients lose all accuracy by order 30 and turn unstable near 80; the approximant
     built from these poles matches the exact one to 1e-13 up to order 200, tested.)
+
+    Parameters
+    ----------
+    order : int
+        Padé order n (1 to :data:`MAX_ORDER`).
     """
     n = checked_order(order, "order")
     recurrence = np.zeros((n, n))
@@ -72,6 +87,13 @@ def pade_bandwidth(order: int, tolerance: float = 1e-2) -> float:
     P is an all-pass, so the error is 2 abs(sin(e/2)) with e(x) = x - 2 Σ_k arg(jx - p_k) the
     phase it lacks at x = ωτ (p_k its poles for τ = 1); e grows monotonically (the group
     delay of P, maximally flat at x = 0, falls from τ), so the bound is one root.
+
+    Parameters
+    ----------
+    order : int
+        Padé order n.
+    tolerance : float, default 1e-2
+        The largest error allowed.
 
     Examples
     --------
@@ -215,10 +237,22 @@ class Delay:
         _checks.positive("tau", self.tau)
 
     def response(self, s):
-        """Exact e^{-τs} at the complex frequencies ``s`` (rad/s)."""
+        """Exact e^{-τs} at the complex frequencies ``s`` (rad/s).
+
+        Parameters
+        ----------
+        s : array_like
+            Complex frequencies in rad/s.
+        """
         return np.exp(-self.tau * np.asarray(s))
 
     def pade(self, order: int) -> ct.StateSpace:
-        """The block as a :func:`pade_ss` realisation with the block's signal names."""
+        """The block as a :func:`pade_ss` realisation with the block's signal names.
+
+        Parameters
+        ----------
+        order : int
+            Padé order.
+        """
         return pade_ss(self.tau, order, inputs=self.input, outputs=self.output, name=self.name,
                        states=[f"{self.name}_x{k}" for k in range(order)])

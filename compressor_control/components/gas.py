@@ -38,13 +38,33 @@ class Gas:
             raise ParameterError("gamma", f"must be > 1, got {self.gamma!r}")
 
     def density(self, p, T):
-        """Density ρ = p / (R T) in kg/m³ from pressure ``p`` (Pa) and temperature ``T`` (K)."""
+        """Density ρ = p / (R T) in kg/m³ from pressure ``p`` (Pa) and temperature ``T`` (K).
+
+        Parameters
+        ----------
+        p : float
+            Pressure in Pa.
+        T : float
+            Temperature in K.
+        """
         return _checks.positive("p", p) / (self.gas_constant * _checks.positive("T", T))
 
     def speed_of_sound(self, T):
-        """Isentropic speed of sound c = √(γ R T) in m/s at temperature ``T`` (K)."""
+        """Isentropic speed of sound c = √(γ R T) in m/s at temperature ``T`` (K).
+
+        Parameters
+        ----------
+        T : float
+            Temperature in K.
+        """
         return math.sqrt(self.gamma * self.gas_constant * _checks.positive("T", T))
 
     def temperature_for_speed_of_sound(self, c):
-        """Temperature in K at which the speed of sound equals ``c`` (m/s)."""
+        """Temperature in K at which the speed of sound equals ``c`` (m/s).
+
+        Parameters
+        ----------
+        c : float
+            Speed of sound in m/s.
+        """
         return _checks.positive("c", c) ** 2 / (self.gamma * self.gas_constant)

@@ -75,6 +75,8 @@ def frequency_response(blocks: Sequence, inputs: Sequence[str], outputs: Sequenc
         As in :func:`state_space`.
     omega : array_like
         Angular frequencies in rad/s, >= 0, strictly increasing.
+    name : str, optional
+        Name of the FRD.
 
     Returns
     -------
@@ -90,7 +92,17 @@ def frequency_response(blocks: Sequence, inputs: Sequence[str], outputs: Sequenc
 def transfer_matrix(blocks: Sequence, inputs: Sequence[str], outputs: Sequence[str],
                     s) -> np.ndarray:
     """The interconnection's transfer matrix at the complex frequencies ``s`` (rad/s), every
-    :class:`Delay` exact: shape (len(outputs), len(inputs), len(s))."""
+    :class:`Delay` exact: shape (len(outputs), len(inputs), len(s)).
+
+    Parameters
+    ----------
+    blocks : sequence
+        ``control.StateSpace`` blocks and :class:`Delay` blocks, connected by signal names.
+    inputs, outputs : sequence of str
+        External input and output signals.
+    s : array_like
+        Complex frequencies in rad/s.
+    """
     s = np.asarray(s, dtype=complex).reshape(-1)
     M, N, out_index = _wiring(blocks, inputs, outputs)
     D = np.zeros((len(s), M.shape[1], M.shape[0]), dtype=complex)
@@ -159,6 +171,13 @@ def linear_law_matrices(evaluate, n_states, n_inputs):
     Exact for a law that is linear in (x, u), as the line's and Greitzer's laws are: each
     column is the law's response to one unit state or input, so a block built this way has
     the law's own coefficients and no second copy of them.
+
+    Parameters
+    ----------
+    evaluate : callable
+        ``evaluate(x, u) -> (dx/dt, y)``, linear in (x, u).
+    n_states, n_inputs : int
+        Sizes of x and u.
     """
     eye_x, eye_u = np.eye(n_states), np.eye(n_inputs)
     zero_x, zero_u = np.zeros(n_states), np.zeros(n_inputs)

@@ -153,7 +153,15 @@ class TransmissionLine:
 
     def law(self, *, gamma: float = 1.4, pressure_dependent: bool = False) -> LineLaw:
         """The parameters of the compiled line laws (:mod:`~.line_law`); ``gamma`` and
-        ``pressure_dependent`` for the paper's §4 line that follows the pressure."""
+        ``pressure_dependent`` for the paper's §4 line that follows the pressure.
+
+        Parameters
+        ----------
+        gamma : float, default 1.4
+            Ratio of specific heats of the gas.
+        pressure_dependent : bool, default False
+            The line follows the pressure (paper §4).
+        """
         return LineLaw(float(self.density), float(self.speed_of_sound), float(self.area),
                        float(self.length), float(self.resistance), float(self.kappa),
                        float(gamma), bool(pressure_dependent))
@@ -169,6 +177,17 @@ class TransmissionLine:
         """Build from Blasius' per-unit-length resistance R' in kg/(m³ s) (Table 2's form).
 
         R = R'·L/A in Pa·s/m³; other keyword arguments as for the class.
+
+        Parameters
+        ----------
+        length : float
+            L in m.
+        area : float
+            A in m².
+        resistance_per_length : float
+            Table 2's R' in kg/(m³ s).
+        **kwargs
+            The class's other parameters (density, speed_of_sound, kappa, omega_l).
         """
         r_prime = _checks.nonnegative("resistance_per_length", resistance_per_length)
         length = _checks.positive("length", length)
@@ -227,7 +246,13 @@ class TransmissionLine:
 
     def delay(self, order: int) -> ct.TransferFunction:
         """Padé approximant of e^{-τs} of the given order (1 to 20, see
-        :func:`~compressor_control.components.delay.pade_tf`), as a TransferFunction."""
+        :func:`~compressor_control.components.delay.pade_tf`), as a TransferFunction.
+
+        Parameters
+        ----------
+        order : int
+            Padé order, 1 to 20.
+        """
         return pade_tf(self.tau, order)
 
     # -- the two-port ---------------------------------------------------------------
@@ -265,6 +290,8 @@ class TransmissionLine:
             ``"krus"``: the Fig. 8 structure with e^{-τs} exact (no Padé);
             ``"exact"``: the irrational two-port of Eq. 8 with the uniform
             friction factor F(s) = R/(Z0 τ s) + 1 of Eq. 9.
+        name : str, default "line"
+            Name of the FRD.
 
         Returns
         -------
@@ -287,6 +314,13 @@ class TransmissionLine:
         (Blasius' law at fixed velocity); ω_l keeps its value of ω_l·τ. This
         is the paper's §4 pressure-dependent line, frozen at one pressure (the
         simulator follows p_c(t) with the same law).
+
+        Parameters
+        ----------
+        p : float
+            Mean pressure in Pa.
+        gamma : float, default 1.4
+            Ratio of specific heats.
         """
         p = _checks.positive("p", p)
         gamma = _checks.positive("gamma", gamma)
@@ -299,6 +333,13 @@ class TransmissionLine:
         """The line in steady flow ``q_i`` (m³/s) into end i against pressure ``p_j`` (Pa).
 
         Solved from the compiled law's DC equations (delays at their DC gain of one).
+
+        Parameters
+        ----------
+        q_i : float
+            Volume flow into end i in m³/s.
+        p_j : float
+            Pressure at end j in Pa.
 
         Returns
         -------
@@ -327,7 +368,15 @@ class TransmissionLine:
         return full, float(c_i), float(c_j), p_i
 
     def input_impedance(self, omega, model: str = "krus"):
-        """p_i/q_i in Pa·s/m³ with the far end at constant pressure (p_j = 0), complex array."""
+        """p_i/q_i in Pa·s/m³ with the far end at constant pressure (p_j = 0), complex array.
+
+        Parameters
+        ----------
+        omega : array_like
+            Angular frequencies in rad/s.
+        model : {"krus", "exact"}
+            As for :meth:`frequency_response`.
+        """
         return self.frequency_response(omega, model=model).frdata[0, 0]
 
     def resonances(self, count: int = 3, *, model: str = "krus"):
@@ -337,6 +386,13 @@ class TransmissionLine:
         losses and the low-pass in G move them down. Peaks are located on a
         grid of 400 points per π/τ and refined by bounded minimisation of
         ``|q_i/p_i|`` to 1e-10 relative.
+
+        Parameters
+        ----------
+        count : int, default 3
+            How many peaks.
+        model : {"krus", "exact"}
+            As for :meth:`frequency_response`.
 
         Raises
         ------
@@ -381,6 +437,11 @@ class TransmissionLine:
         :func:`compressor_control.signals.line_states`) and the two delays as
         :class:`~compressor_control.components.delay.Delay`; the external signals are
         ``q_i``, ``p_j`` (inputs) and ``p_i``, ``q_j`` (outputs).
+
+        Parameters
+        ----------
+        name : str, default "line"
+            Prefix of the blocks' and states' names.
         """
         A, B, C, D = self._body_matrices()
         body = ct.ss(A, B, C, D, inputs=["q_i", "p_j", "c_j_delayed", "c_i_delayed"],

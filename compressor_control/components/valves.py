@@ -201,7 +201,15 @@ class _Valve:
         return _apply(_valve_flows, 4, self.law(), up, down, _opening(opening))
 
     def mass_flow(self, p_up, p_down, opening):
-        """Mass flow in kg/s from ``p_up`` to ``p_down`` (Pa) at ``opening`` in [0, 1]."""
+        """Mass flow in kg/s from ``p_up`` to ``p_down`` (Pa) at ``opening`` in [0, 1].
+
+        Parameters
+        ----------
+        p_up, p_down : float or array_like
+            Upstream and downstream pressures in Pa.
+        opening : float or array_like
+            Valve opening in [0, 1].
+        """
         return self._flow(p_up, p_down, opening)[0]
 
     def flow_derivatives(self, p_up, p_down, opening):
@@ -209,6 +217,13 @@ class _Valve:
 
         Analytic, from the same law as :meth:`mass_flow`, in either flow direction; the
         pressure derivatives are infinite at zero drop, so that is refused.
+
+        Parameters
+        ----------
+        p_up, p_down : float or array_like
+            Upstream and downstream pressures in Pa.
+        opening : float or array_like
+            Valve opening in [0, 1].
         """
         if np.any(np.asarray(p_up, dtype=float) == np.asarray(p_down, dtype=float)):
             raise ParameterError("p_up", "the flow law has no derivative at zero drop")
@@ -236,6 +251,7 @@ class SquareRootThrottle(_Valve):
         _checks.positive("gain", self.gain)
 
     def law(self):
+        """The parameters of the compiled flow law: a ``SquareRootLaw``."""
         return SquareRootLaw(float(self.gain))
 
     def _loss(self, m_dot, opening):
@@ -249,15 +265,42 @@ class SquareRootThrottle(_Valve):
 
         Used for a close-coupled valve in series with the compressor; the opening
         must be > 0 (a closed valve in series blocks the flow).
+
+        Parameters
+        ----------
+        m_dot : float or array_like
+            Mass flow in kg/s.
+
+        opening : float or array_like
+            Valve opening in [0, 1].
         """
         return self._loss(m_dot, opening)[0]
 
     def pressure_drop_derivatives(self, m_dot, opening):
-        """(∂Δp/∂ṁ, ∂Δp/∂opening) of :meth:`pressure_drop`: 2|ṁ|/(k y)², -2 ṁ|ṁ|/(k² y³)."""
+        """(∂Δp/∂ṁ, ∂Δp/∂opening) of :meth:`pressure_drop`: 2|ṁ|/(k y)², -2 ṁ|ṁ|/(k² y³).
+
+        Parameters
+        ----------
+        m_dot : float or array_like
+            Mass flow in kg/s.
+
+        opening : float or array_like
+            Valve opening in [0, 1].
+        """
         return self._loss(m_dot, opening)[1:]
 
     def upstream_pressure(self, m_dot, p_down, opening):
-        """p_up in Pa that passes ``m_dot`` (kg/s) at ``opening`` into ``p_down``."""
+        """p_up in Pa that passes ``m_dot`` (kg/s) at ``opening`` into ``p_down``.
+
+        Parameters
+        ----------
+        m_dot : float
+            Mass flow in kg/s.
+        p_down : float
+            Downstream pressure in Pa.
+        opening : float
+            Valve opening in [0, 1].
+        """
         y = float(_opening(opening))
         m = _checks.real("m_dot", m_dot)
         if y == 0.0:
@@ -315,19 +358,36 @@ class IECValve(_Valve):
         return self.gas.gamma / 1.4 * self.x_t
 
     def law(self):
+        """The parameters of the compiled flow law: an ``IECLaw``."""
         return IECLaw(float(self.kv), self.choked_ratio,
                       N6_SI / math.sqrt(self.gas.gas_constant * self.temperature),
                       self.characteristic == "equal_percentage", math.log(self.rangeability))
 
     def flow_coefficient(self, opening):
-        """Kv(y) in m³/h of the inherent trim."""
+        """Kv(y) in m³/h of the inherent trim.
+
+        Parameters
+        ----------
+        opening : float or array_like
+            Valve opening in [0, 1].
+        """
         y = _opening(opening)
         if self.characteristic == "linear":
             return self.kv * y
         return self.kv * np.exp((y - 1.0) * math.log(self.rangeability))
 
     def upstream_pressure(self, m_dot, p_down, opening):
-        """p_up in Pa that passes ``m_dot`` >= 0 (kg/s) at ``opening`` into ``p_down``."""
+        """p_up in Pa that passes ``m_dot`` >= 0 (kg/s) at ``opening`` into ``p_down``.
+
+        Parameters
+        ----------
+        m_dot : float
+            Mass flow in kg/s (>= 0).
+        p_down : float
+            Downstream pressure in Pa.
+        opening : float
+            Valve opening in [0, 1].
+        """
         m = _checks.nonnegative("m_dot", m_dot)
         down = _checks.positive("p_down", p_down)
         if m == 0.0:

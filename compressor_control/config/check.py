@@ -12,7 +12,15 @@ __all__ = ["check_report"]
 def check_report(system, run) -> list[str]:
     """Lines describing ``system`` and ``run``: the rig's parts, its time scales, the surge
     line at the run's speed, and the operating points at the start and the end of the run's
-    commands, each placed against the surge line."""
+    commands, each placed against the surge line.
+
+    Parameters
+    ----------
+    system : CompressionSystem
+        The rig, as :func:`load_config` read it.
+    run : RunSettings
+        Its run settings.
+    """
     lines = [f"rig: {'Greitzer + line' if system.pipeline is not None else 'Greitzer'} model; "
              f"valve inputs {list(system.valve_inputs)}"
              + (f"; actuators on {sorted(system.actuators)}" if system.actuators else "")]

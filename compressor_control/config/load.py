@@ -42,7 +42,19 @@ VALVE_SECTIONS = {"throttle_opening": "throttle", "bleed_opening": "bleed_valve"
 class RunSettings:
     """The ``[run]`` section (and a ``[controller]``), ready for
     :meth:`CompressionSystem.simulate`:
-    ``system.simulate(run.t_final, run.speed, run.throttle_opening, **run.options)``."""
+    ``system.simulate(run.t_final, run.speed, run.throttle_opening, **run.options)``.
+
+    Parameters
+    ----------
+    t_final : float
+        End time in s.
+    speed : float
+        Rotor speed in rev/min.
+    throttle_opening : float or PiecewiseLinear
+        The throttle command.
+    options : mapping
+        The other keyword arguments of ``simulate`` (``bleed_opening``, ``controller``, ...).
+    """
 
     t_final: float
     speed: float
@@ -55,6 +67,11 @@ class RunSettings:
 
 def load_config(path) -> tuple[CompressionSystem, RunSettings]:
     """Read a rig file: the :class:`CompressionSystem` and its run settings.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The rig file.
 
     Raises
     ------
@@ -72,7 +89,13 @@ def load_config(path) -> tuple[CompressionSystem, RunSettings]:
 def read_config(path) -> dict:
     """The file's values by section and key, checked and converted by the schema, with the
     defaults of the keys not given (``None`` for optional ones); ``actuators`` by valve
-    input."""
+    input.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The rig file.
+    """
     path = Path(path)
     raw = path.read_bytes()
     try:

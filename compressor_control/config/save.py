@@ -30,6 +30,15 @@ __all__ = ["same_rig", "save_rig"]
 def save_rig(path, system: CompressionSystem, run: RunSettings) -> Path:
     """Write ``system`` and ``run`` as a rig file at ``path`` (atomically) and return the path.
 
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        Where to write (its folder is created if needed).
+    system : CompressionSystem
+        The rig.
+    run : RunSettings
+        The run (and in its options the controller).
+
     Raises
     ------
     ParameterError
@@ -221,7 +230,13 @@ def _key(name) -> str:
 
 def same_rig(a, b) -> bool:
     """True when ``a`` and ``b`` (systems, run settings, controllers, ...) are equal field by
-    field, arrays element by element exactly: what a round trip through a file keeps."""
+    field, arrays element by element exactly: what a round trip through a file keeps.
+
+    Parameters
+    ----------
+    a, b : object
+        What to compare.
+    """
     if isinstance(a, ct.StateSpace) and isinstance(b, ct.StateSpace):
         return all(np.array_equal(np.asarray(getattr(a, m)), np.asarray(getattr(b, m)))
                    for m in "ABCD") and a.input_labels == b.input_labels and \

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 from ..signals import MEASUREMENTS, VALVE_INPUTS
 
-__all__ = ["PARTS", "REQUIRED", "SCHEMA", "Key", "Section", "section"]
+__all__ = ["KINDS", "PARTS", "REQUIRED", "SCHEMA", "Key", "Section", "reference", "section"]
 
 #: The default of a key that must be given.
 REQUIRED = "required"
@@ -31,9 +31,28 @@ KINDS = {
 
 @dataclass(frozen=True)
 class Key:
-    """One key: ``kind`` (see :data:`KINDS`), ``unit`` (SI, ``1`` for fractions), ``default``
-    (:data:`REQUIRED`, ``None`` for optional, or the value), the dataclass ``field`` it sets as
-    given (``None``: it is converted first), ``choices`` and ``keys`` of an inline table."""
+    """One key of a rig-file section.
+
+    Parameters
+    ----------
+    name : str
+        The key as written in the file.
+    kind : str
+        The kind of value (one of :data:`KINDS`).
+    unit : str
+        SI unit; ``1`` for fractions and ratios, ``""`` for names and flags.
+    doc : str
+        What it means (the docs page's text).
+    default : object, default REQUIRED
+        :data:`REQUIRED`, ``None`` for an optional key without a value, or the value.
+    field : str, optional
+        The field of a dataclass the section builds that the key stands for (``None``: the
+        key is converted into one, or is an option).
+    choices : tuple, optional
+        The names a choice (or a list of names) may take.
+    keys : tuple, optional
+        The keys of an inline table.
+    """
 
     name: str
     kind: str
@@ -47,9 +66,31 @@ class Key:
 
 @dataclass(frozen=True)
 class Section:
-    """A section: the classes it ``builds`` (their fields are keys or ``derived``), its keys,
-    ``variants`` (the keys allowed for each value of its ``type`` key), groups of keys of which
-    exactly one must be given (``one_of``), and ``per_valve`` for ``[actuators.<input>]``."""
+    """A section of a rig file.
+
+    Parameters
+    ----------
+    name : str
+        The section's name, ``[name]``.
+    doc : str
+        What it describes (the docs page's text).
+    builds : tuple of str
+        Names of the classes it builds: each of their fields is a key's ``field``, in
+        ``derived``, or in :data:`PARTS` (a test checks it).
+    keys : tuple of Key
+        Its keys, in the order of the docs and of written files.
+    required : bool, default False
+        Whether a file must have it.
+    derived : dict, optional
+        Fields of the classes built that no key sets as given, with how they are obtained.
+    variants : dict, optional
+        The keys allowed for each value of the section's ``type`` key.
+    one_of : tuple, optional
+        Groups of alternative keys: at most one of each may be given (exactly one when none
+        of them has a default).
+    per_valve : bool, default False
+        The section is a table of sub-tables by valve input (``[actuators.<input>]``).
+    """
 
     name: str
     doc: str
@@ -62,10 +103,18 @@ class Section:
     per_valve: bool = False
 
     def key(self, name) -> Key:
+        """The key called ``name``.
+
+        Parameters
+        ----------
+        name : str
+            A key of this section.
+        """
         return next(k for k in self.keys if k.name == name)
 
     @property
     def names(self) -> tuple:
+        """The names of the section's keys."""
         return tuple(k.name for k in self.keys)
 
 
@@ -250,7 +299,13 @@ PARTS = {"CompressionSystem.compressor": "[compressor]",
 
 
 def section(name) -> Section:
-    """The section called ``name``."""
+    """The section called ``name``.
+
+    Parameters
+    ----------
+    name : str
+        A section of :data:`SCHEMA`.
+    """
     return next(s for s in SCHEMA if s.name == name)
 
 

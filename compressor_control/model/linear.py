@@ -28,7 +28,16 @@ __all__ = ["frequency_response", "linear_blocks", "linearize", "transfer_matrix"
 
 
 def linear_blocks(system, op):
-    """The named linear blocks of ``system`` around the equilibrium ``op``."""
+    """The named linear blocks of ``system`` around the equilibrium ``op``.
+
+    Parameters
+    ----------
+    system : CompressionSystem
+        The model.
+
+    op : OperatingPoint
+        The equilibrium to linearise at.
+    """
     law = system.law()
     p1 = law.p_ambient
     speed = system.compressor._check_speed(op.speed)
@@ -92,6 +101,17 @@ def linearize(system, op, pade_order: int = 8) -> ct.StateSpace:
     :attr:`~compressor_control.CompressionSystem.outputs`, all deviations from ``op``;
     states as :meth:`~compressor_control.CompressionSystem.states` with ``pade_order``
     (the line's delays as Padé approximants of that order).
+
+    Parameters
+    ----------
+    system : CompressionSystem
+        The model.
+
+    op : OperatingPoint
+        The equilibrium to linearise at.
+
+    pade_order : int, default 8
+        Padé order of the line's delays.
     """
     checked_order(pade_order)
     return interconnect.state_space(linear_blocks(system, op), system.inputs, system.outputs,
@@ -148,7 +168,18 @@ def transfer_matrix(system, op, s) -> np.ndarray:
     """The linearisation's transfer matrix at complex frequencies ``s`` (rad/s), the line's
     delays exact: shape (outputs, inputs, len(s)), in the order of
     :attr:`~compressor_control.CompressionSystem.outputs` and ``inputs``. Off the imaginary
-    axis it serves contours that avoid poles on it (the Nyquist indentation)."""
+    axis it serves contours that avoid poles on it (the Nyquist indentation).
+
+    Parameters
+    ----------
+    system : CompressionSystem
+        The model.
+
+    op : OperatingPoint
+        The equilibrium to linearise at.
+    s : array_like
+        Complex frequencies in rad/s.
+    """
     s = np.asarray(s, dtype=complex).reshape(-1)
     if not np.all(np.isfinite(s)):
         raise ParameterError("s", "must be finite complex frequencies")

@@ -30,6 +30,14 @@ def greitzer_block(system, inlet_impedance: float | None = None) -> ct.Nonlinear
     Z = ``inlet_impedance``) and ``m_p`` (flow delivered into the plenum), and outputs
     ``q_i`` for the line as well; it solves the outlet junction with the bleed valve itself.
 
+    Parameters
+    ----------
+    system : CompressionSystem
+        The model.
+
+    inlet_impedance : float, optional
+        Z in Pa·s/m³ of the line's inlet feedthrough moved into the block (with a line).
+
     Raises
     ------
     ConvergenceError
@@ -94,6 +102,14 @@ def nonlinear_system(system, pade_order: int = 8):
     Greitzer block so that the bleed junction has no algebraic loop. States as
     :meth:`~compressor_control.CompressionSystem.states` with ``pade_order``;
     :func:`steady_state` gives the consistent initial state.
+
+    Parameters
+    ----------
+    system : CompressionSystem
+        The model.
+
+    pade_order : int, default 8
+        Padé order of the line's delays.
     """
     valves = system.valve_inputs
     actuators = [system.actuator(name).nonlinear_block(name) for name in valves]
@@ -123,6 +139,17 @@ def steady_state(system, op, pade_order: int = 8) -> np.ndarray:
     The line's Padé states are set to their steady values for the constant
     inputs q_i = (ṁ - ṁ_b)/ρ_2, p_j = p_2, and dynamic actuators to their
     openings, so no start-up transient appears.
+
+    Parameters
+    ----------
+    system : CompressionSystem
+        The model.
+
+    op : OperatingPoint
+        The equilibrium.
+
+    pade_order : int, default 8
+        Padé order of the line's delays.
     """
     parts = [np.array([op.m_dot, op.p_2])]
     if system.pipeline is not None:

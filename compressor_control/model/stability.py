@@ -24,7 +24,7 @@ __all__ = ["SurgeLine", "spectral_abscissa", "surge_line"]
 class SurgeLine:
     """Stability boundary over speed.
 
-    Attributes
+    Parameters
     ----------
     speed : numpy.ndarray
         Rotor speeds in rev/min.
@@ -57,7 +57,15 @@ class SurgeLine:
             object.__setattr__(self, name, array)
 
     def plot(self, ax=None, **kwargs):
-        """Draw the boundary in the (ṁ, Δp_c) plane; returns the axes."""
+        """Draw the boundary in the (ṁ, Δp_c) plane; returns the axes.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw on; a new figure otherwise.
+        **kwargs
+            Passed to ``Axes.plot``.
+        """
         ax = _figures.axes(ax)
         style = {"marker": "s", "lw": 2.0, "label": f"surge line, {self.label}", **kwargs}
         ax.plot(self.m_dot, self.pressure_rise / 1e3, **style)
@@ -65,7 +73,21 @@ class SurgeLine:
 
 
 def spectral_abscissa(system, speed, throttle_opening, pade_order=8) -> float:
-    """Largest real part of the linearisation's poles at the given operating condition, 1/s."""
+    """Largest real part of the linearisation's poles at the given operating condition, 1/s.
+
+    Parameters
+    ----------
+    system : CompressionSystem
+        The model.
+
+    speed : float
+        Rotor speed in rev/min.
+    throttle_opening : float
+        Throttle opening in [0, 1].
+
+    pade_order : int, default 8
+        Padé order of the line's delays.
+    """
     op = system.equilibrium(speed, throttle_opening)
     return float(system.poles(op, pade_order=pade_order)[0].real)
 

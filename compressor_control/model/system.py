@@ -52,7 +52,7 @@ VALVE_TYPES = (SquareRootThrottle, IECValve)
 class OperatingPoint:
     """An equilibrium of a :class:`CompressionSystem`.
 
-    Attributes
+    Parameters
     ----------
     speed : float
         Rotor speed N in rev/min.
@@ -194,7 +194,15 @@ class CompressionSystem:
     def check_valve_commands(self, *, bleed_opening=0.0, ccv_opening=1.0) -> None:
         """Refuse commands for valves the system does not have (a ParameterError naming the
         command): only the defaults, 0 for a bleed valve and 1 for a close-coupled valve, stand
-        for an absent one."""
+        for an absent one.
+
+        Parameters
+        ----------
+        bleed_opening : float or callable, default 0.0
+            The bleed valve's command.
+        ccv_opening : float or callable, default 1.0
+            The close-coupled valve's command.
+        """
         for name, value, default in (("bleed_opening", bleed_opening, 0.0),
                                      ("ccv_opening", ccv_opening, 1.0)):
             if name not in self.valve_inputs and (callable(value) or value != default):
@@ -217,6 +225,11 @@ class CompressionSystem:
         With ``pade_order`` those of :meth:`nonlinear_system` and :meth:`linearize` (the
         line's Padé delay states included); without, those :meth:`simulate` shares with
         them (it adds its controller's states after these).
+
+        Parameters
+        ----------
+        pade_order : int, optional
+            Padé order of the line's delays (their states included), or none.
         """
         names = list(GREITZER_STATES)
         if self.pipeline is not None:
@@ -228,7 +241,13 @@ class CompressionSystem:
                         if self.actuator(name).is_dynamic]
 
     def actuator(self, name: str) -> Actuator:
-        """The actuator of valve input ``name`` (an instantaneous one if none was given)."""
+        """The actuator of valve input ``name`` (an instantaneous one if none was given).
+
+        Parameters
+        ----------
+        name : str
+            A valve input (``"throttle_opening"``, ``"bleed_opening"``, ``"ccv_opening"``).
+        """
         return self.actuators.get(name, Actuator())
 
     def law(self) -> GreitzerLaw:
@@ -247,14 +266,26 @@ class CompressionSystem:
             self.duct_area / (self.plenum_volume * self.duct_length))
 
     def greitzer_b(self, speed: float) -> float:
-        """Greitzer's B = U/(2 ω_H L_c), U = π D N/60 the impeller tip speed."""
+        """Greitzer's B = U/(2 ω_H L_c), U = π D N/60 the impeller tip speed.
+
+        Parameters
+        ----------
+        speed : float
+            Rotor speed in rev/min.
+        """
         if self.impeller_diameter is None:
             raise ParameterError("impeller_diameter", "is needed for B; give it to the system")
         tip = math.pi * self.impeller_diameter * _checks.positive("speed", speed) / 60.0
         return tip / (2.0 * self.helmholtz_frequency * self.duct_length)
 
     def line_drop(self, m_dot):
-        """Steady pressure drop over the line in Pa at mass flow ``m_dot`` (kg/s): R ṁ/ρ."""
+        """Steady pressure drop over the line in Pa at mass flow ``m_dot`` (kg/s): R ṁ/ρ.
+
+        Parameters
+        ----------
+        m_dot : float or array_like
+            Mass flow through the line in kg/s.
+        """
         if self.pipeline is None:
             return 0.0 * np.asarray(m_dot, dtype=float)
         return self.pipeline.resistance * np.asarray(m_dot, dtype=float) / self.pipeline.density
@@ -280,6 +311,17 @@ class CompressionSystem:
         Δp_c(ṁ_c) - Δp_ccv(ṁ_c) = p_c - p_1, solved for p_2 on
         [p_1, p_1 + max Δp_c]. Where the load line crosses the characteristic
         more than once, the crossing with the largest flow is returned.
+
+        Parameters
+        ----------
+        speed : float
+            Rotor speed in rev/min.
+        throttle_opening : float
+            Throttle opening in [0, 1].
+        bleed_opening : float, default 0.0
+            Bleed valve opening (with a bleed valve).
+        ccv_opening : float, default 1.0
+            Close-coupled valve opening (with one).
 
         Raises
         ------
@@ -340,6 +382,11 @@ class CompressionSystem:
         """The nonlinear Greitzer block (Eqs. 1-2) as a ``control.NonlinearIOSystem``.
 
         See :func:`compressor_control.model.nonlinear.greitzer_block`.
+
+        Parameters
+        ----------
+        inlet_impedance : float, optional
+            Z in Pa·s/m³ of the line's inlet feedthrough moved into the block (with a line).
         """
         return nonlinear.greitzer_block(self, inlet_impedance)
 
@@ -347,17 +394,39 @@ class CompressionSystem:
         """The whole system as a python-control I/O system (Padé delays of ``pade_order``).
 
         See :func:`compressor_control.model.nonlinear.nonlinear_system`.
+
+        Parameters
+        ----------
+        pade_order : int, default 8
+            Padé order of the line's delays.
         """
         return nonlinear.nonlinear_system(self, pade_order)
 
     def steady_state(self, op: OperatingPoint, pade_order: int = 8) -> np.ndarray:
-        """State vector of :meth:`nonlinear_system` at the equilibrium ``op``."""
+        """State vector of :meth:`nonlinear_system` at the equilibrium ``op``.
+
+        Parameters
+        ----------
+        op : OperatingPoint
+            The equilibrium, from :meth:`equilibrium`.
+
+        pade_order : int, default 8
+            Padé order of the line's delays.
+        """
         return nonlinear.steady_state(self, op, pade_order)
 
     def linearize(self, op: OperatingPoint, pade_order: int = 8) -> ct.StateSpace:
         """Linearisation around ``op`` as a ``control.StateSpace``.
 
         See :func:`compressor_control.model.linear.linearize`.
+
+        Parameters
+        ----------
+        op : OperatingPoint
+            The equilibrium, from :meth:`equilibrium`.
+
+        pade_order : int, default 8
+            Padé order of the line's delays.
         """
         return linear.linearize(self, op, pade_order)
 
@@ -366,11 +435,32 @@ class CompressionSystem:
         """Frequency response of the linearisation around ``op``, delays exact by default.
 
         See :func:`compressor_control.model.linear.frequency_response`.
+
+        Parameters
+        ----------
+        op : OperatingPoint
+            The equilibrium, from :meth:`equilibrium`.
+
+        omega : array_like
+            Angular frequencies in rad/s (>= 0, increasing).
+        delay : {"exact", "pade"}
+            The line's delays exact, or by Padé approximants.
+        pade_order : int, default 8
+            Padé order for ``delay="pade"``.
         """
         return linear.frequency_response(self, op, omega, delay=delay, pade_order=pade_order)
 
     def poles(self, op: OperatingPoint, pade_order: int = 8) -> np.ndarray:
-        """Poles of the linearisation around ``op`` in rad/s, sorted by real part (descending)."""
+        """Poles of the linearisation around ``op`` in rad/s, sorted by real part (descending).
+
+        Parameters
+        ----------
+        op : OperatingPoint
+            The equilibrium, from :meth:`equilibrium`.
+
+        pade_order : int, default 8
+            Padé order of the line's delays.
+        """
         poles = np.linalg.eigvals(self.linearize(op, pade_order=pade_order).A)
         return poles[np.argsort(-poles.real, kind="stable")]
 
@@ -378,6 +468,15 @@ class CompressionSystem:
         """Time simulation with the line's delays exact (no Padé).
 
         See :func:`compressor_control.simulate` for the options.
+
+        Parameters
+        ----------
+        t_final : float or array_like
+            End time in s, or the output times T.
+        speed, throttle_opening : float, callable or array_like
+            Rotor speed (rev/min) and throttle command.
+        **options
+            As for :func:`compressor_control.simulate`.
         """
         return simulation.simulate(self, t_final, speed, throttle_opening, **options)
 
@@ -385,5 +484,14 @@ class CompressionSystem:
         """The stability boundary over ``speeds``.
 
         See :func:`compressor_control.model.stability.surge_line` for the method and options.
+
+        Parameters
+        ----------
+        speeds : array_like
+            Rotor speeds in rev/min.
+        pade_order : int, default 8
+            Padé order of the line's delays.
+        **kwargs
+            As for :func:`compressor_control.model.stability.surge_line` (``openings``).
         """
         return stability.surge_line(self, speeds, pade_order=pade_order, **kwargs)

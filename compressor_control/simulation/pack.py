@@ -84,6 +84,13 @@ class PiecewiseLinear:
 def piecewise_linear(times, values) -> PiecewiseLinear:
     """A :class:`PiecewiseLinear` input (linear between the points, constant outside).
 
+    Parameters
+    ----------
+    times : sequence of float
+        Strictly increasing times in s.
+    values : sequence of float
+        The input's values at those times.
+
     Examples
     --------
     >>> closing = piecewise_linear([0.0, 2.0], [0.6, 0.25])  # close the throttle in 2 s

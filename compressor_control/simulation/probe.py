@@ -39,6 +39,8 @@ def derivatives(system, state, *, speed, throttle_opening, bleed_opening=0.0, cc
     switched_cutoff : SwitchedCutoff, optional
     reverse_mode : bool
         With ``switched_cutoff``, the relay in its reverse-flow state.
+    p_c_guess : float, optional
+        Start of the pressure-following line's iteration for p_c, in Pa (default p_2).
 
     Returns
     -------

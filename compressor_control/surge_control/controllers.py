@@ -74,7 +74,13 @@ class SurgeControlLine:
                                            _checks.frozen_array("surge_line", flows)))
 
     def flow(self, pressure_rise):
-        """ṁ_SCL in kg/s at compressor pressure rise ``pressure_rise`` (Pa)."""
+        """ṁ_SCL in kg/s at compressor pressure rise ``pressure_rise`` (Pa).
+
+        Parameters
+        ----------
+        pressure_rise : float or array_like
+            Δp_c = p_c - p_1 in Pa.
+        """
         dp = np.asarray(pressure_rise, dtype=float)
         out = np.empty(dp.size)
         _control_line_flows(self._law(), np.ascontiguousarray(dp).ravel(), out)
@@ -167,6 +173,11 @@ class FeedbackController:
     def law(self, system) -> FeedbackLaw:
         """The controller's parameters as the compiled law takes them, on ``system``.
 
+        Parameters
+        ----------
+        system : CompressionSystem
+            The rig it acts on.
+
         Raises
         ------
         ParameterError
@@ -211,6 +222,13 @@ class FeedbackController:
         the valve follows its open-loop command until then). For
         ``ct.interconnect`` with :meth:`CompressionSystem.nonlinear_system` by
         signal names. It evaluates the same compiled law as the simulator.
+
+        Parameters
+        ----------
+        p_ambient : float, default 101325.0
+            p_1 in Pa, for Δp_c of the surge control line.
+        name : str, default "controller"
+            The system's name.
         """
         labels = list(self.system.input_labels)
         inputs = [n for n in labels if n != "scl_deviation"]
@@ -243,20 +261,75 @@ def _controller(lti, measurement, actuator, setpoint, bias, **options):
 
 
 def proportional(gain, *, measurement, actuator, setpoint, bias, **options):
-    """u = bias + gain (y - setpoint). Options as for :class:`FeedbackController`."""
+    """u = bias + gain (y - setpoint). Options as for :class:`FeedbackController`.
+
+    Parameters
+    ----------
+    gain : float
+        K, opening per unit of the measurement.
+
+    measurement : str
+        The measured output (``"p_2"``, ``"p_c"``, ``"m_c"``, ``"m_t"``, ``"m_b"``).
+    actuator : str
+        The valve input it drives (``"bleed_opening"``, ...).
+    setpoint : float
+        y0, in the measurement's SI unit.
+    bias : float
+        The opening commanded at zero deviation.
+    **options
+        ``start_time``, ``anti_windup``, as for :class:`FeedbackController`.
+    """
     return _controller(ct.ss([], [], [], [[_checks.real("gain", gain)]]), measurement, actuator,
                        setpoint, bias, **options)
 
 
 def pi_controller(kp, ki, *, measurement, actuator, setpoint, bias, **options):
-    """u = bias + kp e + ki ∫e dt, e = y - setpoint (anti-windup by clamping)."""
+    """u = bias + kp e + ki ∫e dt, e = y - setpoint (anti-windup by clamping).
+
+    Parameters
+    ----------
+    kp : float
+        Proportional gain, opening per unit of the measurement.
+    ki : float
+        Integral gain, opening per unit of the measurement and second.
+
+    measurement : str
+        The measured output (``"p_2"``, ``"p_c"``, ``"m_c"``, ``"m_t"``, ``"m_b"``).
+    actuator : str
+        The valve input it drives (``"bleed_opening"``, ...).
+    setpoint : float
+        y0, in the measurement's SI unit.
+    bias : float
+        The opening commanded at zero deviation.
+    **options
+        ``start_time``, ``anti_windup``, as for :class:`FeedbackController`.
+    """
     kp, ki = _checks.real("kp", kp), _checks.real("ki", ki)
     return _controller(ct.ss([[0.0]], [[1.0]], [[ki]], [[kp]]), measurement, actuator, setpoint,
                        bias, **options)
 
 
 def lead_lag(gain, zero, pole, *, measurement, actuator, setpoint, bias, **options):
-    """u = bias + gain (s/zero + 1)/(s/pole + 1) e; zero and pole in rad/s (> 0)."""
+    """u = bias + gain (s/zero + 1)/(s/pole + 1) e; zero and pole in rad/s (> 0).
+
+    Parameters
+    ----------
+    gain : float
+        The static gain, opening per unit of the measurement.
+    zero, pole : float
+        In rad/s (> 0).
+
+    measurement : str
+        The measured output (``"p_2"``, ``"p_c"``, ``"m_c"``, ``"m_t"``, ``"m_b"``).
+    actuator : str
+        The valve input it drives (``"bleed_opening"``, ...).
+    setpoint : float
+        y0, in the measurement's SI unit.
+    bias : float
+        The opening commanded at zero deviation.
+    **options
+        ``start_time``, ``anti_windup``, as for :class:`FeedbackController`.
+    """
     gain = _checks.real("gain", gain)
     z, p = _checks.positive("zero", zero), _checks.positive("pole", pole)
     return _controller(ct.tf([gain / z, gain], [1.0 / p, 1.0]), measurement, actuator, setpoint,
@@ -272,6 +345,19 @@ def anti_surge_controller(control_line, kp, ki, *, actuator="bleed_opening", **o
     operating point is right of the line. Give the valve an
     :class:`~compressor_control.Actuator` with ``opening_rate`` ≫
     ``closing_rate`` for quick-open/slow-close.
+
+    Parameters
+    ----------
+    control_line : SurgeControlLine
+        The surge control line.
+    kp : float
+        Proportional gain, opening per kg/s of the distance to the line.
+    ki : float
+        Integral gain, opening per kg.
+    actuator : str, default "bleed_opening"
+        The valve it drives.
+    **options
+        ``start_time``, ``anti_windup``, as for :class:`FeedbackController`.
     """
     if not isinstance(control_line, SurgeControlLine):
         raise ParameterError("control_line", "must be a SurgeControlLine")

@@ -33,7 +33,24 @@ __all__ = [
 
 
 def plant(system, op, *, actuator, measurement, pade_order=8):
-    """The SISO plant from valve command ``actuator`` to output ``measurement`` (Padé model)."""
+    """The SISO plant from valve command ``actuator`` to output ``measurement`` (Padé model).
+
+    Parameters
+    ----------
+    system : CompressionSystem
+        The model.
+
+    op : OperatingPoint
+        The equilibrium to linearise at.
+
+    actuator : str
+        The valve input (``"bleed_opening"``, ...).
+    measurement : str
+        The output (``"p_2"``, ...).
+
+    pade_order : int, default 8
+        Padé order of the line's delays.
+    """
     if actuator not in system.valve_inputs:
         raise ParameterError("actuator", f"{actuator!r} is not a valve input "
                              f"{list(system.valve_inputs)}")
@@ -51,6 +68,11 @@ def nyquist_encirclements(loop) -> int:
     end where the loop gain is below 0.5 (then the rest of the curve cannot encircle -1).
     For a loop with poles on the imaginary axis (integral action), :func:`analyse_loop`
     counts along a contour indented around them.
+
+    Parameters
+    ----------
+    loop : control.FrequencyResponseData
+        L(jω) on [0, ω_max], SISO.
 
     Raises
     ------
@@ -79,7 +101,7 @@ def _winding(response):
 class LoopAnalysis:
     """A feedback loop around a linearised compression system.
 
-    Attributes
+    Parameters
     ----------
     open_loop_unstable : int
         P, open-loop poles in the right half-plane (Padé model).
@@ -130,7 +152,13 @@ class LoopAnalysis:
 
 
 def default_omega(system):
-    """0 to 40/τ (or 400 rad/s without a line), 6000 points: fine enough for the Nyquist count."""
+    """0 to 40/τ (or 400 rad/s without a line), 6000 points: fine enough for the Nyquist count.
+
+    Parameters
+    ----------
+    system : CompressionSystem
+        The model.
+    """
     top = 40.0 / system.pipeline.tau if system.pipeline is not None else 400.0
     return np.concatenate([[0.0], np.logspace(-3, np.log10(top), 6000)])
 
@@ -279,6 +307,24 @@ def stable_gain_range(system, op, *, actuator=None, measurement=None, controller
     for a controller) and each edge of the first stable interval is solved with Brent's
     method.
 
+    Parameters
+    ----------
+    system : CompressionSystem
+        The model.
+
+    op : OperatingPoint
+        The equilibrium to linearise at.
+
+    actuator, measurement : str, optional
+        The valve and the measured output of a proportional gain.
+    controller : FeedbackController, optional
+        A controller K to scale instead.
+    gains : array_like, optional
+        The gains k to scan.
+
+    pade_order : int, default 8
+        Padé order of the line's delays.
+
     Returns
     -------
     (float, float)
@@ -340,6 +386,8 @@ def root_locus(system, op, controller=None, *, actuator=None, measurement=None, 
         The gains k (either sign); default 0 and 300 log-spaced gains from 1e-2 to 1e2 of the
         gain at which the loop's largest gain, max over ω of abs(K(jω) G(jω)), is 1.
     pade_order : int, default 8
+    actuator, measurement : str, optional
+        The valve and the measured output of a proportional gain (without ``controller``).
 
     Returns
     -------
@@ -359,7 +407,15 @@ def root_locus(system, op, controller=None, *, actuator=None, measurement=None, 
 
 
 def operating_values(op, names):
-    """The equilibrium values of measured signals ``names`` at ``op`` (set-points)."""
+    """The equilibrium values of measured signals ``names`` at ``op`` (set-points).
+
+    Parameters
+    ----------
+    op : OperatingPoint
+        The equilibrium.
+    names : sequence of str
+        Measurements (:data:`~compressor_control.signals.MEASUREMENTS`).
+    """
     table = {"m_c": op.m_dot, "p_c": op.p_c, "p_2": op.p_2, "m_t": op.m_dot - op.m_bleed,
              "m_b": op.m_bleed, "scl_deviation": 0.0}
     return {name: table[name] for name in names}
@@ -373,6 +429,21 @@ def closed_loop_surge_opening(system, speed, controller, *, openings=None, pade_
     set-point does not enter a linearisation), judging stability by the
     closed-loop poles of the Padé model, and solves the boundary by Brent's
     method.
+
+    Parameters
+    ----------
+    system : CompressionSystem
+        The model.
+
+    speed : float
+        Rotor speed in rev/min.
+    controller : FeedbackController
+        The controller, with one measured output.
+    openings : array_like, optional
+        Decreasing throttle openings to scan.
+
+    pade_order : int, default 8
+        Padé order of the line's delays.
 
     Returns
     -------

@@ -13,7 +13,7 @@ PACKAGE = Path(__file__).parent.parent / "compressor_control"
 LAYERS = {
     "errors": 0, "_checks": 0, "_atomic": 0, "_figures": 0, "_jit": 0, "signals": 0,
     "components": 1,
-    "simulation": 2,
+    "simulation": 2, "moc": 2,
     "model": 3,
     "surge_control": 4, "analysis": 4,
     "rigs": 5, "study": 5, "config": 5, "cli": 5, "__init__": 5,

@@ -1,0 +1,100 @@
+"""The method-of-characteristics reference solver (issue #11, first part): water hammer facts,
+the telegraph equation with linear friction and second-order convergence, steady flow with
+every friction law, bad input refused by name."""
+
+import math
+
+import numpy as np
+import pytest
+
+from compressor_control import ParameterError, TransmissionLine
+from compressor_control.components.friction import (
+    BlasiusFriction,
+    LinearFriction,
+    QuadraticFriction,
+)
+from compressor_control.moc import Boundary, simulate_line
+
+AREA = math.pi * 0.05**2  # a 0.1 m water line, 600 m long (the issue's case)
+
+
+def water_line(resistance=0.0):
+    return TransmissionLine(length=600.0, area=AREA, density=998.0, speed_of_sound=1200.0,
+                            resistance=resistance)
+
+
+def test_joukowsky_jump_and_the_4L_over_c_period():
+    # Inflow Q0 stopped at t = 0 at end i, pressure held at end j: without friction the
+    # pressure at i falls by Joukowsky's Z Q0 at once and alternates with period 4L/c, exact
+    # at the nodes (Courant 1): to rounding.
+    line, q0, p_end, n = water_line(), 0.01, 5e5, 20
+    res = simulate_line(line, 10 * 4 * line.tau, reaches=n, outlet=Boundary("pressure", p_end),
+                        inlet=Boundary("flow", lambda t: q0 if t <= 0 else 0.0))
+    p_i = res.outputs[0] - p_end
+    steps = np.arange(p_i.size)
+    phase = steps % (4 * n)  # 4L/c is 4N steps
+    inside = (steps > 0) & (phase % (2 * n) != 0)  # away from the instants the wave returns
+    expected = np.where(phase < 2 * n, -line.Z0 * q0, line.Z0 * q0)
+    np.testing.assert_allclose(p_i[inside], expected[inside], rtol=1e-12)
+    assert res.params["step"] == pytest.approx(line.tau / n, rel=1e-15)
+
+
+def telegraph(line, t):
+    """p(0, t) of the first quarter-wave mode with linear friction: p_tt + 2σ p_t + ω0² p = 0,
+    σ = R/(2 Z0 τ), ω0 = π/(2τ), from p = cos(πx/2L), Q = 0."""
+    sigma = line.resistance / (2 * line.Z0 * line.tau)
+    omega = math.sqrt((math.pi / (2 * line.tau)) ** 2 - sigma**2)
+    return np.exp(-sigma * t) * (np.cos(omega * t) + sigma / omega * np.sin(omega * t))
+
+
+def test_linear_friction_decays_as_the_telegraph_equation_at_second_order():
+    line = water_line(resistance=2e7)  # σ = 0.131 1/s: 10 periods lose 65 % of the amplitude
+    errors = []
+    for n in (16, 32, 64, 128):
+        x = np.linspace(0.0, line.length, n + 1)
+        res = simulate_line(line, 40 * line.tau, reaches=n, inlet=Boundary("flow", 0.0),
+                            outlet=Boundary("pressure", 0.0),
+                            initial_state=(np.cos(np.pi * x / (2 * line.length)), np.zeros(n + 1)))
+        errors.append(np.max(np.abs(res.outputs[0] - telegraph(line, res.time))))
+    # Measured 1.3e-4, 3.2e-5, 8.1e-6, 2.0e-6: the trapezoidal friction is second order.
+    ratios = np.array(errors[:-1]) / np.array(errors[1:])
+    assert np.all(ratios > 3.9) and errors[2] < 1e-5
+
+
+@pytest.mark.parametrize("friction", [
+    LinearFriction(resistance=2e7),
+    QuadraticFriction(friction_factor=0.02, diameter=0.1),
+    BlasiusFriction(viscosity=1.0e-3, diameter=0.1),
+])
+def test_steady_flow_stays_steady_and_drops_as_its_law_says(friction):
+    line = water_line()
+    res = simulate_line(line, 20 * line.tau, reaches=32, friction=friction,
+                        inlet=Boundary("pressure", 6e5), outlet=Boundary("pressure", 5e5))
+    q = res.outputs[1]
+    np.testing.assert_allclose(q, q[0], rtol=1e-10)
+    np.testing.assert_allclose(-res.outputs[3], q, rtol=1e-10)  # the same flow leaves at j
+    from compressor_control.components.friction import secant
+
+    gradient = secant(friction, q[0], density=line.density, area=line.area,
+                      length=line.length) * q[0]
+    assert gradient * line.length == pytest.approx(1e5, rel=1e-12)
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda: simulate_line(water_line(), 1.0, reaches=0, inlet=Boundary("flow", 0.0),
+                           outlet=Boundary("pressure", 0.0)), "reaches"),
+    (lambda: Boundary("velocity", 1.0), "kind"),
+    (lambda: simulate_line(water_line(), 1.0, inlet=Boundary("flow", 0.0),
+                           outlet=Boundary("flow", 0.0)), "initial_state"),
+    (lambda: simulate_line(water_line(), 1.0, friction="darcy", inlet=Boundary("flow", 0.0),
+                           outlet=Boundary("pressure", 0.0)), "friction"),
+    (lambda: simulate_line(water_line(), 1.0, reaches=4, initial_state=(np.zeros(3),
+                           np.zeros(3)), inlet=Boundary("flow", 0.0),
+                           outlet=Boundary("pressure", 0.0)), "initial_state"),
+    (lambda: simulate_line(water_line(), 1.0, inlet=Boundary("pressure", 1.0),
+                           outlet=Boundary("pressure", 0.0)), "friction"),
+    (lambda: QuadraticFriction(friction_factor=-0.1, diameter=0.1), "friction_factor"),
+])
+def test_bad_input_is_refused_by_name(call, name):
+    with pytest.raises(ParameterError, match=f"^{name}:"):
+        call()

@@ -103,7 +103,7 @@ def test_every_part_round_trips(tmp_path):
                                              closing_rate=0.1)})
     control = sc.lead_lag(2e-4, 3.0, 30.0, measurement="p_c", actuator="bleed_opening",
                           setpoint=1.5e5, bias=0.1, start_time=2.0, anti_windup=False)
-    run = RunSettings(5.0, 15723.0, 0.5, {
+    run = RunSettings(5.0, piecewise_linear([0.0, 2.0], [15723.0, 17000.0]), 0.5, {
         "output_rate": 128.0, "max_step": 1e-3, "bleed_opening": 0.1,
         "initial_state": np.array([4.0, 1.52e5]),
         "ccv_opening": piecewise_linear([0.0, 1.0], [1.0, 0.9]), "controller": control,
@@ -182,6 +182,10 @@ def test_check_prints_what_a_user_checks_first(capsys):
     ("kv = 300.0", "kv = -300.0", "bleed_valve.kv"),
     ("bleed_opening = 0.0", "bleed_opening = 1.5", "run.bleed_opening"),
     ("# surge_line_speeds", "surge_line_speeds = [99.0]\n#", "controller.surge_line_speeds"),
+    ("speed = 15723.0", "speed = { time = [0.0, 5.0], speed = [15723.0, 30000.0] }",
+     "run.speed"),  # a speed schedule leaving the map
+    ("speed = 15723.0", "speed = { time = [0.0, 5.0], rpm = [15723.0, 17000.0] }",
+     "run.speed.rpm"),
 ])
 def test_closed_loop_file_errors_name_the_key(tmp_path, old, new, key):
     text = ANTI_SURGE.read_text()

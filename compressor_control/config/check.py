@@ -11,8 +11,8 @@ __all__ = ["check_report"]
 
 def check_report(system, run) -> list[str]:
     """Lines describing ``system`` and ``run``: the rig's parts, its time scales, the surge
-    line at the run's speed, and the operating points at the start and the end of the run's
-    commands, each placed against the surge line.
+    line at the run's starting speed, and the operating points at the start and the end of
+    the run's commands, each placed against the surge line at its speed.
 
     Parameters
     ----------
@@ -21,13 +21,14 @@ def check_report(system, run) -> list[str]:
     run : RunSettings
         Its run settings.
     """
+    speed = _command(run.speed, 0)  # the run's speed at its start
     lines = [f"rig: {'Greitzer + line' if system.pipeline is not None else 'Greitzer'} model; "
              f"valve inputs {list(system.valve_inputs)}"
              + (f"; actuators on {sorted(system.actuators)}" if system.actuators else "")]
     w_h = system.helmholtz_frequency
     text = f"Helmholtz frequency ω_H = {w_h:.4g} rad/s ({w_h / (2 * math.pi):.4g} Hz)"
     if system.impeller_diameter is not None:
-        text += f"; Greitzer B = {system.greitzer_b(run.speed):.4g} at {run.speed:g} rev/min"
+        text += f"; Greitzer B = {system.greitzer_b(speed):.4g} at {speed:g} rev/min"
     lines.append(text)
     line = system.pipeline
     if line is not None:
@@ -37,16 +38,17 @@ def check_report(system, run) -> list[str]:
         lines.append(f"line filters: ω_n = {line.omega_n:.4g}, ω_d = {line.omega_d:.4g}, "
                      f"ω_l = {line.omega_l:.4g} rad/s (ω_l τ = {line.omega_l * line.tau:.3g})")
     try:
-        surge = system.surge_line([run.speed])
+        surge = system.surge_line([speed])
         m_surge = float(surge.m_dot[0])
-        lines.append(f"surge line at {run.speed:g} rev/min: throttle opening "
+        lines.append(f"surge line at {speed:g} rev/min: throttle opening "
                      f"{surge.throttle_opening[0]:.4g}, ṁ_c = {m_surge:.4g} kg/s, Δp_c = "
                      f"{surge.pressure_rise[0] / 1e3:.4g} kPa, {surge.frequency[0]:.4g} rad/s")
     except ConvergenceError as exc:
         m_surge = None
-        lines.append(f"surge line at {run.speed:g} rev/min: not found ({exc})")
+        lines.append(f"surge line at {speed:g} rev/min: not found ({exc})")
+    surge_flows = {speed: m_surge}
     for when, pick in (("start", 0), ("end", -1)):
-        lines.append(_operating_point(system, run, when, pick, m_surge))
+        lines.append(_operating_point(system, run, when, pick, surge_flows))
     controller = run.options.get("controller")
     if controller is not None:
         K = controller.system
@@ -64,20 +66,28 @@ def _command(value, pick):
     return float(value(0.0)) if callable(value) else float(value)
 
 
-def _operating_point(system, run, when, pick, m_surge):
+def _operating_point(system, run, when, pick, surge_flows):
     commands = {"throttle_opening": _command(run.throttle_opening, pick)}
     for name, default in (("bleed_opening", 0.0), ("ccv_opening", 1.0)):
         if name in system.valve_inputs:
             commands[name] = _command(run.options.get(name, default), pick)
     given = ", ".join(f"{k} {v:g}" for k, v in commands.items())
     try:
-        op = system.equilibrium(run.speed, commands.pop("throttle_opening"), **commands)
+        op = system.equilibrium(_command(run.speed, pick), commands.pop("throttle_opening"),
+                                **commands)
     except (ParameterError, ConvergenceError) as exc:
         return f"operating point at the {when} ({given}): none ({exc})"
     text = (f"operating point at the {when} ({given}): ṁ_c = {op.m_dot:.4g} kg/s, p_c = "
             f"{op.p_c / 1e3:.5g} kPa, p_2 = {op.p_2 / 1e3:.5g} kPa")
+    if op.speed not in surge_flows:  # a speed schedule ends elsewhere
+        try:
+            surge_flows[op.speed] = float(system.surge_line([op.speed]).m_dot[0])
+        except ConvergenceError:
+            surge_flows[op.speed] = None
+    m_surge = surge_flows[op.speed]
     if m_surge is not None:
         side = op.m_dot / m_surge - 1.0
         text += (f"; {100 * abs(side):.3g} % "
-                 f"{'right of' if side >= 0 else 'BEYOND'} the surge line")
+                 f"{'right of' if side >= 0 else 'BEYOND'} the surge line at {op.speed:g} "
+                 "rev/min")
     return text

@@ -48,7 +48,7 @@ class RunSettings:
     ----------
     t_final : float
         End time in s.
-    speed : float
+    speed : float or PiecewiseLinear
         Rotor speed in rev/min.
     throttle_opening : float or PiecewiseLinear
         The throttle command.
@@ -222,6 +222,8 @@ def _value(key, value, name):
         return list(value)
     if kind == "schedule":
         return _schedule(value, name)
+    if kind == "speed_schedule":
+        return _schedule(value, name, "speed")
     if kind == "setpoint":
         if value == "equilibrium":
             return value
@@ -277,28 +279,32 @@ def _matrix(value, name):
     return _array(value, name, "a list of equal rows of numbers", columns=len(value[0]))
 
 
-def _schedule(value, name):
-    """A valve command: a number in [0, 1], or {time = [...], opening = [...]} piecewise
-    linear (its corners declared, so tracked)."""
+def _schedule(value, name, quantity="opening"):
+    """A command: a number (an opening in [0, 1], a speed > 0), or {time = [...],
+    <quantity> = [...]} piecewise linear (its corners declared, so tracked)."""
+    kind = "fraction" if quantity == "opening" else "positive"
     if not isinstance(value, dict):
-        return _number(value, name, "fraction")
-    extra = sorted(set(value) - {"time", "opening"})
+        return _number(value, name, kind)
+    extra = sorted(set(value) - {"time", quantity})
     if extra:
-        raise ConfigError(f"{name}.{extra[0]}", "unknown key; expected one of "
-                          "['opening', 'time']")
+        raise ConfigError(f"{name}.{extra[0]}", f"unknown key; expected one of "
+                          f"{sorted(['time', quantity])}")
     try:
         times = np.asarray(value["time"], dtype=float)
-        openings = np.asarray(value["opening"], dtype=float)
+        values = np.asarray(value[quantity], dtype=float)
     except (KeyError, TypeError, ValueError) as exc:
-        raise ConfigError(name, f"expected {{time = [...], opening = [...]}} of numbers, got "
-                          f"{_shown(value)}") from exc
-    if times.shape != openings.shape or times.ndim != 1 or times.size == 0 or np.any(
+        raise ConfigError(name, f"expected {{time = [...], {quantity} = [...]}} of numbers, "
+                          f"got {_shown(value)}") from exc
+    if times.shape != values.shape or times.ndim != 1 or times.size == 0 or np.any(
             np.diff(times) <= 0) or not np.all(np.isfinite(times)):
-        raise ConfigError(name, "time and opening must be equal-length lists with strictly "
-                          f"increasing times, got {_shown(value)}")
-    if np.any((openings < 0) | (openings > 1)):
-        raise ConfigError(name, f"openings must lie in [0, 1], got {_shown(value)}")
-    return piecewise_linear(times, openings)
+        raise ConfigError(name, f"time and {quantity} must be equal-length lists with "
+                          f"strictly increasing times, got {_shown(value)}")
+    bad = (values < 0) | (values > 1) if quantity == "opening" else ~(values > 0)
+    if np.any(bad) or not np.all(np.isfinite(values)):
+        raise ConfigError(name, f"{quantity} values must lie in "
+                          f"{'[0, 1]' if quantity == 'opening' else '(0, inf)'}, got "
+                          f"{_shown(value)}")
+    return piecewise_linear(times, values)
 
 
 # -- objects ---------------------------------------------------------------------------------
@@ -401,7 +407,9 @@ def _line(t, gas):
 
 def _run_settings(v, system):
     run = v["run"]
-    _checked("run.speed", lambda: system.compressor.pressure_rise(0.0, run["speed"]))
+    speeds = run["speed"].values if callable(run["speed"]) else [run["speed"]]
+    for speed in (min(speeds), max(speeds)):  # inside the map
+        _checked("run.speed", lambda speed=speed: system.compressor.pressure_rise(0.0, speed))
     options = {"output_rate": run["output_rate"], "max_step": run["max_step"]}
     for valve in ("bleed_opening", "ccv_opening"):
         if run[valve] is not None:
@@ -482,7 +490,8 @@ def _setpoint(given, inputs, system, run):
         value = default if run[name] is None else run[name]
         commands[name] = float(value(0.0)) if callable(value) else value
     try:
-        op = system.equilibrium(run["speed"], commands["throttle_opening"],
+        speed = run["speed"](0.0) if callable(run["speed"]) else run["speed"]
+        op = system.equilibrium(float(speed), commands["throttle_opening"],
                                 **{k: commands[k] for k in system.valve_inputs[1:]})
     except (ParameterError, ConvergenceError) as exc:
         raise ConfigError("controller.setpoint", f'"equilibrium": {exc}') from exc

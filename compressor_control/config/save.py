@@ -88,7 +88,7 @@ def _sections(system, run):
     controller = options.pop("controller", None)
     if controller is not None:
         out["controller"] = _controller(controller)
-    r = {"t_final": run.t_final, "speed": run.speed,
+    r = {"t_final": run.t_final, "speed": _schedule("speed", run.speed, "speed"),
          "throttle_opening": _schedule("throttle_opening", run.throttle_opening)}
     for valve in ("bleed_opening", "ccv_opening"):
         if valve in options:
@@ -194,9 +194,9 @@ def _rows(matrix):
     return [[float(v) for v in row] for row in matrix] if matrix.shape[0] else []
 
 
-def _schedule(name, value):
+def _schedule(name, value, quantity="opening"):
     if isinstance(value, PiecewiseLinear):
-        return {"time": value.times.tolist(), "opening": value.values.tolist()}
+        return {"time": value.times.tolist(), quantity: value.values.tolist()}
     if callable(value):
         raise ParameterError(f"run.{name}", "a function of time has no form in a rig file: "
                              "give a number or a piecewise_linear schedule")

@@ -23,6 +23,7 @@ KINDS = {
     "integer": "integer", "boolean": "true or false", "choice": "string",
     "points": "[[speed, m_dot, dp], ...]", "pairs": "number or [[speed, value], ...]",
     "schedule": "number in [0, 1] or {time = [...], opening = [...]}",
+    "speed_schedule": "number > 0 or {time = [...], speed = [...]}",
     "numbers": "[number, ...]", "matrix": "[[number, ...], ...]", "names": "[string, ...]",
     "setpoint": 'number, "equilibrium", or {measurement = number, ...}',
     "inline": "inline table",
@@ -265,7 +266,8 @@ SCHEMA = (
                  "surge_line": "this rig's, at surge_line_speeds"}),
     Section("run", "The simulation.", ("RunSettings", "SwitchedCutoff"), (
         Key("t_final", "positive", "s", "end time", REQUIRED, "t_final"),
-        Key("speed", "positive", "rev/min", "rotor speed", REQUIRED, "speed"),
+        Key("speed", "speed_schedule", "rev/min", "rotor speed (piecewise linear: its "
+            "corners are tracked)", REQUIRED, "speed"),
         Key("throttle_opening", "schedule", "1", "throttle command (piecewise linear: its "
             "corners are tracked)", REQUIRED, "throttle_opening"),
         Key("bleed_opening", "schedule", "1", "bleed valve command (with a [bleed_valve]; "

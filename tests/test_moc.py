@@ -98,3 +98,17 @@ def test_steady_flow_stays_steady_and_drops_as_its_law_says(friction):
 def test_bad_input_is_refused_by_name(call, name):
     with pytest.raises(ParameterError, match=f"^{name}:"):
         call()
+
+
+def test_the_two_port_of_a_water_line_in_si_units():
+    # Z0 = 1.5e8 Pa·s/m³: the static loop's unscaled condition number (~Z0²) once made
+    # two_port() refuse every liquid line (fixed by the closed-form loops of the refactor).
+    line = water_line(resistance=2e7)
+    G = line.two_port(pade_order=8)
+    np.testing.assert_allclose(G.dcgain(), [[line.resistance, 1.0], [-1.0, 0.0]], rtol=1e-9,
+                               atol=1e-9)
+    omega = np.linspace(0.0, 4.0 / line.tau, 200)
+    exact = line.frequency_response(omega).frdata
+    pade = np.moveaxis(G(1j * omega), -1, -1)
+    scale = np.max(np.abs(exact), axis=2, keepdims=True)
+    assert np.max(np.abs(pade - exact) / scale) < 1e-8  # Padé 8 below 4/τ, as for the gas line

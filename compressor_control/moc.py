@@ -11,7 +11,10 @@ reaches and the step Δt = L/(N a) (Courant number 1) the characteristics run ex
 to node, so without friction the scheme is exact at the nodes; the friction term is integrated
 along each characteristic by the trapezoidal rule on its secant j(Q)/Q taken at the foot, which
 is second order for linear friction (tested: the telegraph equation's decay and frequency).
-Unsteady (frequency-dependent) friction and the convective terms are not included yet.
+Laminar unsteady friction (:class:`~compressor_control.components.friction.ZielkeFriction`)
+adds Zielke's convolution, run recursively term by term of its exponential sum and taken at
+the foot of each characteristic (tested against the exact laminar line's input impedance).
+Turbulent unsteady friction (Vardy–Brown) and the convective terms are not included yet.
 
 Each end prescribes its flow or its pressure, constant or a function of time; flows are
 reported as the two-port does, positive *into* the line (``q_i = Q(0)``, ``q_j = -Q(L)``).
@@ -24,7 +27,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from . import _checks
-from .components.friction import KINDS, LinearFriction, secant
+from .components.friction import KINDS, LinearFriction, ZielkeFriction, secant
 from .components.line import TransmissionLine
 from .errors import ParameterError
 
@@ -83,9 +86,9 @@ def simulate_line(line: TransmissionLine, t_final: float, *, inlet: Boundary,
         What the ends i (x = 0) and j (x = L) prescribe. Flows are positive into the line.
     reaches : int, default 64
         N; the step is L/(N c0), Courant number 1.
-    friction : LinearFriction, QuadraticFriction or BlasiusFriction, optional
-        The steady friction law; default ``LinearFriction(line.resistance)``, the line's own
-        steady resistance.
+    friction : LinearFriction, QuadraticFriction, BlasiusFriction or ZielkeFriction, optional
+        The friction law; default ``LinearFriction(line.resistance)``, the line's own steady
+        resistance.
     initial_state : (array_like, array_like), optional
         p (Pa) and Q (m³/s, towards x = L) at the N + 1 nodes; default the steady flow that
         the boundaries give at t = 0 (which needs at least one pressure end).
@@ -127,12 +130,20 @@ def simulate_line(line: TransmissionLine, t_final: float, *, inlet: Boundary,
     out = np.empty((4, steps + 1))
     out[:, 0] = p[0], q[0], p[-1], -q[-1]
     half = 0.5 * dx
+    unsteady = isinstance(friction, ZielkeFriction)
+    j_u = np.zeros_like(q)  # the unsteady friction gradient (Pa/m): the past was steady
+    if unsteady:
+        decay, weight, tail, coefficient = friction.recursion(dt, line.density, line.area)
+        memory = np.zeros((decay.size, q.size))
     for n in range(1, steps + 1):
         t = n * dt
         s = slope(q)
-        # C+ from the node upstream, C- from the node downstream, friction by the trapezoid.
-        cp, bp = p[:-1] + (z - half * s[:-1]) * q[:-1], z + half * s[:-1]
-        cm, bm = p[1:] - (z - half * s[1:]) * q[1:], z + half * s[1:]
+        # C+ from the node upstream, C- from the node downstream; steady friction by the
+        # trapezoid, the unsteady part at the foot.
+        cp = p[:-1] + (z - half * s[:-1]) * q[:-1] - dx * j_u[:-1]
+        bp = z + half * s[:-1]
+        cm = p[1:] - (z - half * s[1:]) * q[1:] + dx * j_u[1:]
+        bm = z + half * s[1:]
         q_new, p_new = np.empty_like(q), np.empty_like(p)
         q_new[1:-1] = (cp[:-1] - cm[1:]) / (bp[:-1] + bm[1:])
         p_new[1:-1] = cp[:-1] - bp[:-1] * q_new[1:-1]
@@ -148,6 +159,10 @@ def simulate_line(line: TransmissionLine, t_final: float, *, inlet: Boundary,
         else:
             p_new[-1] = outlet.at(t)
             q_new[-1] = (cp[-1] - p_new[-1]) / bp[-1]
+        if unsteady:
+            dq = q_new - q
+            memory = decay[:, None] * memory + weight[:, None] * dq
+            j_u = coefficient * (memory.sum(axis=0) + tail * dq)
         p, q = p_new, q_new
         out[:, n] = p[0], q[0], p[-1], -q[-1]
     if not np.all(np.isfinite(out)):

@@ -112,3 +112,68 @@ def test_the_two_port_of_a_water_line_in_si_units():
     pade = np.moveaxis(G(1j * omega), -1, -1)
     scale = np.max(np.abs(exact), axis=2, keepdims=True)
     assert np.max(np.abs(pade - exact) / scale) < 1e-8  # Padé 8 below 4/τ, as for the gas line
+
+
+# -- laminar unsteady friction (Zielke) ---------------------------------------------------------
+
+def test_zielke_weighting_function_is_the_exponential_sum_over_the_zeros_of_j2():
+    from scipy.special import jn_zeros
+
+    lam2 = jn_zeros(2, 20000) ** 2
+    for tau in (0.001, 0.005):  # where Zielke's own small-τ series holds to ~1e-6
+        series = 0.282095 * tau**-0.5 - 1.25 + 1.057855 * tau**0.5 + 0.9375 * tau \
+            + 0.396696 * tau**1.5 - 0.351563 * tau**2
+        assert np.sum(np.exp(-lam2 * tau)) == pytest.approx(series, rel=5e-6)
+
+
+OIL = dict(length=20.0, diameter=0.02, density=870.0, nu=1e-4, c=1300.0)  # laminar, ωr²/ν ~ 100
+
+
+def laminar_input_impedance(line, omega, nu, radius):
+    """p_i/q_i with p_j held, Eq. 8 with the exact laminar F(s) = 1/(1 - 2 J1(α)/(α J0(α))),
+    α² = -s r²/ν (Bessel functions: independent of the exponential sum)."""
+    from scipy.special import jv
+
+    s = 1j * omega
+    alpha = np.sqrt(-s * radius**2 / nu + 0j)
+    F = 1.0 / (1.0 - 2.0 * jv(1, alpha) / (alpha * jv(0, alpha)))
+    return line.Z0 * np.sqrt(F) * np.tanh(line.tau * s * np.sqrt(F))
+
+
+def moc_input_impedance(line, omega, friction, reaches):
+    """p_i/q_i from the MOC under q_i = Q0 sin ωt, p_j held, fitted over its last 20 periods
+    (4 s: the transient has decayed by e^-16)."""
+    q0 = 1e-5
+    res = simulate_line(line, 4.0, reaches=reaches, friction=friction,
+                        inlet=Boundary("flow", lambda t: q0 * math.sin(omega * t)),
+                        outlet=Boundary("pressure", 0.0))
+    keep = res.time > res.time[-1] - 20 * 2 * math.pi / omega
+    t = res.time[keep]
+    (a, b), *_ = np.linalg.lstsq(np.column_stack([np.sin(omega * t), np.cos(omega * t)]),
+                                 res.outputs[0][keep], rcond=None)
+    return (a + 1j * b) / q0
+
+
+def test_moc_with_zielke_friction_has_the_exact_laminar_input_impedance():
+    from compressor_control.components.friction import ZielkeFriction
+
+    area = math.pi * OIL["diameter"] ** 2 / 4
+    mu = OIL["nu"] * OIL["density"]
+    poiseuille = 128 * mu * OIL["length"] / (math.pi * OIL["diameter"] ** 4)
+    line = TransmissionLine(length=OIL["length"], area=area, density=OIL["density"],
+                            speed_of_sound=OIL["c"], resistance=poiseuille)
+    first = math.pi / (2 * line.tau)  # the first quarter-wave resonance
+    omegas = first * np.array([0.5, 1.0, 1.5, 3.0])
+    exact = laminar_input_impedance(line, omegas, OIL["nu"], OIL["diameter"] / 2)
+    errors = {}
+    for reaches in (32, 64):
+        moc = np.array([moc_input_impedance(line, w, ZielkeFriction(mu, OIL["diameter"]),
+                                            reaches) for w in omegas])
+        errors[reaches] = np.abs(moc / exact - 1)
+    # Measured at 32 reaches: |Z| within 0.04-1.7 %, phase within 0.3°; the unsteady term
+    # taken at the foot is first order: the errors halve at 64 reaches.
+    assert np.max(errors[32]) < 0.025
+    assert np.all(errors[64] < 0.6 * errors[32])
+    # Steady (Poiseuille) friction alone misses the laminar line by far at resonance.
+    steady = moc_input_impedance(line, first, LinearFriction(poiseuille), 32)
+    assert abs(steady / exact[1] - 1) > 0.5

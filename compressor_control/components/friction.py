@@ -7,13 +7,16 @@ tangent ∂j/∂Q: equal to the secant for the linear law, twice it for the quad
 1.75 times it for Blasius' law.
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.special import jn_zeros, polygamma
 
 from .. import _checks
 
-__all__ = ["KINDS", "BlasiusFriction", "LinearFriction", "QuadraticFriction", "secant"]
+__all__ = ["KINDS", "BlasiusFriction", "LinearFriction", "QuadraticFriction", "ZielkeFriction",
+           "secant"]
 
 
 @dataclass(frozen=True)
@@ -112,6 +115,80 @@ class BlasiusFriction:
         return 0.158 * reynolds**0.75 * self.viscosity / (self.diameter**2 * area)
 
 
+@dataclass(frozen=True)
+class ZielkeFriction:
+    """Laminar friction with its frequency dependence (Zielke 1968): Poiseuille's steady part
+    j_s = 32 μ V / D², and the unsteady part (16 μ / D²) ∫ W(τ - τ') ∂V/∂t' dt' with
+    Zielke's weighting function of the dimensionless time τ = 4 ν t / D².
+
+    W(τ) = Σ_k exp(-λ_k² τ) exactly, λ_k the zeros of the Bessel function J_2 (its
+    small-τ series, 0.282095 τ^(-1/2) - 1.25 + ..., and Zielke's five terms for τ > 0.02 are
+    approximations of this sum): an exponential sum, so the convolution runs recursively
+    (Trikha 1975; Vítkovský et al. 2004), one state per term. In the Laplace domain it gives
+    the exact laminar F(s) = 1 + 8ν/(r² s) + 4 Σ_k 1/(λ_k² + s r²/ν) (r = D/2), which tends to
+    Poiseuille's resistance plus the momentum factor 4/3 at low frequency.
+
+    Parameters
+    ----------
+    viscosity : float
+        Dynamic viscosity μ in Pa·s.
+    diameter : float
+        Pipe diameter D in m.
+    """
+
+    viscosity: float
+    diameter: float
+
+    def __post_init__(self):
+        _checks.positive("viscosity", self.viscosity)
+        _checks.positive("diameter", self.diameter)
+
+    def secant(self, q, density: float, area: float):
+        """Poiseuille's j_s/Q = 32 μ / (D² A) in Pa·s/m⁴ (the steady part).
+
+        Parameters
+        ----------
+        q : array_like
+            Volume flow in m³/s.
+        density, area : float
+            ρ in kg/m³ and the cross-section A in m².
+        """
+        return np.full(np.shape(q), 32.0 * self.viscosity / (self.diameter**2 * area))
+
+    def recursion(self, step: float, density: float, area: float, cutoff: float = 50.0):
+        """The convolution's recursion over time steps of ``step`` s.
+
+        With ∂Q/∂t constant within each step, each term's state advances as
+        y_k ← e^(-λ_k² Δτ) y_k + (1 - e^(-λ_k² Δτ))/(λ_k² Δτ) ΔQ; the terms with λ_k² Δτ
+        beyond ``cutoff`` decay within a step, and their sum enters as one weight on the last
+        step's ΔQ. The unsteady gradient is ``coefficient`` × (Σ y_k + tail ΔQ).
+
+        Parameters
+        ----------
+        step : float
+            Δt in s.
+        density, area : float
+            ρ in kg/m³ and the cross-section A in m².
+        cutoff : float, default 50.0
+            The λ² Δτ beyond which terms are lumped into the tail.
+
+        Returns
+        -------
+        (numpy.ndarray, numpy.ndarray, float, float)
+            Per-step decay factors, increment weights, the tail weight and the coefficient
+            16 μ/(D² A) in Pa·s/m⁴.
+        """
+        nu = self.viscosity / density
+        dtau = 4.0 * nu * step / self.diameter**2
+        count = max(8, math.ceil(math.sqrt(cutoff / dtau) / math.pi))
+        lam2 = jn_zeros(2, count) ** 2
+        x = lam2 * dtau
+        decay, weight = np.exp(-x), -np.expm1(-x) / x
+        # Σ_{k > K} 1/(λ_k² Δτ), from λ_k ≈ (k + 3/4) π for large k.
+        tail = float(polygamma(1, count + 1.75)) / (math.pi**2 * dtau)
+        return decay, weight, tail, 16.0 * self.viscosity / (self.diameter**2 * area)
+
+
 def secant(friction, q, *, density: float, area: float, length: float):
     """j(Q)/Q of any of the laws above, in Pa·s/m⁴.
 
@@ -130,4 +207,4 @@ def secant(friction, q, *, density: float, area: float, length: float):
 
 
 #: The laws by kind, for error messages.
-KINDS = (LinearFriction, QuadraticFriction, BlasiusFriction)
+KINDS = (LinearFriction, QuadraticFriction, BlasiusFriction, ZielkeFriction)

@@ -14,7 +14,9 @@ is second order for linear friction (tested: the telegraph equation's decay and 
 Laminar unsteady friction (:class:`~compressor_control.components.friction.ZielkeFriction`)
 adds Zielke's convolution, run recursively term by term of its exponential sum and taken at
 the foot of each characteristic (tested against the exact laminar line's input impedance).
-Turbulent unsteady friction (Vardy–Brown) and the convective terms are not included yet.
+Turbulent unsteady friction
+(:class:`~compressor_control.components.friction.VardyBrownFriction`) runs the same way on an
+exponential sum of its weighting function. The convective terms are not included.
 
 Each end prescribes its flow or its pressure, constant or a function of time; flows are
 reported as the two-port does, positive *into* the line (``q_i = Q(0)``, ``q_j = -Q(L)``).
@@ -27,7 +29,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from . import _checks
-from .components.friction import KINDS, LinearFriction, ZielkeFriction, secant
+from .components.friction import KINDS, LinearFriction, secant
 from .components.line import TransmissionLine
 from .errors import ParameterError
 
@@ -86,9 +88,9 @@ def simulate_line(line: TransmissionLine, t_final: float, *, inlet: Boundary,
         What the ends i (x = 0) and j (x = L) prescribe. Flows are positive into the line.
     reaches : int, default 64
         N; the step is L/(N c0), Courant number 1.
-    friction : LinearFriction, QuadraticFriction, BlasiusFriction or ZielkeFriction, optional
-        The friction law; default ``LinearFriction(line.resistance)``, the line's own steady
-        resistance.
+    friction : friction law, optional
+        One of :data:`compressor_control.components.friction.KINDS`; default
+        ``LinearFriction(line.resistance)``, the line's own steady resistance.
     initial_state : (array_like, array_like), optional
         p (Pa) and Q (m³/s, towards x = L) at the N + 1 nodes; default the steady flow that
         the boundaries give at t = 0 (which needs at least one pressure end).
@@ -130,7 +132,7 @@ def simulate_line(line: TransmissionLine, t_final: float, *, inlet: Boundary,
     out = np.empty((4, steps + 1))
     out[:, 0] = p[0], q[0], p[-1], -q[-1]
     half = 0.5 * dx
-    unsteady = isinstance(friction, ZielkeFriction)
+    unsteady = hasattr(friction, "recursion")  # Zielke, Vardy–Brown
     j_u = np.zeros_like(q)  # the unsteady friction gradient (Pa/m): the past was steady
     if unsteady:
         decay, weight, tail, coefficient = friction.recursion(dt, line.density, line.area)

@@ -177,3 +177,68 @@ def test_moc_with_zielke_friction_has_the_exact_laminar_input_impedance():
     # Steady (Poiseuille) friction alone misses the laminar line by far at resonance.
     steady = moc_input_impedance(line, first, LinearFriction(poiseuille), 32)
     assert abs(steady / exact[1] - 1) > 0.5
+
+
+# -- turbulent unsteady friction (Vardy–Brown) ---------------------------------------------------
+
+WATER = dict(length=50.0, diameter=0.02, density=998.0, viscosity=1e-3, c=1200.0, reynolds=5e4)
+
+
+def test_vardy_brown_weighting_function_as_an_exponential_sum():
+    from compressor_control.components.friction import VardyBrownFriction
+
+    friction = VardyBrownFriction(1e-3, 0.02, 5e4)
+    dtau = 1e-5
+    rates, weights, _ = friction.exponential_sum(dtau)
+    tau = np.geomspace(dtau, 20.0 / friction.decay_rate, 60)
+    approx = np.sum(weights * np.exp(-np.outer(tau, rates)), axis=1)
+    # 96 terms; measured 5.6e-6 (trapezoid in ln λ at 20 nodes per decade).
+    np.testing.assert_allclose(approx, friction.weighting(tau), rtol=2e-5)
+    with pytest.raises(ParameterError, match="^reynolds:"):
+        VardyBrownFriction(1e-3, 0.02, 2000.0)
+
+
+def turbulent_input_impedance(line, omega, friction):
+    """Eq. 8 about a turbulent mean flow: F(s) = 1 + R_t/(Z0 τ s) + 2/√(B* + s D²/(4ν)), the
+    Laplace transform of Vardy–Brown's W (in closed form) and the line's resistance (the
+    tangent of the steady law)."""
+    s = 1j * omega
+    nu = friction.viscosity / line.density
+    F = 1 + line.resistance / (line.Z0 * line.tau * s) + 2 / np.sqrt(
+        friction.decay_rate + s * friction.diameter**2 / (4 * nu))
+    return line.Z0 * np.sqrt(F) * np.tanh(line.tau * s * np.sqrt(F))
+
+
+def test_moc_with_vardy_brown_friction_about_a_turbulent_flow():
+    from compressor_control.components.friction import BlasiusFriction, VardyBrownFriction
+
+    w = WATER
+    area = math.pi * w["diameter"] ** 2 / 4
+    mean = w["reynolds"] * w["viscosity"] / (w["density"] * w["diameter"]) * area  # Re 5e4
+    blasius = BlasiusFriction(w["viscosity"], w["diameter"])
+    # Small signals see the tangent of Blasius' law: 1.75 times its secant.
+    tangent = 1.75 * float(blasius.secant(mean, w["density"], area)) * w["length"]
+    line = TransmissionLine(length=w["length"], area=area, density=w["density"],
+                            speed_of_sound=w["c"], resistance=tangent)
+    vardy = VardyBrownFriction(w["viscosity"], w["diameter"], w["reynolds"])
+    first = math.pi / (2 * line.tau)
+
+    def moc(omega, friction, reaches):
+        dq = 1e-3 * mean  # 0.1 % about the mean flow: linear
+        res = simulate_line(line, 12.0, reaches=reaches, friction=friction,
+                            inlet=Boundary("flow", lambda t: mean + dq * math.sin(omega * t)),
+                            outlet=Boundary("pressure", 0.0))
+        keep = res.time > res.time[-1] - 20 * 2 * math.pi / omega
+        t = res.time[keep]
+        fit = np.column_stack([np.sin(omega * t), np.cos(omega * t), np.ones(t.size)])
+        (a, b, _), *_ = np.linalg.lstsq(fit, res.outputs[0][keep], rcond=None)
+        return (a + 1j * b) / dq
+
+    omegas = first * np.array([0.5, 1.0, 1.5, 3.0])
+    exact = turbulent_input_impedance(line, omegas, vardy)
+    errors = {n: np.abs(np.array([moc(om, vardy, n) for om in omegas]) / exact - 1)
+              for n in (32, 64)}
+    # Measured at 32 reaches: 0.07-0.9 % (first order, as for Zielke: 0.04-0.4 % at 64).
+    assert np.max(errors[32]) < 0.015
+    assert np.all(errors[64] < 0.6 * errors[32])
+    assert abs(moc(first, blasius, 32) / exact[1] - 1) > 0.25  # steady friction alone: 32 %

@@ -14,9 +14,10 @@ import numpy as np
 from scipy.special import jn_zeros, polygamma
 
 from .. import _checks
+from ..errors import ParameterError
 
-__all__ = ["KINDS", "BlasiusFriction", "LinearFriction", "QuadraticFriction", "ZielkeFriction",
-           "secant"]
+__all__ = ["KINDS", "BlasiusFriction", "LinearFriction", "QuadraticFriction",
+           "VardyBrownFriction", "ZielkeFriction", "secant"]
 
 
 @dataclass(frozen=True)
@@ -189,6 +190,121 @@ class ZielkeFriction:
         return decay, weight, tail, 16.0 * self.viscosity / (self.diameter**2 * area)
 
 
+@dataclass(frozen=True)
+class VardyBrownFriction:
+    """Turbulent smooth-pipe friction with its frequency dependence (Vardy & Brown 2003):
+    Blasius' steady part, and the unsteady part (16 μ / D²) ∫ W(τ - τ') ∂V/∂t' dt' with the
+    weighting function W(τ) = A* e^(-B* τ)/√τ, A* = 1/(2√π), B* = Re^κ/12.86,
+    κ = log10(15.29/Re^0.0567), τ = 4 ν t / D², for the mean flow's Reynolds number (the
+    "approximate" form Vítkovský et al. 2004 fit; it assumes a frozen turbulent viscosity
+    profile, so it holds for perturbations about that flow).
+
+    W is run as an exponential sum: 1/√(π τ) = (2/π) ∫_0^∞ e^(-λ² τ) dλ, taken by the
+    trapezoidal rule in ln λ (20 nodes per decade: 6e-6 relative, tested), gives
+    W = Σ_k m_k e^(-(λ_k² + B*) τ). In the Laplace domain its F(s) gains 2/√(B* + s D²/(4ν)).
+
+    Parameters
+    ----------
+    viscosity : float
+        Dynamic viscosity μ in Pa·s.
+    diameter : float
+        Pipe diameter D in m.
+    reynolds : float
+        The mean flow's Reynolds number (turbulent: above 2300).
+    """
+
+    viscosity: float
+    diameter: float
+    reynolds: float
+
+    def __post_init__(self):
+        _checks.positive("viscosity", self.viscosity)
+        _checks.positive("diameter", self.diameter)
+        if _checks.positive("reynolds", self.reynolds) <= 2300.0:
+            raise ParameterError("reynolds", f"{self.reynolds:g} is laminar: Vardy–Brown's "
+                                 "weighting function is for turbulent flow (use "
+                                 "ZielkeFriction)")
+
+    @property
+    def decay_rate(self) -> float:
+        """B*, the weighting function's decay rate in the dimensionless time τ."""
+        kappa = math.log10(15.29 / self.reynolds**0.0567)
+        return self.reynolds**kappa / 12.86
+
+    def secant(self, q, density: float, area: float):
+        """Blasius' steady j_s/Q in Pa·s/m⁴ (see :class:`BlasiusFriction`).
+
+        Parameters
+        ----------
+        q : array_like
+            Volume flow in m³/s.
+        density, area : float
+            ρ in kg/m³ and the cross-section A in m².
+        """
+        return BlasiusFriction(self.viscosity, self.diameter).secant(q, density, area)
+
+    def weighting(self, tau):
+        """W(τ) = A* e^(-B* τ)/√τ.
+
+        Parameters
+        ----------
+        tau : array_like
+            Dimensionless time 4 ν t / D² (> 0).
+        """
+        tau = np.asarray(tau, dtype=float)
+        return np.exp(-self.decay_rate * tau) / (2.0 * np.sqrt(math.pi * tau))
+
+    def exponential_sum(self, dtau: float, cutoff: float = 50.0):
+        """(rates n_k, weights m_k, tail) with W(τ) ≈ Σ m_k e^(-n_k τ) for τ >= ``dtau``; the
+        tail is Σ m_k/(n_k Δτ) of the nodes beyond λ² Δτ = ``cutoff``, which decay within a
+        step.
+
+        Parameters
+        ----------
+        dtau : float
+            The step in τ.
+        cutoff : float, default 50.0
+            The λ² Δτ beyond which nodes are lumped into the tail.
+        """
+        b = self.decay_rate
+        top = math.sqrt(cutoff / dtau)
+        bottom = min(1e-3 * math.sqrt(b), 1e-3 / math.sqrt(dtau))
+        u = np.linspace(math.log(bottom), math.log(top), int(20 * math.log10(top / bottom)) + 2)
+        lam = np.exp(u)
+        m = lam * (u[1] - u[0]) / math.pi  # (1/π) ∫ e^(-λ² τ) dλ: 1/(2√(πτ))
+        m[[0, -1]] *= 0.5
+        m[0] += bottom / math.pi  # ∫_0^bottom, where e^(-λ² τ) ≈ 1
+        rates = lam**2 + b
+        # (1/π) ∫_top^∞ dλ / ((λ² + B*) Δτ), the nodes that decay within a step.
+        tail = (math.pi / 2 - math.atan(top / math.sqrt(b))) / (math.pi * math.sqrt(b) * dtau)
+        return rates, m, tail
+
+    def recursion(self, step: float, density: float, area: float, cutoff: float = 50.0):
+        """The convolution's recursion over time steps, as for
+        :meth:`ZielkeFriction.recursion`.
+
+        Parameters
+        ----------
+        step : float
+            Δt in s.
+        density, area : float
+            ρ in kg/m³ and the cross-section A in m².
+        cutoff : float, default 50.0
+            The n_k Δτ beyond which terms are lumped into the tail.
+
+        Returns
+        -------
+        (numpy.ndarray, numpy.ndarray, float, float)
+            Per-step decay factors, increment weights, the tail weight and the coefficient
+            16 μ/(D² A) in Pa·s/m⁴.
+        """
+        dtau = 4.0 * self.viscosity / density * step / self.diameter**2
+        rates, m, tail = self.exponential_sum(dtau, cutoff)
+        x = rates * dtau
+        return (np.exp(-x), m * -np.expm1(-x) / x, tail,
+                16.0 * self.viscosity / (self.diameter**2 * area))
+
+
 def secant(friction, q, *, density: float, area: float, length: float):
     """j(Q)/Q of any of the laws above, in Pa·s/m⁴.
 
@@ -207,4 +323,5 @@ def secant(friction, q, *, density: float, area: float, length: float):
 
 
 #: The laws by kind, for error messages.
-KINDS = (LinearFriction, QuadraticFriction, BlasiusFriction, ZielkeFriction)
+KINDS = (LinearFriction, QuadraticFriction, BlasiusFriction, ZielkeFriction,
+         VardyBrownFriction)

@@ -13,10 +13,10 @@ PACKAGE = Path(__file__).parent.parent / "compressor_control"
 LAYERS = {
     "errors": 0, "_checks": 0, "_atomic": 0, "_figures": 0, "_jit": 0, "signals": 0,
     "components": 1,
-    "simulation": 2, "moc": 2,
+    "simulation": 2,
     "model": 3,
     "surge_control": 4, "analysis": 4,
-    "rigs": 5, "study": 5, "config": 5, "cli": 5, "__init__": 5,
+    "rigs": 5, "study": 5, "config": 5, "cli": 5, "moc": 5, "__init__": 5,
 }
 
 #: The app layer: its modules and subpackages may import each other (no circles, still).

@@ -242,3 +242,47 @@ def test_moc_with_vardy_brown_friction_about_a_turbulent_flow():
     assert np.max(errors[32]) < 0.015
     assert np.all(errors[64] < 0.6 * errors[32])
     assert abs(moc(first, blasius, 32) / exact[1] - 1) > 0.25  # steady friction alone: 32 %
+
+
+# -- the compression system with an MOC line -----------------------------------------------------
+
+def test_the_coupled_rig_with_an_moc_line_converges_to_the_krus_line_without_low_pass():
+    import dataclasses
+
+    from compressor_control import piecewise_linear
+    from compressor_control.analysis import surge_frequency
+    from compressor_control.rigs import van_helvoirt_2007
+
+    rig = van_helvoirt_2007(pipeline=True)
+    # From the equilibrium the MOC line starts in its own steady state: nothing moves.
+    steady = rig.simulate(2.0, 15723.0, 0.5, line_model="moc")
+    outputs = np.asarray(steady.outputs)
+    np.testing.assert_allclose(outputs, np.repeat(outputs[:, :1], outputs.shape[1], axis=1),
+                               rtol=1e-12)
+    # Deep surge: with R/Z0 = 0.017 the Krus line without its low-pass is the uniformly
+    # damped line, so the MOC converges to it (first order in the step: the line's ends are
+    # closed by the characteristics of the step's start).
+    krus = dataclasses.replace(rig, pipeline=dataclasses.replace(rig.pipeline,
+                                                                  omega_l=math.inf))
+    closing = piecewise_linear([0.0, 2.0], [0.6, 0.25])
+    reference = surge_frequency(krus.simulate(30.0, 15723.0, closing), t_start=10.0)
+    gaps = [abs(surge_frequency(rig.simulate(30.0, 15723.0, closing, line_model="moc",
+                                             reaches=n), t_start=10.0) / reference - 1)
+            for n in (16, 32, 64)]
+    # Measured (40 s): 0.64 %, 0.32 %, 0.16 %.
+    assert gaps[2] < 0.003 and gaps[0] / gaps[1] > 1.6 and gaps[1] / gaps[2] > 1.6
+
+
+@pytest.mark.parametrize("options, name", [
+    ({"line_model": "tlm"}, "line_model"),
+    ({"reaches": 16}, "reaches"),
+    ({"line_model": "moc", "pressure_dependent": True}, "pressure_dependent"),
+    ({"line_model": "moc", "friction": "steady"}, "friction"),
+])
+def test_moc_options_are_checked_by_name(options, name):
+    from compressor_control.rigs import van_helvoirt_2007
+
+    with pytest.raises(ParameterError, match=f"^{name}:"):
+        van_helvoirt_2007(pipeline=True).simulate(1.0, 15723.0, 0.5, **options)
+    with pytest.raises(ParameterError, match="^line_model:"):
+        van_helvoirt_2007(pipeline=False).simulate(1.0, 15723.0, 0.5, line_model="moc")

@@ -32,7 +32,7 @@ from .. import _checks
 from ..components.line import SwitchedCutoff
 from ..errors import ConvergenceError, ParameterError
 from ..signals import COMMANDS, OUT_P_C, POSITIONS, SIMULATION_OUTPUTS, VALVE_INPUTS
-from . import kernel, pack, structures
+from . import kernel, moc, pack, structures
 
 __all__ = ["simulate"]
 
@@ -59,7 +59,8 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
              controller=None, initial_state=None, output_rate=None,
              max_step=_DEFAULT_MAX_STEP,
              pressure_dependent=False, switched_cutoff=None,
-             progress=None) -> ct.TimeResponseData:
+             progress=None, line_model="krus", reaches=None,
+             friction=None) -> ct.TimeResponseData:
     """Time simulation of ``system`` with the line's delays exact (no Padé).
 
     Parameters
@@ -98,6 +99,15 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     progress : bool, optional
         Show a progress bar on stderr; default only for runs over 2e6 steps on
         a terminal.
+    line_model : {"krus", "moc"}
+        The paper's Krus line with exact delays (the compiled kernel), or the line solved by
+        the method of characteristics (:mod:`compressor_control.moc`), a reference for any
+        line model; the latter runs without actuators, controllers and the §4 variants.
+    reaches : int, optional
+        With ``line_model="moc"``: the line's reaches N (default 32); the step is τ/N.
+    friction : friction law, optional
+        With ``line_model="moc"``: one of :data:`compressor_control.components.friction.KINDS`
+        (default the line's steady resistance).
 
     Returns
     -------
@@ -157,6 +167,16 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
                              for v in values.values()), max_step)
     system.check_valve_commands(bleed_opening=values["bleed_opening"],
                                 ccv_opening=values["ccv_opening"])
+    _checks.choice("line_model", line_model, {"krus", "moc"})
+    if line_model == "moc":
+        refused = {"controller": controller, "initial_state": initial_state,
+                   "switched_cutoff": switched_cutoff, "pressure_dependent": pressure_dependent
+                   or None}
+        return _simulate_moc(system, T, t_final, output_rate, values, reaches, friction,
+                             refused)
+    for name, value in (("reaches", reaches), ("friction", friction)):
+        if value is not None:
+            raise ParameterError(name, 'applies to line_model="moc"')
     corners = {name: pack.breakpoints(name, value, t_final) for name, value in values.items()}
     tables = [pack.table(name, values[name], n_grid, h, corners[name])
               for name in ("speed", *VALVE_INPUTS)]
@@ -195,6 +215,46 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
          pack.stages(len(names)), result, n_grid, h, progress)
     response = _response(system, result, state, h, t, values, wanted,
                          [names[k] for k in keep], steps_per_delay, output_rate)
+    _warn_beyond_measured(system, response)
+    return response
+
+
+def _simulate_moc(system, T, t_final, output_rate, values, reaches, friction, refused):
+    """``simulate`` with the line solved by the method of characteristics."""
+    if system.pipeline is None:
+        raise ParameterError("line_model", '"moc" needs a system with a pipeline')
+    for name, value in refused.items():
+        if value is not None:
+            raise ParameterError(name, 'is not available with line_model="moc"')
+    dynamic = [name for name in system.valve_inputs if system.actuator(name).is_dynamic]
+    if dynamic:
+        raise ParameterError("line_model", f'"moc" runs without valve actuators; the system '
+                             f"has {dynamic}")
+    t = T if T is not None else np.arange(0.0, t_final + 0.5 / output_rate, 1.0 / output_rate)
+    t = t[t <= t_final * (1 + 1e-12)]
+    for name, value in values.items():
+        samples = pack._evaluate(name, value, t) if callable(value) else np.full(
+            1, _checks.real(name, value))
+        if name == "speed":
+            if np.any(samples <= 0):
+                raise ParameterError("speed", "must be > 0 rev/min")
+            for v in (samples.min(), samples.max()):
+                system.compressor._check_speed(float(v))
+        elif np.any((samples < 0) | (samples > 1)):
+            raise ParameterError(name, "must lie in [0, 1]")
+    outputs, states, names = moc.simulate_system(
+        system, t, values, reaches=32 if reaches is None else reaches, friction=friction)
+    inputs = ["speed", *system.valve_inputs]
+    rows = np.array([pack._evaluate(n, values[n], t) if callable(values[n])
+                     else np.full(t.size, float(values[n])) for n in inputs])
+    line = system.pipeline
+    response = ct.TimeResponseData(
+        t, outputs, states, rows, output_labels=names, state_labels=["m_c", "p_2"],
+        input_labels=inputs, title="compressor_control.simulate (MOC line)",
+        sysname="compression_system",
+        params={"line_model": "moc", "reaches": 32 if reaches is None else reaches,
+                "step": line.tau / (32 if reaches is None else reaches),
+                "output_rate": output_rate, "p_ambient": system.p_ambient})
     _warn_beyond_measured(system, response)
     return response
 

@@ -286,3 +286,26 @@ def test_moc_options_are_checked_by_name(options, name):
         van_helvoirt_2007(pipeline=True).simulate(1.0, 15723.0, 0.5, **options)
     with pytest.raises(ParameterError, match="^line_model:"):
         van_helvoirt_2007(pipeline=False).simulate(1.0, 15723.0, 0.5, line_model="moc")
+
+
+def test_pade_step_responses_of_a_lossless_line_do_not_converge():
+    """Documented limitation (docs/line_model.rst): each Padé delay has a direct feedthrough
+    (D = ±1), so at t = 0+ a flow step's wave returns at once and cancels Joukowsky's jump;
+    raising the order does not help, while the exact-delay MOC has the jump Z0 ΔQ."""
+    import dataclasses
+
+    import control as ct
+
+    from compressor_control.rigs import van_helvoirt_2007_line
+
+    line = dataclasses.replace(van_helvoirt_2007_line(), omega_l=math.inf)
+    exact = simulate_line(line, 6 * line.tau, reaches=200, outlet=Boundary("pressure", 0.0),
+                          inlet=Boundary("flow", lambda t: 1.0 if t > 0 else 0.0))
+    assert exact.outputs[0][1] == pytest.approx(line.Z0, rel=1e-3)  # friction: 3e-4
+    worst = []
+    for order in (4, 8, 16):
+        step = ct.step_response(line.two_port(pade_order=order)[0, 0], T=exact.time[1:])
+        error = np.abs(np.asarray(step.outputs).ravel() - exact.outputs[0][1:]) / line.Z0
+        assert error[0] > 0.9  # measured 0.99: the jump is missing at every order
+        worst.append(error.max())
+    assert min(worst) > 1.0  # measured 1.94, 1.52, 1.28 Z0 ΔQ: no convergence

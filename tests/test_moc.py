@@ -278,6 +278,7 @@ def test_the_coupled_rig_with_an_moc_line_converges_to_the_krus_line_without_low
     ({"reaches": 16}, "reaches"),
     ({"line_model": "moc", "pressure_dependent": True}, "pressure_dependent"),
     ({"line_model": "moc", "friction": "steady"}, "friction"),
+    ({"line_model": "moc", "max_step": 1e-3}, "max_step"),  # its step is τ/reaches
 ])
 def test_moc_options_are_checked_by_name(options, name):
     from compressor_control.rigs import van_helvoirt_2007

@@ -171,7 +171,8 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     if line_model == "moc":
         refused = {"controller": controller, "initial_state": initial_state,
                    "switched_cutoff": switched_cutoff, "pressure_dependent": pressure_dependent
-                   or None}
+                   or None, "progress": progress,  # the step is τ/reaches, not max_step:
+                   "max_step": None if max_step == _DEFAULT_MAX_STEP else max_step}
         return _simulate_moc(system, T, t_final, output_rate, values, reaches, friction,
                              refused)
     for name, value in (("reaches", reaches), ("friction", friction)):

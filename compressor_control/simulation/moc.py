@@ -95,7 +95,8 @@ def simulate_line(line: TransmissionLine, t_final: float, *, inlet: Boundary,
         ``LinearFriction(line.resistance)``, the line's own steady resistance.
     initial_state : (array_like, array_like), optional
         p (Pa) and Q (m³/s, towards x = L) at the N + 1 nodes; default the steady flow that
-        the boundaries give at t = 0 (which needs at least one pressure end).
+        the boundaries give at t = 0 (which needs at least one pressure end). The past is taken
+        as steady: unsteady friction starts without memory.
 
     Returns
     -------

@@ -194,8 +194,12 @@ def test_vardy_brown_weighting_function_as_an_exponential_sum():
     approx = np.sum(weights * np.exp(-np.outer(tau, rates)), axis=1)
     # 96 terms; measured 5.6e-6 (trapezoid in ln λ at 20 nodes per decade).
     np.testing.assert_allclose(approx, friction.weighting(tau), rtol=2e-5)
-    with pytest.raises(ParameterError, match="^reynolds:"):
+    from compressor_control import ApproximationWarning
+
+    with pytest.warns(ApproximationWarning, match="^reynolds: 2000 is laminar"):
         VardyBrownFriction(1e-3, 0.02, 2000.0)
+    with pytest.raises(ParameterError, match="^reynolds:"):
+        VardyBrownFriction(1e-3, 0.02, -1.0)
 
 
 def turbulent_input_impedance(line, omega, friction):

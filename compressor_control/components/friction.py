@@ -8,13 +8,14 @@ tangent ∂j/∂Q: equal to the secant for the linear law, twice it for the quad
 """
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.special import jn_zeros, polygamma
 
 from .. import _checks
-from ..errors import ParameterError
+from ..errors import ApproximationWarning
 
 __all__ = ["KINDS", "BlasiusFriction", "LinearFriction", "QuadraticFriction",
            "VardyBrownFriction", "ZielkeFriction", "secant"]
@@ -210,7 +211,8 @@ class VardyBrownFriction:
     diameter : float
         Pipe diameter D in m.
     reynolds : float
-        The mean flow's Reynolds number (turbulent: above 2300).
+        The mean flow's Reynolds number (> 0; below 2300, laminar, an
+        :class:`~compressor_control.ApproximationWarning`).
     """
 
     viscosity: float
@@ -221,9 +223,10 @@ class VardyBrownFriction:
         _checks.positive("viscosity", self.viscosity)
         _checks.positive("diameter", self.diameter)
         if _checks.positive("reynolds", self.reynolds) <= 2300.0:
-            raise ParameterError("reynolds", f"{self.reynolds:g} is laminar: Vardy–Brown's "
-                                 "weighting function is for turbulent flow (use "
-                                 "ZielkeFriction)")
+            warnings.warn(ApproximationWarning(
+                f"reynolds: {self.reynolds:g} is laminar, where Vardy–Brown's turbulent "
+                "weighting function does not hold (ZielkeFriction is the laminar model)"),
+                stacklevel=3)
 
     @property
     def decay_rate(self) -> float:

@@ -184,11 +184,9 @@ class ZielkeFriction:
         dtau = 4.0 * nu * step / self.diameter**2
         count = max(8, math.ceil(math.sqrt(cutoff / dtau) / math.pi))
         lam2 = jn_zeros(2, count) ** 2
-        x = lam2 * dtau
-        decay, weight = np.exp(-x), -np.expm1(-x) / x
         # Σ_{k > K} 1/(λ_k² Δτ), from λ_k ≈ (k + 3/4) π for large k.
         tail = float(polygamma(1, count + 1.75)) / (math.pi**2 * dtau)
-        return decay, weight, tail, 16.0 * self.viscosity / (self.diameter**2 * area)
+        return _recursion(lam2, np.ones(count), tail, dtau, self.viscosity, self.diameter, area)
 
 
 @dataclass(frozen=True)
@@ -303,9 +301,15 @@ class VardyBrownFriction:
         """
         dtau = 4.0 * self.viscosity / density * step / self.diameter**2
         rates, m, tail = self.exponential_sum(dtau, cutoff)
-        x = rates * dtau
-        return (np.exp(-x), m * -np.expm1(-x) / x, tail,
-                16.0 * self.viscosity / (self.diameter**2 * area))
+        return _recursion(rates, m, tail, dtau, self.viscosity, self.diameter, area)
+
+
+def _recursion(rates, weights, tail, dtau, viscosity, diameter, area):
+    """The recursion of W(τ) = Σ m_k e^(-n_k τ) over steps of Δτ with ∂Q/∂t constant within
+    each: decay factors e^(-n_k Δτ), increment weights m_k (1 - e^(-n_k Δτ))/(n_k Δτ), the tail
+    weight, and the coefficient 16 μ/(D² A) of the unsteady gradient in Pa·s/m⁴."""
+    x = rates * dtau
+    return np.exp(-x), weights * -np.expm1(-x) / x, tail, 16.0 * viscosity / (diameter**2 * area)
 
 
 def secant(friction, q, *, density: float, area: float, length: float):

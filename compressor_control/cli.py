@@ -13,11 +13,8 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
-from . import __version__, _atomic
+from . import __version__
 from .errors import ConfigError, ConvergenceError, ParameterError
-from .signals import unit
 
 
 def _parser():
@@ -90,6 +87,7 @@ def _check(args):
 
 def _simulate(args):
     from .analysis.features import surge_frequency
+    from .calibration import write_record
     from .config import load_config
 
     system, run = load_config(args.config)
@@ -97,18 +95,7 @@ def _simulate(args):
     res = system.simulate(run.t_final, run.speed, run.throttle_opening, progress=args.progress,
                           **run.options)
     stem = args.config.stem
-    labels = list(res.output_labels)
-    table = np.column_stack([res.time, *res.outputs])
-    with _atomic.file_set(args.out) as staging:  # the CSV and the NPZ appear together
-        np.savetxt(staging / f"{stem}.csv", table, delimiter=",", comments="", fmt="%.12g",
-                   header=",".join(f"{name} [{unit(name)}]" for name in ["time", *labels]))
-        np.savez(staging / f"{stem}.npz", time=res.time, outputs=res.outputs,
-                 states=res.states, inputs=res.inputs, output_labels=labels,
-                 state_labels=list(res.state_labels), input_labels=list(res.input_labels),
-                 output_units=[unit(name) for name in labels],
-                 state_units=[unit(name) for name in res.state_labels],
-                 input_units=[unit(name) for name in res.input_labels],
-                 step=res.params["step"])
+    write_record(res, args.out / stem)  # the CSV and the NPZ appear together
     print(f"wrote {args.out / (stem + '.csv')} and {args.out / (stem + '.npz')} "
           f"({res.time.size} samples at {run.options['output_rate']:g} Hz)")
     try:

@@ -16,7 +16,8 @@ LAYERS = {
     "simulation": 2,
     "model": 3,
     "surge_control": 4, "analysis": 4,
-    "rigs": 5, "study": 5, "config": 5, "cli": 5, "moc": 5, "__init__": 5,
+    "rigs": 5, "study": 5, "config": 5, "cli": 5, "moc": 5, "calibration": 5,
+    "__init__": 5,
 }
 
 #: The app layer: its modules and subpackages may import each other (no circles, still).

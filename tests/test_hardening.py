@@ -223,7 +223,9 @@ def test_an_interrupted_write_leaves_the_previous_set_untouched(tmp_path, monkey
     def interrupted(*args, **kwargs):  # Ctrl-C while the NPZ is written, after the CSV
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(cli.np, "savez", interrupted)
+    from compressor_control.calibration import records
+
+    monkeypatch.setattr(records.np, "savez", interrupted)  # the writer the CLI uses
     config.write_text(config.read_text().replace("speed = 15723.0", "speed = 19512.0"))
     assert cli.main(["simulate", str(config), "--out", str(out)]) == 130
     assert capsys.readouterr().err.strip().count("\n") == 0  # one line

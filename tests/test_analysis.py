@@ -73,3 +73,29 @@ def test_errors_name_the_problem():
         surge_frequency(calm)
     with pytest.raises(ConvergenceError, match="cycles"):
         limit_cycle(calm, 1e5)
+
+
+def test_surge_features_recover_a_known_periodic_signal():
+    from compressor_control.analysis import surge_features
+
+    f0 = 0.64  # Hz, a surge cycle of the rig
+    t = np.arange(0.0, 60.0, 1 / FS)
+    m = np.sin(2 * np.pi * f0 * t) - 0.1  # two reversals per cycle
+    truth = np.array([8e3, 2.5e3, 1e3, 400.0, 150.0])
+    p = 1.55e5 + sum(a * np.cos(2 * np.pi * (k + 1) * f0 * t + 0.3 * k)
+                     for k, a in enumerate(truth))
+    p = p + 10.0 * np.random.default_rng(1).standard_normal(t.size)
+    res = ct.TimeResponseData(t, np.vstack([m, p]), output_labels=["m_c", "p_c"],
+                              issiso=False)
+    features = surge_features(res, t_start=5.0)
+    # The reversals are interpolated linearly: the frequency to 1e-5; the fit of whole cycles
+    # leaves noise only: amplitudes within 0.5 % (10 Pa noise on 150 Pa at 2e4 samples),
+    # mean within 1 Pa; the sampled peak-to-peak within 0.5 % of the analytic one.
+    assert features.frequency == pytest.approx(f0, rel=1e-5)
+    np.testing.assert_allclose(features.harmonics, truth, rtol=5e-3)
+    assert features.mean == pytest.approx(1.55e5, abs=1.0)
+    phase = np.linspace(0, 2 * np.pi, 100001)
+    clean = sum(a * np.cos((k + 1) * phase + 0.3 * k) for k, a in enumerate(truth))
+    assert features.peak_to_peak == pytest.approx(np.ptp(clean), rel=5e-3)
+    with pytest.raises(ParameterError, match="^harmonics:"):
+        surge_features(res, harmonics=0)

@@ -18,9 +18,11 @@ __all__ = [
     "FlowReversals",
     "LimitCycle",
     "PowerSpectrum",
+    "SurgeFeatures",
     "flow_reversals",
     "limit_cycle",
     "power_spectrum",
+    "surge_features",
     "surge_frequency",
     "surge_periods",
 ]
@@ -243,6 +245,80 @@ def surge_frequency(response, *, t_start=None) -> float:
         Discard samples before this time (s).
     """
     return float(1.0 / np.mean(surge_periods(response, t_start=t_start)))
+
+
+@dataclass(frozen=True, eq=False)
+class SurgeFeatures:
+    """What a record of surge shows, for comparing a model with a measurement.
+
+    Parameters
+    ----------
+    frequency : float
+        Surge frequency in Hz (:func:`surge_frequency`).
+    mean, peak_to_peak : float
+        Of the output over the whole surge cycles in the window, in its unit.
+    harmonics : numpy.ndarray
+        Amplitudes of the output's first harmonics of the surge frequency (1, 2, ...), in its
+        unit: a least-squares fit of their sines and cosines over the whole cycles.
+    output : str
+        The output's name.
+    """
+
+    frequency: float
+    mean: float
+    peak_to_peak: float
+    harmonics: np.ndarray
+    output: str
+
+    def __post_init__(self):
+        _checks.freeze(self, "harmonics")
+
+
+def surge_features(response, output: str = "p_c", *, t_start=None,
+                   harmonics: int = 5) -> SurgeFeatures:
+    """Surge frequency, and the mean, peak-to-peak and harmonic amplitudes of ``output``.
+
+    The window is cut to whole surge cycles (between the first and the last downward flow
+    reversal after ``t_start``), so the mean and the harmonics carry no leakage of a partial
+    cycle.
+
+    Parameters
+    ----------
+    response : control.TimeResponseData
+        With outputs ``m_c`` and ``output``.
+    output : str, default "p_c"
+        The signal described.
+    t_start : float, optional
+        Ignore the response before this time (s), e.g. the drive into surge.
+    harmonics : int, default 5
+        How many harmonics of the surge frequency.
+
+    Returns
+    -------
+    SurgeFeatures
+
+    Raises
+    ------
+    ConvergenceError
+        If fewer than two flow reversals occur (no surge in the window).
+    """
+    harmonics = _checks.integer("harmonics", harmonics, 1)
+    t, m = _window(*_output(response, "m_c"), t_start)
+    _, y = _window(*_output(response, output), t_start)
+    down = _crossings(t, m, upward=False)
+    if down.size < 2:
+        raise ConvergenceError("fewer than two flow reversals: the response is not in surge")
+    frequency = float(1.0 / np.mean(np.diff(down)))
+    cycles = (t >= down[0]) & (t < down[-1])
+    tc, yc = t[cycles], y[cycles]
+    phase = 2 * np.pi * frequency * (tc - down[0])
+    basis = [np.ones_like(tc)]
+    for k in range(1, harmonics + 1):
+        basis += [np.cos(k * phase), np.sin(k * phase)]
+    coefficients = np.linalg.lstsq(np.column_stack(basis), yc, rcond=None)[0]
+    amplitudes = np.hypot(coefficients[1::2], coefficients[2::2])
+    return SurgeFeatures(frequency, float(coefficients[0]), float(np.ptp(yc)), amplitudes,
+                         output)
 
 
 @dataclass(frozen=True, eq=False)

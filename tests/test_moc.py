@@ -314,3 +314,52 @@ def test_pade_step_responses_of_a_lossless_line_do_not_converge():
         assert error[0] > 0.9  # measured 0.99: the jump is missing at every order
         worst.append(error.max())
     assert min(worst) > 1.0  # measured 1.94, 1.52, 1.28 Z0 ΔQ: no convergence
+
+
+def test_exact_line_responses_with_frequency_dependent_friction():
+    from scipy.special import jn_zeros, polygamma
+
+    from compressor_control.components.friction import (
+        QuadraticFriction,
+        VardyBrownFriction,
+        ZielkeFriction,
+    )
+
+    area = math.pi * OIL["diameter"] ** 2 / 4
+    mu = OIL["nu"] * OIL["density"]
+    line = TransmissionLine(length=OIL["length"], area=area, density=OIL["density"],
+                            speed_of_sound=OIL["c"], resistance=1.0)
+    omega = np.linspace(0.0, 8.0 / line.tau, 200)
+    frd = line.frequency_response(omega, "exact", friction=ZielkeFriction(mu, OIL["diameter"]))
+    # The Bessel form against Zielke's exponential sum in the Laplace domain,
+    # F = 1 + 8ν/(r² s) + 4 Σ 1/(λ_k² + s r²/ν) (40,000 zeros of J2 and the sum's tail):
+    # 1e-6 relative.
+    r2 = (OIL["diameter"] / 2) ** 2
+    lam2 = jn_zeros(2, 40000) ** 2
+    s = 1j * omega[1:]
+    x = s * r2 / OIL["nu"]
+    series = 1 + 8 * OIL["nu"] / (r2 * s) + 4 * (np.sum(1 / (lam2[None, :] + x[:, None]), axis=1)
+                                               + polygamma(1, 40001.75) / math.pi**2)
+    expected = line.Z0 * np.sqrt(series) * np.tanh(line.tau * s * np.sqrt(series))
+    np.testing.assert_allclose(frd.frdata[0, 0, 1:], expected, rtol=1e-6)
+    # At DC the two-port is [[R, 1], [-1, 0]] with Poiseuille's R = 128 μ L/(π D⁴).
+    poiseuille = 128 * mu * OIL["length"] / (math.pi * OIL["diameter"] ** 4)
+    np.testing.assert_allclose(frd.frdata[:, :, 0].real, [[poiseuille, 1], [-1, 0]],
+                               rtol=1e-12)
+    # The MOC tests' Eq. 8 with the closed-form Vardy–Brown F(s) is the package's.
+    w = WATER
+    water = TransmissionLine(length=w["length"], area=math.pi * w["diameter"] ** 2 / 4,
+                             density=w["density"], speed_of_sound=w["c"], resistance=1.0)
+    vardy = VardyBrownFriction(w["viscosity"], w["diameter"], w["reynolds"])
+    package = water.frequency_response(omega[1:], "exact", friction=vardy).frdata[0, 0]
+    mean = w["reynolds"] * w["viscosity"] / (w["density"] * w["diameter"]) * water.area
+    tangent = 1.75 * float(BlasiusFriction(w["viscosity"], w["diameter"]).secant(
+        mean, w["density"], water.area)) * w["length"]
+    import dataclasses
+
+    np.testing.assert_allclose(package, turbulent_input_impedance(
+        dataclasses.replace(water, resistance=tangent), omega[1:], vardy), rtol=1e-12)
+    with pytest.raises(ParameterError, match="^friction:"):
+        line.frequency_response(omega, friction=ZielkeFriction(mu, OIL["diameter"]))
+    with pytest.raises(ParameterError, match="^friction:"):
+        line.frequency_response(omega, "exact", friction=QuadraticFriction(0.02, 0.02))

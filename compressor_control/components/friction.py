@@ -12,13 +12,13 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import jn_zeros, polygamma
+from scipy.special import jn_zeros, jv, polygamma
 
 from .. import _checks
-from ..errors import ApproximationWarning
+from ..errors import ApproximationWarning, ParameterError
 
 __all__ = ["KINDS", "BlasiusFriction", "LinearFriction", "QuadraticFriction",
-           "VardyBrownFriction", "ZielkeFriction", "secant"]
+           "VardyBrownFriction", "ZielkeFriction", "friction_factor", "secant"]
 
 
 @dataclass(frozen=True)
@@ -327,6 +327,51 @@ def secant(friction, q, *, density: float, area: float, length: float):
     if isinstance(friction, LinearFriction):
         return friction.secant(q, length)
     return friction.secant(q, density, area)
+
+
+def friction_factor(friction, s, *, length: float, area: float, density: float,
+                    z0: float, tau: float):
+    """F(s) of Eq. 8 for small signals: the line's series impedance per unit length over its
+    inertance, and the resistance it tends to at s = 0.
+
+    Linear friction gives the paper's uniform F = 1 + R/(Z0 τ s) (Eq. 9); Zielke's laminar
+    friction the exact laminar line, F = 1/(1 - 2 J1(α)/(α J0(α))), α² = -s r²/ν; Vardy–Brown's
+    turbulent friction F = 1 + R_t/(Z0 τ s) + 2/√(B* + s D²/(4ν)) about its mean flow, R_t the
+    tangent of Blasius' law there (1.75 times its secant).
+
+    Parameters
+    ----------
+    friction : LinearFriction, ZielkeFriction or VardyBrownFriction
+        The law (the nonlinear steady laws need a mean flow: use a LinearFriction of their
+        tangent resistance).
+    s : array_like
+        Complex frequencies in rad/s, non-zero.
+    length, area, density, z0, tau : float
+        The line's L (m), A (m²), ρ (kg/m³), Z0 (Pa·s/m³) and τ (s).
+
+    Returns
+    -------
+    (numpy.ndarray, float)
+        F(s), and the steady resistance R in Pa·s/m³ (the limit of (F - 1) Z0 τ s).
+    """
+    s = np.asarray(s, dtype=complex)
+    if isinstance(friction, LinearFriction):
+        r = friction.resistance
+        return 1.0 + r / (z0 * tau * s), r
+    if isinstance(friction, ZielkeFriction):
+        nu, radius = friction.viscosity / density, friction.diameter / 2
+        alpha = np.sqrt(-s * radius**2 / nu)
+        f = 1.0 / (1.0 - 2.0 * jv(1, alpha) / (alpha * jv(0, alpha)))
+        return f, 8.0 * nu / radius**2 * z0 * tau
+    if isinstance(friction, VardyBrownFriction):
+        nu = friction.viscosity / density
+        mean = friction.reynolds * nu / friction.diameter * area  # the mean volume flow
+        r = 1.75 * float(friction.secant(mean, density, area)) * length
+        return (1.0 + r / (z0 * tau * s)
+                + 2.0 / np.sqrt(friction.decay_rate + s * friction.diameter**2 / (4 * nu))), r
+    raise ParameterError("friction", f"{type(friction).__name__} is nonlinear without a mean "
+                         "flow: give LinearFriction(resistance=its tangent), ZielkeFriction or "
+                         "VardyBrownFriction")
 
 
 #: The laws by kind, for error messages.

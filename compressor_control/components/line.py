@@ -34,10 +34,11 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from .. import _checks
-from ..errors import ConvergenceError
+from ..errors import ConvergenceError, ParameterError
 from ..signals import line_states
 from . import interconnect as _interconnect
 from .delay import Delay, checked_order, pade_tf
+from .friction import LinearFriction, friction_factor
 from .line_law import LineLaw, LineState, arriving, filter_rates, line_body, line_state, rescaled
 
 __all__ = ["SwitchedCutoff", "TransmissionLine", "blasius_resistance"]
@@ -278,7 +279,7 @@ class TransmissionLine:
         return _interconnect.state_space(self.blocks(name), TWO_PORT_INPUTS, TWO_PORT_OUTPUTS,
                                          pade_order=pade_order, name=name)
 
-    def frequency_response(self, omega, model: str = "krus", *,
+    def frequency_response(self, omega, model: str = "krus", *, friction=None,
                            name: str = "line") -> ct.FrequencyResponseData:
         """The two-port's frequency response with exact delays.
 
@@ -289,7 +290,11 @@ class TransmissionLine:
         model : {"krus", "exact"}
             ``"krus"``: the Fig. 8 structure with e^{-τs} exact (no Padé);
             ``"exact"``: the irrational two-port of Eq. 8 with the uniform
-            friction factor F(s) = R/(Z0 τ s) + 1 of Eq. 9.
+            friction factor F(s) = R/(Z0 τ s) + 1 of Eq. 9, or that of ``friction``.
+        friction : LinearFriction, ZielkeFriction or VardyBrownFriction, optional
+            With ``model="exact"``: the friction law whose F(s) Eq. 8 takes
+            (:func:`~compressor_control.components.friction.friction_factor`: the exact
+            laminar line, or Vardy–Brown's turbulent one); default the line's resistance.
         name : str, default "line"
             Name of the FRD.
 
@@ -300,10 +305,12 @@ class TransmissionLine:
         """
         omega = _checks.frequencies("omega", omega)
         _checks.choice("model", model, {"krus", "exact"})
+        if friction is not None and model != "exact":
+            raise ParameterError("friction", 'applies to model="exact"')
         if model == "krus":
             return _interconnect.frequency_response(self.blocks(name), TWO_PORT_INPUTS,
                                                     TWO_PORT_OUTPUTS, omega, name=name)
-        return ct.frd(self._eq8(omega), omega, inputs=list(TWO_PORT_INPUTS),
+        return ct.frd(self._eq8(omega, friction), omega, inputs=list(TWO_PORT_INPUTS),
                       outputs=list(TWO_PORT_OUTPUTS), name=name)
 
     def at_pressure(self, p: float, *, gamma: float = 1.4) -> "TransmissionLine":
@@ -417,12 +424,15 @@ class TransmissionLine:
             found.append(result.x)
         return np.array(found)
 
-    def _eq8(self, omega):
+    def _eq8(self, omega, friction=None):
         """Eq. 8 solved for (p_i, q_j): [[Zc tanh Γ, 1/cosh Γ], [-1/cosh Γ, tanh Γ/Zc]]."""
+        law = LinearFriction(self.resistance) if friction is None else friction
         resp = np.empty((2, 2, omega.size), dtype=complex)
-        resp[:, :, omega == 0] = np.array([[self.resistance, 1.0], [-1.0, 0.0]])[:, :, None]
         s = 1j * omega[omega > 0]
-        sqrt_f = np.sqrt(self.resistance / (self.Z0 * self.tau * s) + 1.0)
+        f, resistance = friction_factor(law, s, length=self.length, area=self.area,
+                                        density=self.density, z0=self.Z0, tau=self.tau)
+        resp[:, :, omega == 0] = np.array([[resistance, 1.0], [-1.0, 0.0]])[:, :, None]
+        sqrt_f = np.sqrt(f)
         gamma = self.tau * s * sqrt_f
         zc = self.Z0 * sqrt_f
         tanh, sech = np.tanh(gamma), 1.0 / np.cosh(gamma)

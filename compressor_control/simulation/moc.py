@@ -116,10 +116,7 @@ def simulate_line(line: TransmissionLine, t_final: float, *, inlet: Boundary,
     _checks.instance("outlet", outlet, Boundary)
     t_final = _checks.positive("t_final", t_final)
     reaches = _checks.integer("reaches", reaches, 1)
-    friction = LinearFriction(line.resistance) if friction is None else friction
-    if not isinstance(friction, KINDS):
-        raise ParameterError("friction", f"must be one of {[k.__name__ for k in KINDS]}, got "
-                             f"{friction!r}")
+    friction = _friction(friction, line)
     dx = line.length / reaches
     dt = dx / line.speed_of_sound
     steps = int(np.ceil(t_final / dt - 1e-9))
@@ -134,11 +131,7 @@ def simulate_line(line: TransmissionLine, t_final: float, *, inlet: Boundary,
     p, q = _initial(line, inlet, outlet, reaches, initial_state, slope)
     out = np.empty((4, steps + 1))
     out[:, 0] = p[0], q[0], p[-1], -q[-1]
-    unsteady = hasattr(friction, "recursion")  # Zielke, Vardy–Brown
-    j_u = np.zeros_like(q)  # the unsteady friction gradient (Pa/m): the past was steady
-    if unsteady:
-        decay, weight, tail, coefficient = friction.recursion(dt, line.density, line.area)
-        memory = np.zeros((decay.size, q.size))
+    unsteady, memory, j_u = _unsteady_start(friction, dt, line, q.size)
     for n in range(1, steps + 1):
         t = n * dt
         cp, bp, cm, bm, p_new, q_new = _characteristics(p, q, slope(q), j_u, z, dx)
@@ -155,7 +148,7 @@ def simulate_line(line: TransmissionLine, t_final: float, *, inlet: Boundary,
             p_new[-1] = outlet.at(t)
             q_new[-1] = (cp[-1] - p_new[-1]) / bp[-1]
         if unsteady:
-            memory, j_u = _unsteady(memory, q_new - q, decay, weight, tail, coefficient)
+            memory, j_u = _unsteady(memory, q_new - q, *unsteady)
         p, q = p_new, q_new
         out[:, n] = p[0], q[0], p[-1], -q[-1]
     if not np.all(np.isfinite(out)):
@@ -182,6 +175,24 @@ def _characteristics(p, q, s, j_u, z, dx):
     q_new[1:-1] = (cp[:-1] - cm[1:]) / (bp[:-1] + bm[1:])
     p_new[1:-1] = cp[:-1] - bp[:-1] * q_new[1:-1]
     return cp, bp, cm, bm, p_new, q_new
+
+
+def _friction(friction, line):
+    """The friction law, checked; default the line's own steady resistance."""
+    friction = LinearFriction(line.resistance) if friction is None else friction
+    if not isinstance(friction, KINDS):
+        raise ParameterError("friction", f"must be one of {[k.__name__ for k in KINDS]}, got "
+                             f"{friction!r}")
+    return friction
+
+
+def _unsteady_start(friction, dt, line, nodes):
+    """(the recursion's constants or None, its states, the gradient) at the start: the past
+    is steady, so the unsteady friction has no memory."""
+    if not hasattr(friction, "recursion"):  # steady laws
+        return None, None, np.zeros(nodes)
+    constants = friction.recursion(dt, line.density, line.area)
+    return constants, np.zeros((constants[0].size, nodes)), np.zeros(nodes)
 
 
 def _unsteady(memory, dq, decay, weight, tail, coefficient):
@@ -272,10 +283,7 @@ def simulate_system(system, times, values, *, reaches: int = 32, friction=None):
     """
     line = system.pipeline
     reaches = _checks.integer("reaches", reaches, 1)
-    friction = LinearFriction(line.resistance) if friction is None else friction
-    if not isinstance(friction, KINDS):
-        raise ParameterError("friction", f"must be one of {[k.__name__ for k in KINDS]}, got "
-                             f"{friction!r}")
+    friction = _friction(friction, line)
     rho, z = line.density, line.Z0
     dx = line.length / reaches
     dt = dx / line.speed_of_sound
@@ -318,11 +326,7 @@ def simulate_system(system, times, values, *, reaches: int = 32, friction=None):
     flow = (op.m_dot - op.m_bleed) / rho
     q = np.full(x.size, flow)
     p = p_2 + float(slope(np.array([flow]))[0]) * flow * (line.length - x)
-    unsteady = hasattr(friction, "recursion")
-    j_u = np.zeros_like(q)
-    if unsteady:
-        decay, weight, tail, coefficient = friction.recursion(dt, rho, line.area)
-        memory = np.zeros((decay.size, q.size))
+    unsteady, memory, j_u = _unsteady_start(friction, dt, line, q.size)
     names = ["m_c", "p_c", "p_2", "m_t", "m_p", *(["m_b"] if system.bleed_valve else [])]
     record = np.empty((len(names), steps + 1))
 
@@ -352,7 +356,7 @@ def simulate_system(system, times, values, *, reaches: int = 32, friction=None):
         q_new[-1] = (cp[-1] - p_2) / bp[-1]
         p_new[-1] = p_2
         if unsteady:
-            memory, j_u = _unsteady(memory, q_new - q, decay, weight, tail, coefficient)
+            memory, j_u = _unsteady(memory, q_new - q, *unsteady)
         p, q = p_new, q_new
         record[:, n] = row(m_c, p_2, r)
     grid = dt * np.arange(steps + 1)

@@ -181,7 +181,8 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     corners = {name: pack.breakpoints(name, value, t_final) for name, value in values.items()}
     tables = [pack.table(name, values[name], n_grid, h, corners[name])
               for name in ("speed", *VALVE_INPUTS)]
-    _check_ranges(system, tables)
+    _check_ranges(system, {name: table[1] for name, table in zip(
+        ("speed", *VALVE_INPUTS), tables, strict=True)})
     feedback = None
     if controller is not None:
         law = getattr(controller, "law", None)
@@ -201,14 +202,7 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     _fill_start(system, grid, pre, x0, op, pressure_dependent, coupled)
     wanted, keep = _chosen(system, names, switched_cutoff, feedback is not None)
     n_rows = len(wanted) + len(keep) + 1 + len(system.inputs)
-    if T is None:
-        _check_record(math.floor(t_final * output_rate * (1 + 1e-12)) + 1, n_rows,
-                      "output_rate" if output_rate > _DEFAULT_OUTPUT_RATE else "t_final")
-        t = np.arange(0.0, t_final + 0.5 / output_rate, 1.0 / output_rate)
-        t = t[t <= t_final * (1 + 1e-12)]
-    else:
-        _check_record(T.size, n_rows, "t_final")
-        t = T
+    t = _output_times(T, t_final, output_rate, n_rows)
     result = pack.record(t / h, keep, [SIMULATION_OUTPUTS.index(name) for name in wanted])
     mode = 1 if x0[0] >= 0 else -1
     state = pack.progress(len(names), pre, mode, *declared)
@@ -231,30 +225,18 @@ def _simulate_moc(system, T, t_final, output_rate, values, reaches, friction, re
     if dynamic:
         raise ParameterError("line_model", f'"moc" runs without valve actuators; the system '
                              f"has {dynamic}")
-    t = T if T is not None else np.arange(0.0, t_final + 0.5 / output_rate, 1.0 / output_rate)
-    t = t[t <= t_final * (1 + 1e-12)]
-    for name, value in values.items():
-        samples = pack._evaluate(name, value, t) if callable(value) else np.full(
-            1, _checks.real(name, value))
-        if name == "speed":
-            if np.any(samples <= 0):
-                raise ParameterError("speed", "must be > 0 rev/min")
-            for v in (samples.min(), samples.max()):
-                system.compressor._check_speed(float(v))
-        elif np.any((samples < 0) | (samples > 1)):
-            raise ParameterError(name, "must lie in [0, 1]")
-    outputs, states, names = moc.simulate_system(
-        system, t, values, reaches=32 if reaches is None else reaches, friction=friction)
-    inputs = ["speed", *system.valve_inputs]
-    rows = np.array([pack._evaluate(n, values[n], t) if callable(values[n])
-                     else np.full(t.size, float(values[n])) for n in inputs])
-    line = system.pipeline
+    t = _output_times(T, t_final, output_rate, 6 + 2 + len(system.inputs) + 1)  # rows
+    samples = {name: pack._evaluate(name, value, t) if callable(value) else np.full(
+        1, _checks.real(name, value)) for name, value in values.items()}
+    _check_ranges(system, samples)
+    reaches = 32 if reaches is None else reaches
+    outputs, states, names = moc.simulate_system(system, t, values, reaches=reaches,
+                                                 friction=friction)
     response = ct.TimeResponseData(
-        t, outputs, states, rows, output_labels=names, state_labels=["m_c", "p_2"],
-        input_labels=inputs, title="compressor_control.simulate (MOC line)",
-        sysname="compression_system",
-        params={"line_model": "moc", "reaches": 32 if reaches is None else reaches,
-                "step": line.tau / (32 if reaches is None else reaches),
+        t, outputs, states, _input_rows(system, values, t), output_labels=names,
+        state_labels=["m_c", "p_2"], input_labels=["speed", *system.valve_inputs],
+        title="compressor_control.simulate (MOC line)", sysname="compression_system",
+        params={"line_model": "moc", "reaches": reaches, "step": system.pipeline.tau / reaches,
                 "output_rate": output_rate, "p_ambient": system.p_ambient})
     _warn_beyond_measured(system, response)
     return response
@@ -280,6 +262,25 @@ def _check_record(n_samples, n_rows, name):
     if need > MAX_BYTES:
         raise ParameterError(name, f"{n_samples:.3g} samples of {n_rows} signals would take "
                                    f"{need / 1024**3:.1f} GiB, more than MAX_BYTES = 4 GiB")
+
+
+def _output_times(T, t_final, output_rate, n_rows):
+    """The times the response reports: ``T`` as given, or every 1/``output_rate`` s; a
+    record of ``n_rows`` signals too big for memory is refused before they are made."""
+    if T is not None:
+        _check_record(T.size, n_rows, "t_final")
+        return T
+    _check_record(math.floor(t_final * output_rate * (1 + 1e-12)) + 1, n_rows,
+                  "output_rate" if output_rate > _DEFAULT_OUTPUT_RATE else "t_final")
+    t = np.arange(0.0, t_final + 0.5 / output_rate, 1.0 / output_rate)
+    return t[t <= t_final * (1 + 1e-12)]
+
+
+def _input_rows(system, values, t):
+    """The inputs (speed, then the valve commands, as given) at the times ``t``."""
+    return np.array([pack._evaluate(name, values[name], t) if callable(values[name])
+                     else np.full(t.size, float(values[name]))
+                     for name in ("speed", *system.valve_inputs)])
 
 
 def _time_grid(t_final):
@@ -321,14 +322,16 @@ def _sampled(name, value, T):
     return pack.PiecewiseLinear(T, samples)
 
 
-def _check_ranges(system, tables):
-    speeds = tables[0][1]
+def _check_ranges(system, samples):
+    """Refuse inputs out of range: ``samples`` maps each input to its values (tabulated or
+    sampled)."""
+    speeds = samples["speed"]
     if np.any(speeds <= 0):
         raise ParameterError("speed", "must be > 0 rev/min")
     for value in (speeds.min(), speeds.max()):
         system.compressor._check_speed(float(value))
-    for name, (_, values, _) in zip(VALVE_INPUTS, tables[1:], strict=True):
-        if np.any((values < 0) | (values > 1)):
+    for name in VALVE_INPUTS:
+        if np.any((samples[name] < 0) | (samples[name] > 1)):
             raise ParameterError(name, "must lie in [0, 1]")
 
 
@@ -470,12 +473,8 @@ def _warn_beyond_measured(system, response):
 def _response(system, result, state, h, t, values, wanted, state_names, steps_per_delay,
               output_rate):
     inputs = ["speed", *system.valve_inputs]
-    rows = np.empty((len(inputs), t.size))
-    for k, name in enumerate(inputs):
-        rows[k] = pack._evaluate(name, values[name], t) if callable(values[name]) else float(
-            values[name])
     return ct.TimeResponseData(
-        t, result.outputs, result.states, rows, output_labels=wanted,
+        t, result.outputs, result.states, _input_rows(system, values, t), output_labels=wanted,
         state_labels=state_names, input_labels=inputs, title="compressor_control.simulate",
         sysname="compression_system",
         params={"step": h, "steps_per_delay": steps_per_delay, "output_rate": output_rate,

@@ -270,7 +270,6 @@ class SquareRootThrottle(_Valve):
         ----------
         m_dot : float or array_like
             Mass flow in kg/s.
-
         opening : float or array_like
             Valve opening in [0, 1].
         """
@@ -283,7 +282,6 @@ class SquareRootThrottle(_Valve):
         ----------
         m_dot : float or array_like
             Mass flow in kg/s.
-
         opening : float or array_like
             Valve opening in [0, 1].
         """

@@ -34,7 +34,6 @@ def linear_blocks(system, op):
     ----------
     system : CompressionSystem
         The model.
-
     op : OperatingPoint
         The equilibrium to linearise at.
     """
@@ -106,10 +105,8 @@ def linearize(system, op, pade_order: int = 8) -> ct.StateSpace:
     ----------
     system : CompressionSystem
         The model.
-
     op : OperatingPoint
         The equilibrium to linearise at.
-
     pade_order : int, default 8
         Padé order of the line's delays.
     """
@@ -174,7 +171,6 @@ def transfer_matrix(system, op, s) -> np.ndarray:
     ----------
     system : CompressionSystem
         The model.
-
     op : OperatingPoint
         The equilibrium to linearise at.
     s : array_like

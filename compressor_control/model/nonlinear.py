@@ -34,7 +34,6 @@ def greitzer_block(system, inlet_impedance: float | None = None) -> ct.Nonlinear
     ----------
     system : CompressionSystem
         The model.
-
     inlet_impedance : float, optional
         Z in Pa·s/m³ of the line's inlet feedthrough moved into the block (with a line).
 
@@ -107,7 +106,6 @@ def nonlinear_system(system, pade_order: int = 8):
     ----------
     system : CompressionSystem
         The model.
-
     pade_order : int, default 8
         Padé order of the line's delays.
     """
@@ -144,10 +142,8 @@ def steady_state(system, op, pade_order: int = 8) -> np.ndarray:
     ----------
     system : CompressionSystem
         The model.
-
     op : OperatingPoint
         The equilibrium.
-
     pade_order : int, default 8
         Padé order of the line's delays.
     """

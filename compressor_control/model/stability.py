@@ -79,12 +79,10 @@ def spectral_abscissa(system, speed, throttle_opening, pade_order=8) -> float:
     ----------
     system : CompressionSystem
         The model.
-
     speed : float
         Rotor speed in rev/min.
     throttle_opening : float
         Throttle opening in [0, 1].
-
     pade_order : int, default 8
         Padé order of the line's delays.
     """

@@ -409,7 +409,6 @@ class CompressionSystem:
         ----------
         op : OperatingPoint
             The equilibrium, from :meth:`equilibrium`.
-
         pade_order : int, default 8
             Padé order of the line's delays.
         """
@@ -424,7 +423,6 @@ class CompressionSystem:
         ----------
         op : OperatingPoint
             The equilibrium, from :meth:`equilibrium`.
-
         pade_order : int, default 8
             Padé order of the line's delays.
         """
@@ -440,7 +438,6 @@ class CompressionSystem:
         ----------
         op : OperatingPoint
             The equilibrium, from :meth:`equilibrium`.
-
         omega : array_like
             Angular frequencies in rad/s (>= 0, increasing).
         delay : {"exact", "pade"}
@@ -457,7 +454,6 @@ class CompressionSystem:
         ----------
         op : OperatingPoint
             The equilibrium, from :meth:`equilibrium`.
-
         pade_order : int, default 8
             Padé order of the line's delays.
         """

@@ -267,7 +267,6 @@ def proportional(gain, *, measurement, actuator, setpoint, bias, **options):
     ----------
     gain : float
         K, opening per unit of the measurement.
-
     measurement : str
         The measured output (``"p_2"``, ``"p_c"``, ``"m_c"``, ``"m_t"``, ``"m_b"``).
     actuator : str
@@ -292,7 +291,6 @@ def pi_controller(kp, ki, *, measurement, actuator, setpoint, bias, **options):
         Proportional gain, opening per unit of the measurement.
     ki : float
         Integral gain, opening per unit of the measurement and second.
-
     measurement : str
         The measured output (``"p_2"``, ``"p_c"``, ``"m_c"``, ``"m_t"``, ``"m_b"``).
     actuator : str
@@ -318,7 +316,6 @@ def lead_lag(gain, zero, pole, *, measurement, actuator, setpoint, bias, **optio
         The static gain, opening per unit of the measurement.
     zero, pole : float
         In rad/s (> 0).
-
     measurement : str
         The measured output (``"p_2"``, ``"p_c"``, ``"m_c"``, ``"m_t"``, ``"m_b"``).
     actuator : str

@@ -39,15 +39,12 @@ def plant(system, op, *, actuator, measurement, pade_order=8):
     ----------
     system : CompressionSystem
         The model.
-
     op : OperatingPoint
         The equilibrium to linearise at.
-
     actuator : str
         The valve input (``"bleed_opening"``, ...).
     measurement : str
         The output (``"p_2"``, ...).
-
     pade_order : int, default 8
         Padé order of the line's delays.
     """
@@ -311,17 +308,14 @@ def stable_gain_range(system, op, *, actuator=None, measurement=None, controller
     ----------
     system : CompressionSystem
         The model.
-
     op : OperatingPoint
         The equilibrium to linearise at.
-
     actuator, measurement : str, optional
         The valve and the measured output of a proportional gain.
     controller : FeedbackController, optional
         A controller K to scale instead.
     gains : array_like, optional
         The gains k to scan.
-
     pade_order : int, default 8
         Padé order of the line's delays.
 
@@ -434,14 +428,12 @@ def closed_loop_surge_opening(system, speed, controller, *, openings=None, pade_
     ----------
     system : CompressionSystem
         The model.
-
     speed : float
         Rotor speed in rev/min.
     controller : FeedbackController
         The controller, with one measured output.
     openings : array_like, optional
         Decreasing throttle openings to scan.
-
     pade_order : int, default 8
         Padé order of the line's delays.
 

@@ -16,10 +16,14 @@ states, in order            meaning (unit)                     present
                             (Pa)
 ``line_G_ji_leadlag``       lead-lag of G, same wave (Pa)      with a line
 ``line_H_i``                H on the inlet flow (Pa)           with a line
+``line_G_ji_friction0``,    friction lead-lags of G, same      with frequency-dependent
+...                         wave (Pa)                          friction
 ``line_G_ij_lowpass``       low-pass of G on the wave          with a line and a finite ω_l
                             arriving at the plenum end (Pa)
 ``line_G_ij_leadlag``       lead-lag of G, same wave (Pa)      with a line
 ``line_H_j``                H on the outlet flow (Pa)          with a line
+``line_G_ij_friction0``,    friction lead-lags, same wave      with frequency-dependent
+...                         (Pa)                               friction
 ``line_delay_ij_x0``, ...   Padé states of the delay i→j       Padé models only
 ``line_delay_ji_x0``, ...   Padé states of the delay j→i       Padé models only
 ``throttle_position``       throttle position (fraction of     with an :class:`Actuator` of
@@ -102,12 +106,13 @@ def unit(name: str) -> str:
     raise KeyError(f"no unit known for signal {name!r}")
 
 
-#: Line filter states at each end, in order: the wave arriving at the compressor end i (from
-#: j), H at i, then the wave arriving at the plenum end j (from i), H at j.
-_LINE_FILTERS = ("G_ji_lowpass", "G_ji_leadlag", "H_i", "G_ij_lowpass", "G_ij_leadlag", "H_j")
+#: Line filter states at each end, in order: at the compressor end i the wave arriving from j
+#: (its low-pass and lead-lag), H; the same at the plenum end j; the friction lead-lags of a
+#: line with frequency-dependent friction follow each end's three.
+_LINE_ENDS = (("G_ji", "H_i"), ("G_ij", "H_j"))
 
 
-def line_states(prefix: str = "line", *, lowpass: bool = True) -> tuple:
+def line_states(prefix: str = "line", *, lowpass: bool = True, friction: int = 0) -> tuple:
     """Names of a line's filter states (without its delays), in the kernel's order.
 
     Parameters
@@ -116,9 +121,14 @@ def line_states(prefix: str = "line", *, lowpass: bool = True) -> tuple:
         Prefix of the names.
     lowpass : bool, default True
         Include the low-pass states (a line with a finite ω_l).
+    friction : int, default 0
+        The number of friction lead-lags per end (``<prefix>_G_ji_friction0``, ...).
     """
-    return tuple(f"{prefix}_{name}" for name in _LINE_FILTERS
-                 if lowpass or not name.endswith("lowpass"))
+    names = []
+    for g, h in _LINE_ENDS:
+        names += [f"{g}_lowpass"] if lowpass else []
+        names += [f"{g}_leadlag", h, *(f"{g}_friction{k}" for k in range(friction))]
+    return tuple(f"{prefix}_{name}" for name in names)
 
 
 if (SIMULATION_OUTPUTS[OUT_POSITION] != POSITIONS[0] or SIMULATION_OUTPUTS[OUT_COMMAND] !=

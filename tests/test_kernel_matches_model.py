@@ -24,6 +24,7 @@ from compressor_control import (
     SwitchedCutoff,
 )
 from compressor_control import surge_control as sc
+from compressor_control.components.friction import VardyBrownFriction
 from compressor_control.rigs import van_helvoirt_2007
 from compressor_control.simulation.probe import derivatives
 
@@ -99,12 +100,17 @@ def test_greitzer_kernel_matches_the_nonlinear_system(case, m_c, p_2, speed, com
 
 
 LINE_CASES = [{}, {"bleed": "IEC"}, {"throttle": "square root", "bleed": "square root"},
-              {"omega_l_tau": math.inf}, {"bleed": "IEC", "omega_l_tau": math.inf}]
+              {"omega_l_tau": math.inf}, {"bleed": "IEC", "omega_l_tau": math.inf},
+              {"friction": True}, {"friction": True, "omega_l_tau": math.inf, "bleed": "IEC"}]
 
 
-def coupled(omega_l_tau=2.0, **case):
+def coupled(omega_l_tau=2.0, friction=False, **case):
     system = rig(pipeline=True, **case)
-    line = dataclasses.replace(system.pipeline, omega_l=omega_l_tau / system.pipeline.tau)
+    # Frequency-dependent friction: Vardy–Brown about Re = 1.5e5 (its lead-lags in G).
+    law = {"friction": VardyBrownFriction(1.81e-5, 1.5e5), "resistance": None} if friction \
+        else {}
+    line = dataclasses.replace(system.pipeline, omega_l=omega_l_tau / system.pipeline.tau,
+                               **law)
     return dataclasses.replace(system, pipeline=line)
 
 
@@ -113,8 +119,9 @@ def model_with_line(system, line, x, waves, speed, u):
     the line's law-built blocks, with the delayed waves given."""
     body = line.blocks()[0]
     lowpass = math.isfinite(line.omega_l)
-    active = [k for k in range(6) if lowpass or k not in (0, 3)]
-    z = x[2:8][active]
+    n = 3 + line.friction_count  # filter states per end
+    active = [k for k in range(2 * n) if lowpass or k % n != 0]
+    z = x[2:2 + 2 * n][active]
     c_i_delayed, c_j_delayed = waves
     # ψ_i is p_i less its instantaneous part Z0 q_i: the body's p_i row without the q_i column.
     psi_i = float(body.C[0] @ z + body.D[0, 2] * c_j_delayed + body.D[0, 3] * c_i_delayed)
@@ -136,8 +143,8 @@ def model_with_line(system, line, x, waves, speed, u):
 @pytest.mark.parametrize("case", LINE_CASES, ids=str)
 @DRAWS
 @given(m_c=st.floats(-3.0, 9.0), p_2=st.floats(1.1e5, 2.4e5), bleed=st.floats(0.0, 1.0),
-       opening=st.floats(0.05, 1.0), wave=st.lists(st.floats(-0.05, 0.05), min_size=8,
-                                                    max_size=8))
+       opening=st.floats(0.05, 1.0), wave=st.lists(st.floats(-0.05, 0.05), min_size=40,
+                                                    max_size=40))
 def test_coupled_kernel_matches_the_greitzer_block_and_the_line_blocks(case, m_c, p_2, bleed,
                                                                       opening, wave):
     system = coupled(**case)
@@ -145,8 +152,10 @@ def test_coupled_kernel_matches_the_greitzer_block_and_the_line_blocks(case, m_c
     steady = line.steady_state(m_c / line.density, p_2)
     # Filter states and delayed waves near the line's steady state, each off by up to 5 %.
     scale = abs(steady[1]) + abs(steady[2])
-    x = np.array([m_c, p_2, *(s + w * scale for s, w in zip(steady[0], wave[:6], strict=True))])
-    waves = (steady[1] + wave[6] * scale, steady[2] + wave[7] * scale)
+    n_line = steady[0].size
+    x = np.array([m_c, p_2, *(s + w * scale for s, w in zip(steady[0], wave[:n_line],
+                                                             strict=True))])
+    waves = (steady[1] + wave[-2] * scale, steady[2] + wave[-1] * scale)
     u = [opening, *([bleed] if system.bleed_valve is not None else [])]
     dx, outputs, _, _ = derivatives(system, x, speed=SPEED, throttle_opening=opening,
                                     delayed_waves=waves,
@@ -154,7 +163,7 @@ def test_coupled_kernel_matches_the_greitzer_block_and_the_line_blocks(case, m_c
     d_greitzer, d_line, active, p_c, m_b, m_t, waves_out = model_with_line(
         system, line, x, waves, SPEED, u)
     close(dx[:2], d_greitzer, scale=np.max(np.abs(dx[:2])))
-    close(dx[2:8][active], d_line[0], scale=d_line[1])
+    close(dx[2:2 + n_line][active], d_line[0], scale=d_line[1])
     close([outputs["p_c"], outputs["m_b"], outputs["m_t"]], [p_c, m_b, m_t], scale=p_2)
     close([outputs["c_i"], outputs["c_j"]], waves_out, scale=p_2)
 

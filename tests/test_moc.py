@@ -187,7 +187,7 @@ WATER = dict(length=50.0, diameter=0.02, density=998.0, viscosity=1e-3, c=1200.0
 def test_vardy_brown_weighting_function_as_an_exponential_sum():
     from compressor_control.components.friction import VardyBrownFriction
 
-    friction = VardyBrownFriction(1e-3, 0.02, 5e4)
+    friction = VardyBrownFriction(1e-3, 5e4, 0.02)
     dtau = 1e-5
     rates, weights, _ = friction.exponential_sum(dtau)
     tau = np.geomspace(dtau, 20.0 / friction.decay_rate, 60)
@@ -197,9 +197,9 @@ def test_vardy_brown_weighting_function_as_an_exponential_sum():
     from compressor_control import ApproximationWarning
 
     with pytest.warns(ApproximationWarning, match="^reynolds: 2000 is laminar"):
-        VardyBrownFriction(1e-3, 0.02, 2000.0)
+        VardyBrownFriction(1e-3, 2000.0, 0.02)
     with pytest.raises(ParameterError, match="^reynolds:"):
-        VardyBrownFriction(1e-3, 0.02, -1.0)
+        VardyBrownFriction(1e-3, -1.0, 0.02)
 
 
 def turbulent_input_impedance(line, omega, friction):
@@ -224,7 +224,7 @@ def test_moc_with_vardy_brown_friction_about_a_turbulent_flow():
     tangent = 1.75 * float(blasius.secant(mean, w["density"], area)) * w["length"]
     line = TransmissionLine(length=w["length"], area=area, density=w["density"],
                             speed_of_sound=w["c"], resistance=tangent)
-    vardy = VardyBrownFriction(w["viscosity"], w["diameter"], w["reynolds"])
+    vardy = VardyBrownFriction(w["viscosity"], w["reynolds"], w["diameter"])
     first = math.pi / (2 * line.tau)
 
     def moc(omega, friction, reaches):
@@ -350,7 +350,7 @@ def test_exact_line_responses_with_frequency_dependent_friction():
     w = WATER
     water = TransmissionLine(length=w["length"], area=math.pi * w["diameter"] ** 2 / 4,
                              density=w["density"], speed_of_sound=w["c"], resistance=1.0)
-    vardy = VardyBrownFriction(w["viscosity"], w["diameter"], w["reynolds"])
+    vardy = VardyBrownFriction(w["viscosity"], w["reynolds"], w["diameter"])
     package = water.frequency_response(omega[1:], "exact", friction=vardy).frdata[0, 0]
     mean = w["reynolds"] * w["viscosity"] / (w["density"] * w["diameter"]) * water.area
     tangent = 1.75 * float(BlasiusFriction(w["viscosity"], w["diameter"]).secant(

@@ -8,5 +8,7 @@ from .features import *  # noqa: F403
 from .features import __all__ as _features
 from .plotting import *  # noqa: F403
 from .plotting import __all__ as _plotting
+from .transients import *  # noqa: F403
+from .transients import __all__ as _transients
 
-__all__ = [*_features, *_plotting]
+__all__ = [*_features, *_plotting, *_transients]

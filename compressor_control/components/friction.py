@@ -12,13 +12,15 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import jn_zeros, jv, polygamma
+from scipy.optimize import nnls
+from scipy.special import jn_zeros, jve, polygamma
 
 from .. import _checks
 from ..errors import ApproximationWarning, ParameterError
 
-__all__ = ["KINDS", "BlasiusFriction", "LinearFriction", "QuadraticFriction",
-           "VardyBrownFriction", "ZielkeFriction", "friction_factor", "secant"]
+__all__ = ["FIT_BAND", "KINDS", "BlasiusFriction", "LinearFriction", "QuadraticFriction",
+           "VardyBrownFriction", "ZielkeFriction", "blasius_resistance", "diameter_of",
+           "friction_factor", "secant", "steady_resistance", "unsteady_filters"]
 
 
 @dataclass(frozen=True)
@@ -58,16 +60,16 @@ class QuadraticFriction:
     ----------
     friction_factor : float
         Darcy's f (dimensionless).
-    diameter : float
-        Pipe diameter D in m.
+    diameter : float, optional
+        Pipe diameter D in m; default that of the line's cross-section, √(4A/π).
     """
 
     friction_factor: float
-    diameter: float
+    diameter: float | None = None
 
     def __post_init__(self):
         _checks.nonnegative("friction_factor", self.friction_factor)
-        _checks.positive("diameter", self.diameter)
+        _optional_diameter(self)
 
     def secant(self, q, density: float, area: float):
         """j(Q)/Q = f ρ abs(Q) / (2 D A²) in Pa·s/m⁴.
@@ -79,7 +81,8 @@ class QuadraticFriction:
         density, area : float
             ρ in kg/m³ and the cross-section A in m².
         """
-        return self.friction_factor * density * np.abs(q) / (2.0 * self.diameter * area**2)
+        return (self.friction_factor * density * np.abs(q)
+                / (2.0 * diameter_of(self, area) * area**2))
 
 
 @dataclass(frozen=True)
@@ -91,16 +94,16 @@ class BlasiusFriction:
     ----------
     viscosity : float
         Dynamic viscosity μ in Pa·s.
-    diameter : float
-        Pipe diameter D in m.
+    diameter : float, optional
+        Pipe diameter D in m; default that of the line's cross-section, √(4A/π).
     """
 
     viscosity: float
-    diameter: float
+    diameter: float | None = None
 
     def __post_init__(self):
         _checks.positive("viscosity", self.viscosity)
-        _checks.positive("diameter", self.diameter)
+        _optional_diameter(self)
 
     def secant(self, q, density: float, area: float):
         """j(Q)/Q = 0.158 Re^(3/4) μ / (D² A) in Pa·s/m⁴ (zero at Q = 0).
@@ -112,9 +115,9 @@ class BlasiusFriction:
         density, area : float
             ρ in kg/m³ and the cross-section A in m².
         """
-        reynolds = density * np.abs(np.asarray(q, dtype=float)) / area * self.diameter \
-            / self.viscosity
-        return 0.158 * reynolds**0.75 * self.viscosity / (self.diameter**2 * area)
+        d = diameter_of(self, area)
+        reynolds = density * np.abs(np.asarray(q, dtype=float)) / area * d / self.viscosity
+        return 0.158 * reynolds**0.75 * self.viscosity / (d**2 * area)
 
 
 @dataclass(frozen=True)
@@ -134,16 +137,16 @@ class ZielkeFriction:
     ----------
     viscosity : float
         Dynamic viscosity μ in Pa·s.
-    diameter : float
-        Pipe diameter D in m.
+    diameter : float, optional
+        Pipe diameter D in m; default that of the line's cross-section, √(4A/π).
     """
 
     viscosity: float
-    diameter: float
+    diameter: float | None = None
 
     def __post_init__(self):
         _checks.positive("viscosity", self.viscosity)
-        _checks.positive("diameter", self.diameter)
+        _optional_diameter(self)
 
     def secant(self, q, density: float, area: float):
         """Poiseuille's j_s/Q = 32 μ / (D² A) in Pa·s/m⁴ (the steady part).
@@ -155,7 +158,7 @@ class ZielkeFriction:
         density, area : float
             ρ in kg/m³ and the cross-section A in m².
         """
-        return np.full(np.shape(q), 32.0 * self.viscosity / (self.diameter**2 * area))
+        return np.full(np.shape(q), 32.0 * self.viscosity / (diameter_of(self, area)**2 * area))
 
     def recursion(self, step: float, density: float, area: float, cutoff: float = 50.0):
         """The convolution's recursion over time steps of ``step`` s.
@@ -180,13 +183,13 @@ class ZielkeFriction:
             Per-step decay factors, increment weights, the tail weight and the coefficient
             16 μ/(D² A) in Pa·s/m⁴.
         """
-        nu = self.viscosity / density
-        dtau = 4.0 * nu * step / self.diameter**2
+        nu, d = self.viscosity / density, diameter_of(self, area)
+        dtau = 4.0 * nu * step / d**2
         count = max(8, math.ceil(math.sqrt(cutoff / dtau) / math.pi))
         lam2 = jn_zeros(2, count) ** 2
         # Σ_{k > K} 1/(λ_k² Δτ), from λ_k ≈ (k + 3/4) π for large k.
         tail = float(polygamma(1, count + 1.75)) / (math.pi**2 * dtau)
-        return _recursion(lam2, np.ones(count), tail, dtau, self.viscosity, self.diameter, area)
+        return _recursion(lam2, np.ones(count), tail, dtau, self.viscosity, d, area)
 
 
 @dataclass(frozen=True)
@@ -206,20 +209,20 @@ class VardyBrownFriction:
     ----------
     viscosity : float
         Dynamic viscosity μ in Pa·s.
-    diameter : float
-        Pipe diameter D in m.
+    diameter : float, optional
+        Pipe diameter D in m; default that of the line's cross-section, √(4A/π).
     reynolds : float
         The mean flow's Reynolds number (> 0; below 2300, laminar, an
         :class:`~compressor_control.ApproximationWarning`).
     """
 
     viscosity: float
-    diameter: float
     reynolds: float
+    diameter: float | None = None
 
     def __post_init__(self):
         _checks.positive("viscosity", self.viscosity)
-        _checks.positive("diameter", self.diameter)
+        _optional_diameter(self)
         if _checks.positive("reynolds", self.reynolds) <= 2300.0:
             warnings.warn(ApproximationWarning(
                 f"reynolds: {self.reynolds:g} is laminar, where Vardy–Brown's turbulent "
@@ -243,6 +246,16 @@ class VardyBrownFriction:
             ρ in kg/m³ and the cross-section A in m².
         """
         return BlasiusFriction(self.viscosity, self.diameter).secant(q, density, area)
+
+    def mean_flow(self, density: float, area: float) -> float:
+        """The mean volume flow of :attr:`reynolds` in m³/s.
+
+        Parameters
+        ----------
+        density, area : float
+            ρ in kg/m³ and the cross-section A in m².
+        """
+        return self.reynolds * self.viscosity / (density * diameter_of(self, area)) * area
 
     def weighting(self, tau):
         """W(τ) = A* e^(-B* τ)/√τ.
@@ -299,9 +312,10 @@ class VardyBrownFriction:
             Per-step decay factors, increment weights, the tail weight and the coefficient
             16 μ/(D² A) in Pa·s/m⁴.
         """
-        dtau = 4.0 * self.viscosity / density * step / self.diameter**2
+        d = diameter_of(self, area)
+        dtau = 4.0 * self.viscosity / density * step / d**2
         rates, m, tail = self.exponential_sum(dtau, cutoff)
-        return _recursion(rates, m, tail, dtau, self.viscosity, self.diameter, area)
+        return _recursion(rates, m, tail, dtau, self.viscosity, d, area)
 
 
 def _recursion(rates, weights, tail, dtau, viscosity, diameter, area):
@@ -310,6 +324,45 @@ def _recursion(rates, weights, tail, dtau, viscosity, diameter, area):
     weight, and the coefficient 16 μ/(D² A) of the unsteady gradient in Pa·s/m⁴."""
     x = rates * dtau
     return np.exp(-x), weights * -np.expm1(-x) / x, tail, 16.0 * viscosity / (diameter**2 * area)
+
+
+def blasius_resistance(*, density: float, velocity: float, diameter: float,
+                       viscosity: float = 1.81e-5) -> float:
+    """Blasius' turbulent resistance per unit length for velocity, Eq. 15.
+
+    R' = 0.1582 Re^{3/4} μ / D², with Re = ρ ``|u|`` D / μ, so that Δp/L = R' u.
+    Blasius' law holds for smooth pipes at roughly 4e3 < Re < 1e5.
+
+    Parameters
+    ----------
+    density : float
+        ρ0 in kg/m³.
+    velocity : float
+        Mean flow velocity u0 in m/s (its magnitude is used).
+    diameter : float
+        Pipe diameter D in m.
+    viscosity : float, default 1.81e-5
+        Dynamic viscosity μ in kg/(m s) (air at 20 °C).
+
+    Returns
+    -------
+    float
+        R' in kg/(m³ s). Convert to the total line resistance with R = R'·L/A.
+
+    Examples
+    --------
+    Air at 5 m/s in a 0.3 m pipe (Re = 9.9e4, inside the law's range): the same as the
+    Darcy form f ρ u/(2D) with Blasius' f = 0.316 Re^(-1/4).
+
+    >>> round(blasius_resistance(density=1.2, velocity=5.0, diameter=0.3), 4)
+    0.1782
+    """
+    rho = _checks.positive("density", density)
+    u = abs(_checks.real("velocity", velocity))
+    d = _checks.positive("diameter", diameter)
+    mu = _checks.positive("viscosity", viscosity)
+    reynolds = rho * u * d / mu
+    return 0.1582 * reynolds**0.75 * mu / d**2
 
 
 def secant(friction, q, *, density: float, area: float, length: float):
@@ -358,20 +411,109 @@ def friction_factor(friction, s, *, length: float, area: float, density: float,
     if isinstance(friction, LinearFriction):
         r = friction.resistance
         return 1.0 + r / (z0 * tau * s), r
+    r = steady_resistance(friction, length=length, area=area, density=density)
+    nu, d = friction.viscosity / density, diameter_of(friction, area)
     if isinstance(friction, ZielkeFriction):
-        nu, radius = friction.viscosity / density, friction.diameter / 2
-        alpha = np.sqrt(-s * radius**2 / nu)
-        f = 1.0 / (1.0 - 2.0 * jv(1, alpha) / (alpha * jv(0, alpha)))
-        return f, 8.0 * nu / radius**2 * z0 * tau
+        alpha = np.sqrt(-s * d**2 / (4.0 * nu))
+        # J1/J0 scaled by e^{-|Im α|} (jve): the ratio without the overflow of a wide pipe.
+        return 1.0 / (1.0 - 2.0 * jve(1, alpha) / (alpha * jve(0, alpha))), r
+    return (1.0 + r / (z0 * tau * s)
+            + 2.0 / np.sqrt(friction.decay_rate + s * d**2 / (4.0 * nu))), r
+
+
+def steady_resistance(friction, *, length: float, area: float, density: float) -> float:
+    """The small-signal steady resistance R of a line in Pa·s/m³: the tangent ∂Δp/∂Q of the
+    law's steady part (Poiseuille's 32 μ L/(D² A) for Zielke's laminar law; 1.75 times
+    Blasius' secant at the mean flow for Vardy–Brown's).
+
+    Parameters
+    ----------
+    friction : LinearFriction, ZielkeFriction or VardyBrownFriction
+        The law (the nonlinear steady laws need a mean flow).
+    length, area, density : float
+        The line's L (m), A (m²) and ρ (kg/m³).
+    """
+    if isinstance(friction, LinearFriction):
+        return float(friction.resistance)
+    if isinstance(friction, ZielkeFriction):
+        return float(friction.secant(0.0, density, area)) * length
     if isinstance(friction, VardyBrownFriction):
-        nu = friction.viscosity / density
-        mean = friction.reynolds * nu / friction.diameter * area  # the mean volume flow
-        r = 1.75 * float(friction.secant(mean, density, area)) * length
-        return (1.0 + r / (z0 * tau * s)
-                + 2.0 / np.sqrt(friction.decay_rate + s * friction.diameter**2 / (4 * nu))), r
+        mean = friction.mean_flow(density, area)
+        return 1.75 * float(friction.secant(mean, density, area)) * length
     raise ParameterError("friction", f"{type(friction).__name__} is nonlinear without a mean "
                          "flow: give LinearFriction(resistance=its tangent), ZielkeFriction or "
                          "VardyBrownFriction")
+
+
+#: The band of the fitted unsteady filters, in units of the first quarter-wave frequency
+#: π/(2τ): the fit covers (0.05, 12), past the fifth resonance at 9, with rates from 1/3 of the
+#: band's bottom to 3 times its top at 3 per decade. Measured on a laminar and a turbulent
+#: water line and the paper's gas line: the first five |p_i/q_i| peaks of the Krus line within
+#: 0.02 % in frequency and 1.5 % in height of the exact F(s) response (tests/test_friction.py).
+FIT_BAND = (0.05, 12.0)
+FIT_RATES = (FIT_BAND[0] / 3.0, 3.0 * FIT_BAND[1], 3)
+
+
+def unsteady_filters(friction, *, length: float, area: float, density: float,
+                     z0: float, tau: float):
+    """First-order filters for the frequency-dependent part of a law's friction.
+
+    The series impedance per unit length of a line is (ρ s/A) F(s); beyond its inertance
+    and steady resistance R, the whole line's unsteady resistance R_u(s) = Z0 τ s (F(s) - 1)
+    - R is fitted, over :data:`FIT_BAND`, as Σ_k β_k s/(s + a_k) with β_k >= 0 (non-negative
+    least squares, relative error): the first-order filters of Krus et al. (1994). Each adds
+    to G the lead-lag (e^{-β_k/(2 Z0)} s + a_k)/(s + a_k), DC gain one and high-frequency
+    gain the attenuation e^{-β_k/(2 Z0)} of a wave that term causes, as the steady
+    resistance's lead-lag does.
+
+    Parameters
+    ----------
+    friction : LinearFriction, ZielkeFriction or VardyBrownFriction
+        The law; linear friction has no unsteady part (empty arrays).
+    length, area, density, z0, tau : float
+        The line's L (m), A (m²), ρ (kg/m³), Z0 (Pa·s/m³) and τ (s).
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        The rates a_k in rad/s and the resistances β_k in Pa·s/m³ of the filters kept
+        (β_k > 0), rates increasing.
+    """
+    if isinstance(friction, LinearFriction):
+        return np.zeros(0), np.zeros(0)
+    first = math.pi / (2.0 * tau)
+    s = 1j * first * np.geomspace(*FIT_BAND, 400)
+    f, r = friction_factor(friction, s, length=length, area=area, density=density, z0=z0,
+                           tau=tau)
+    target = z0 * tau * s * (f - 1.0) - r
+    bottom, top, per_decade = FIT_RATES
+    rates = first * np.geomspace(bottom, top, round(per_decade * math.log10(top / bottom)) + 1)
+    basis = s[:, None] / (s[:, None] + rates) / np.abs(target)[:, None]
+    scaled = target / np.abs(target)
+    weights, _ = nnls(np.vstack([basis.real, basis.imag]),
+                      np.concatenate([scaled.real, scaled.imag]))
+    keep = weights > 0.0
+    return rates[keep], weights[keep]
+
+
+def diameter_of(friction, area: float) -> float:
+    """The law's pipe diameter in m, or that of the cross-section ``area`` (m²) if it has none.
+
+    Parameters
+    ----------
+    friction : a friction law with a ``diameter``
+        The law.
+    area : float
+        The line's cross-section A in m².
+    """
+    if friction.diameter is None:
+        return math.sqrt(4.0 * area / math.pi)
+    return float(friction.diameter)
+
+
+def _optional_diameter(friction):
+    if friction.diameter is not None:
+        _checks.positive("diameter", friction.diameter)
 
 
 #: The laws by kind, for error messages.

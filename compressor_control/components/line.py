@@ -38,53 +38,31 @@ from ..errors import ConvergenceError, ParameterError
 from ..signals import line_states
 from . import interconnect as _interconnect
 from .delay import Delay, checked_order, pade_tf
-from .friction import LinearFriction, friction_factor
-from .line_law import LineLaw, LineState, arriving, filter_rates, line_body, line_state, rescaled
+from .friction import (
+    LinearFriction,
+    VardyBrownFriction,
+    ZielkeFriction,
+    blasius_resistance,
+    friction_factor,
+    steady_resistance,
+    unsteady_filters,
+)
+from .line_law import (
+    LineLaw,
+    LineState,
+    arriving,
+    end_rates,
+    end_size,
+    line_body,
+    line_state,
+    rescaled,
+)
 
 __all__ = ["SwitchedCutoff", "TransmissionLine", "blasius_resistance"]
 
 #: Signal names of the two-port, in order.
 TWO_PORT_INPUTS = ("q_i", "p_j")
 TWO_PORT_OUTPUTS = ("p_i", "q_j")
-
-
-def blasius_resistance(*, density: float, velocity: float, diameter: float,
-                       viscosity: float = 1.81e-5) -> float:
-    """Blasius' turbulent resistance per unit length for velocity, Eq. 15.
-
-    R' = 0.1582 Re^{3/4} μ / D², with Re = ρ ``|u|`` D / μ, so that Δp/L = R' u.
-    Blasius' law holds for smooth pipes at roughly 4e3 < Re < 1e5.
-
-    Parameters
-    ----------
-    density : float
-        ρ0 in kg/m³.
-    velocity : float
-        Mean flow velocity u0 in m/s (its magnitude is used).
-    diameter : float
-        Pipe diameter D in m.
-    viscosity : float, default 1.81e-5
-        Dynamic viscosity μ in kg/(m s) (air at 20 °C).
-
-    Returns
-    -------
-    float
-        R' in kg/(m³ s). Convert to the total line resistance with R = R'·L/A.
-
-    Examples
-    --------
-    Air at 5 m/s in a 0.3 m pipe (Re = 9.9e4, inside the law's range): the same as the
-    Darcy form f ρ u/(2D) with Blasius' f = 0.316 Re^(-1/4).
-
-    >>> round(blasius_resistance(density=1.2, velocity=5.0, diameter=0.3), 4)
-    0.1782
-    """
-    rho = _checks.positive("density", density)
-    u = abs(_checks.real("velocity", velocity))
-    d = _checks.positive("diameter", diameter)
-    mu = _checks.positive("viscosity", viscosity)
-    reynolds = rho * u * d / mu
-    return 0.1582 * reynolds**0.75 * mu / d**2
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -101,15 +79,27 @@ class TransmissionLine:
         Mean density ρ0 in kg/m³.
     speed_of_sound : float
         c0 in m/s.
-    resistance : float
-        Total line resistance R of Eq. 9 in Pa·s/m³, >= 0 (see the module
-        notes on units and :meth:`from_blasius`).
+    resistance : float, optional
+        Total steady line resistance R of Eq. 9 in Pa·s/m³, >= 0 (see the module
+        notes on units and :meth:`from_blasius`); small signals see the tangent of the
+        friction law. Required without ``friction``; with it, default the law's own
+        (:func:`~compressor_control.components.friction.steady_resistance`: Poiseuille's
+        for Zielke, the tangent of Blasius' law at the mean flow for Vardy–Brown).
     kappa : float, default 1.25
         Numerical constant κ of H and ω_d (dimensionless).
     omega_l : float, optional
         Cut-off of the low-pass in G in rad/s; default 2/τ as in the paper,
         ``math.inf`` removes the low-pass. Stored resolved: after
         ``dataclasses.replace`` of the length or speed of sound, pass it again.
+    friction : LinearFriction, ZielkeFriction or VardyBrownFriction, optional
+        The friction law. Default (or a ``LinearFriction``) the paper's steady
+        resistance. ``ZielkeFriction(viscosity)`` (laminar) or
+        ``VardyBrownFriction(viscosity, reynolds)`` (turbulent, about that mean flow) add
+        their frequency-dependent friction, realised in the Krus structure as first-order
+        lead-lags in G fitted to the law's unsteady resistance
+        (:func:`~compressor_control.components.friction.unsteady_filters`); the two-port,
+        the FRDs, the simulator and ``frequency_response(model="exact")`` (Eq. 8 with the
+        law's F(s)) all use it.
 
     Attributes
     ----------
@@ -139,18 +129,55 @@ class TransmissionLine:
     area: float
     density: float
     speed_of_sound: float
-    resistance: float
+    resistance: float | None = None
     kappa: float = 1.25
     omega_l: float | None = field(default=None)
+    friction: LinearFriction | ZielkeFriction | VardyBrownFriction | None = None
 
     def __post_init__(self):
         for name in ("length", "area", "density", "speed_of_sound", "kappa"):
             object.__setattr__(self, name, _checks.positive(name, getattr(self, name)))
-        object.__setattr__(self, "resistance", _checks.nonnegative("resistance", self.resistance))
-        tau = line_state(self.law(), 0.0, math.inf).tau
+        object.__setattr__(self, "_filters", (np.zeros(0), np.zeros(0)))
+        self._resolve_friction()
+        state = line_state(self.law(), 0.0, math.inf)
+        tau = state.tau
+        if not isinstance(self.friction, (type(None), LinearFriction)):
+            filters = unsteady_filters(self.friction, length=self.length, area=self.area,
+                                       density=self.density, z0=state.z0, tau=tau)
+            for array in filters:
+                array.setflags(write=False)
+            object.__setattr__(self, "_filters", filters)
         omega_l = 2.0 / tau if self.omega_l is None else self.omega_l
         object.__setattr__(self, "omega_l", _checks.positive_or_inf("omega_l", omega_l))
         object.__setattr__(self, "_state", line_state(self.law(), 0.0, self.omega_l * tau))
+
+    def _resolve_friction(self):
+        """Check the friction law and take the steady resistance from it when not given."""
+        law, resistance = self.friction, self.resistance
+        if not isinstance(law, (type(None), LinearFriction, ZielkeFriction,
+                                VardyBrownFriction)):
+            raise ParameterError("friction", "must be LinearFriction, ZielkeFriction or "
+                                 f"VardyBrownFriction (steady nonlinear laws need a mean "
+                                 f"flow), got {law!r}")
+        if isinstance(law, LinearFriction):  # the steady model: stored as its resistance
+            if resistance is not None and resistance != law.resistance:
+                raise ParameterError("resistance", f"{resistance!r} disagrees with the "
+                                     f"friction law's {law.resistance!r}")
+            law, resistance = None, law.resistance
+            object.__setattr__(self, "friction", None)
+        if resistance is None:
+            if law is None:
+                raise ParameterError("resistance", "is required without a friction law")
+            resistance = steady_resistance(law, length=self.length, area=self.area,
+                                           density=self.density)
+        object.__setattr__(self, "resistance", _checks.nonnegative("resistance", resistance))
+
+    @property
+    def friction_filters(self):
+        """(rates a_k in rad/s, resistances β_k in Pa·s/m³) of the unsteady friction's
+        lead-lags (empty arrays for steady friction); see
+        :func:`~compressor_control.components.friction.unsteady_filters`."""
+        return self._filters
 
     def law(self, *, gamma: float = 1.4, pressure_dependent: bool = False) -> LineLaw:
         """The parameters of the compiled line laws (:mod:`~.line_law`); ``gamma`` and
@@ -163,9 +190,12 @@ class TransmissionLine:
         pressure_dependent : bool, default False
             The line follows the pressure (paper §4).
         """
+        rates, resistances = self._filters
+        z0 = self.density * self.speed_of_sound / self.area
         return LineLaw(float(self.density), float(self.speed_of_sound), float(self.area),
                        float(self.length), float(self.resistance), float(self.kappa),
-                       float(gamma), bool(pressure_dependent))
+                       float(gamma), bool(pressure_dependent), rates,
+                       np.exp(-resistances / (2.0 * z0)))
 
     @property
     def state(self) -> LineState:
@@ -222,24 +252,88 @@ class TransmissionLine:
 
     def G(self) -> ct.TransferFunction:
         """G(s) = (s/ω_n + 1)/((s/ω_l + 1)(s/ω_d + 1)), Eq. 14 (dimensionless): from the
-        delayed wave ``c`` arriving at an end to its pressure part ``psi`` (both Pa)."""
+        delayed wave ``c`` arriving at an end to its pressure part ``psi`` (both Pa); with
+        frequency-dependent friction times its lead-lags
+        Π_k (e^{-β_k/(2 Z0)} s + a_k)/(s + a_k)."""
         return self._end_filter("G")
 
     def _end_filter(self, which):
         """G (delayed wave -> ψ) or H (flow -> ψ) of one end, from the compiled end law."""
         st = self._state
+        n = end_size(st)
 
-        def end(x, u):  # states (low-pass, lead-lag, H); inputs (delayed wave, flow)
-            psi, y_lowpass = arriving(st, x[0], x[1], x[2], u[0])
-            return np.array(filter_rates(st, x[0], x[1], x[2], u[0], y_lowpass, u[1])), [psi]
+        def end(x, u):  # states (low-pass, lead-lag, H, friction); inputs (wave, flow)
+            dx = np.zeros(n)
+            end_rates(st, x, 0, u[0], u[1], dx)
+            return dx, [arriving(st, x, 0, u[0])[0]]
 
-        A, B, C, D = _interconnect.linear_law_matrices(end, 3, 2)
-        keep = [2] if which == "H" else [k for k in (0, 1) if self._has_lowpass or k == 1]
+        A, B, C, D = _interconnect.linear_law_matrices(end, n, 2)
+        keep = [2] if which == "H" else [k for k in range(n)
+                                         if k != 2 and (self._has_lowpass or k != 0)]
         column = 1 if which == "H" else 0
         sys = ct.ss(A[np.ix_(keep, keep)], B[keep, column:column + 1], C[:, keep],
                     D[:, column:column + 1])
         signals = {"H": ("q", "p"), "G": ("c", "psi")}[which]
         return ct.tf(sys, inputs=signals[0], outputs=signals[1], name=which)
+
+    def _active_states(self):
+        """Indices of the filter states a python-control model keeps: all but the low-pass
+        states of a line without a low-pass."""
+        n = end_size(self._state)
+        return [k for k in range(2 * n) if self._has_lowpass or k % n != 0]
+
+    @property
+    def min_steps_per_delay(self) -> int:
+        """The fewest RK4 steps per delay τ that keep the fastest friction lead-lag stable,
+        with a h <= 2 (inside RK4's interval 2.78); 0 for steady friction."""
+        if not self.friction_count:
+            return 0
+        return math.ceil(self._filters[0][-1] * self.tau / 2.0)
+
+    def simulate(self, t_final: float, q_i=0.0, p_j=0.0, *, timepts=None,
+                 steps_per_delay: int = 64) -> ct.TimeResponseData:
+        """The line alone in time, with its delays exact, from steady flow at the inputs' t = 0.
+
+        RK4 on the filter states at h = τ/``steps_per_delay`` on the compiled law the
+        coupled simulator steps (:mod:`~compressor_control.components.line_response`).
+
+        Parameters
+        ----------
+        t_final : float
+            End time in s.
+        q_i, p_j : float, callable or array_like, default 0.0
+            Flow into end i (m³/s) and pressure at end j (Pa): constants, functions of time,
+            or samples at ``timepts`` (piecewise linear between them).
+        timepts : array_like, optional
+            Times in s of array inputs (increasing, covering ``t_final``).
+        steps_per_delay : int, default 64
+            N >= 4 and >= :attr:`min_steps_per_delay`.
+
+        Returns
+        -------
+        control.TimeResponseData
+            Outputs ``p_i`` (Pa) and ``q_j`` (m³/s) at every step, inputs ``q_i``, ``p_j``;
+            ``params["step"]`` is h.
+
+        Examples
+        --------
+        A flow step into a lossless water line: Joukowsky's jump Z0 ΔQ at once.
+
+        >>> line = TransmissionLine(length=600.0, area=0.00785, density=998.0,
+        ...                         speed_of_sound=1200.0, resistance=0.0)
+        >>> res = line.simulate(0.2, q_i=lambda t: 0.01 if t > 0 else 0.0)
+        >>> round(float(res.outputs[0][-1] / (line.Z0 * 0.01)), 6)
+        1.0
+        """
+        from .line_response import line_response
+
+        return line_response(self, t_final, q_i, p_j, timepts=timepts,
+                             steps_per_delay=steps_per_delay)
+
+    @property
+    def friction_count(self) -> int:
+        """The number of friction lead-lags per end (0 for steady friction)."""
+        return self._filters[0].size
 
     @property
     def _has_lowpass(self) -> bool:
@@ -290,11 +384,11 @@ class TransmissionLine:
         model : {"krus", "exact"}
             ``"krus"``: the Fig. 8 structure with e^{-τs} exact (no Padé);
             ``"exact"``: the irrational two-port of Eq. 8 with the uniform
-            friction factor F(s) = R/(Z0 τ s) + 1 of Eq. 9, or that of ``friction``.
+            friction factor F(s) = R/(Z0 τ s) + 1 of Eq. 9, or that of the friction law.
         friction : LinearFriction, ZielkeFriction or VardyBrownFriction, optional
             With ``model="exact"``: the friction law whose F(s) Eq. 8 takes
             (:func:`~compressor_control.components.friction.friction_factor`: the exact
-            laminar line, or Vardy–Brown's turbulent one); default the line's resistance.
+            laminar line, or Vardy–Brown's turbulent one); default the line's own law.
         name : str, default "line"
             Name of the FRD.
 
@@ -351,7 +445,7 @@ class TransmissionLine:
         Returns
         -------
         (numpy.ndarray, float, float, float)
-            The six filter states in the order of :func:`compressor_control.signals.line_states`
+            The filter states in the order of :func:`compressor_control.signals.line_states`
             (without a low-pass its states hold the arriving wave), the waves c_i and c_j
             leaving the ends, and p_i.
         """
@@ -371,7 +465,10 @@ class TransmissionLine:
         solution = np.linalg.solve(lhs, rhs)
         x, c_i, c_j = solution[:n], solution[n], solution[n + 1]
         p_i = float(C[0] @ x + D[0] @ [q_i, p_j, c_j, c_i])
-        full = x if self._has_lowpass else np.array([c_j, x[0], x[1], c_i, x[2], x[3]])
+        full = np.zeros(2 * end_size(self._state))
+        full[self._active_states()] = x
+        if not self._has_lowpass:  # the low-pass states hold the arriving wave
+            full[0], full[end_size(self._state)] = c_j, c_i
         return full, float(c_i), float(c_j), p_i
 
     def input_impedance(self, omega, model: str = "krus"):
@@ -426,7 +523,7 @@ class TransmissionLine:
 
     def _eq8(self, omega, friction=None):
         """Eq. 8 solved for (p_i, q_j): [[Zc tanh Γ, 1/cosh Γ], [-1/cosh Γ, tanh Γ/Zc]]."""
-        law = LinearFriction(self.resistance) if friction is None else friction
+        law = friction or self.friction or LinearFriction(self.resistance)
         resp = np.empty((2, 2, omega.size), dtype=complex)
         s = 1j * omega[omega > 0]
         f, resistance = friction_factor(law, s, length=self.length, area=self.area,
@@ -456,17 +553,19 @@ class TransmissionLine:
         A, B, C, D = self._body_matrices()
         body = ct.ss(A, B, C, D, inputs=["q_i", "p_j", "c_j_delayed", "c_i_delayed"],
                      outputs=["p_i", "q_j", "c_i", "c_j"],
-                     states=list(line_states(name, lowpass=self._has_lowpass)), name=name)
+                     states=list(line_states(name, lowpass=self._has_lowpass,
+                                             friction=self.friction_count)), name=name)
         return [body, Delay(self.tau, "c_i", "c_i_delayed", f"{name}_delay_ij"),
                 Delay(self.tau, "c_j", "c_j_delayed", f"{name}_delay_ji")]
 
     def _body_matrices(self):
         """(A, B, C, D) of :func:`~.line_law.line_body` over its active states."""
         st = self._state
-        active = [k for k in range(6) if self._has_lowpass or k not in (0, 3)]
+        active = self._active_states()
+        n = 2 * end_size(st)
 
         def body(x, u):
-            full, dx = np.zeros(6), np.zeros(6)
+            full, dx = np.zeros(n), np.zeros(n)
             full[active] = x
             y = line_body(st, full, u[0], u[1], u[2], u[3], dx)
             return dx[active], np.array(y)

@@ -9,13 +9,18 @@ then the lead-lag (s/ω_n + 1)/(s/ω_d + 1)) and adds to H q, giving
 
     ψ = G e^{-τs} c_far + H q,   p = Z0 q + ψ    (the end relation, either causality).
 
-States per end: the low-pass and lead-lag of G on the arriving wave and the state of H, all
-in Pa; their order is :func:`compressor_control.signals.line_states`.
+A line with frequency-dependent friction (:func:`~.friction.unsteady_filters`) has more
+lead-lags in G, one per term of its fitted unsteady resistance, between the low-pass and the
+steady resistance's lead-lag.
+
+States per end: the low-pass and lead-lag of G on the arriving wave, the state of H and the
+friction lead-lags, all in Pa; their order is :func:`compressor_control.signals.line_states`.
 """
 
 import math
 from typing import NamedTuple
 
+import numpy as np
 from numba import njit
 
 from .._jit import INLINE, LAW
@@ -32,6 +37,8 @@ class LineLaw(NamedTuple):
     kappa: float               #: κ of H and ω_d
     gamma: float               #: ratio of specific heats, for the pressure-dependent line
     pressure_dependent: bool   #: ρ0, c0 and R follow the pressure (paper §4)
+    friction_rates: np.ndarray        #: a_k of the unsteady friction's lead-lags in rad/s
+    friction_ratios: np.ndarray  #: their high-frequency gains e^{-β_k/(2 Z0)} (empty: steady)
 
 
 class LineState(NamedTuple):
@@ -46,6 +53,8 @@ class LineState(NamedTuple):
     omega_l: float     #: low-pass cut-off (inf: none)
     inverse_z0: float  #: 1/Z0 and 1/ρ: the kernel multiplies rather than divides
     inverse_density: float
+    friction_rates: np.ndarray   #: a_k in rad/s
+    friction_ratios: np.ndarray  #: high-frequency gains e^{-β_k/(2 Z0)}
 
 
 @njit(**INLINE)
@@ -70,29 +79,51 @@ def line_state(law, p, omega_l_tau):
     tau = law.length / speed
     return LineState(density, z0, tau, resistance, 1.0 / (law.kappa * tau),
                      math.exp(-resistance / (2.0 * z0)), omega_l_tau / tau, 1.0 / z0,
-                     1.0 / density)
+                     1.0 / density, law.friction_rates, law.friction_ratios)
 
 
 @njit(**INLINE)
 def with_cutoff(st, omega_l_tau):
     """The line state ``st`` with its low-pass at ω_l = ``omega_l_tau``/τ."""
     return LineState(st.density, st.z0, st.tau, st.resistance, st.omega_d, st.ratio,
-                     omega_l_tau / st.tau, st.inverse_z0, st.inverse_density)
+                     omega_l_tau / st.tau, st.inverse_z0, st.inverse_density,
+                     st.friction_rates, st.friction_ratios)
 
 
 @njit(**INLINE)
-def arriving(st, x_lowpass, x_leadlag, x_h, c_delayed):
-    """(ψ, low-pass output) at one end: G on the delayed far wave plus the state of H."""
-    y_lowpass = x_lowpass if st.omega_l < math.inf else c_delayed
-    return (1.0 - st.ratio) * x_leadlag + st.ratio * y_lowpass + x_h, y_lowpass
+def end_size(st):
+    """The number of filter states at one end: low-pass, lead-lag, H and the friction
+    lead-lags."""
+    return 3 + st.friction_rates.size
 
 
 @njit(**INLINE)
-def filter_rates(st, x_lowpass, x_leadlag, x_h, c_delayed, y_lowpass, q):
-    """Derivatives of one end's three filter states; ``q`` is the flow into the line there."""
-    d_lowpass = st.omega_l * (c_delayed - x_lowpass) if st.omega_l < math.inf else 0.0
-    return (d_lowpass, st.omega_d * (y_lowpass - x_leadlag),
-            st.omega_d * (st.resistance * q - x_h))
+def arriving(st, x, e, c_delayed):
+    """(ψ, input of the steady lead-lag) at the end whose states start at ``x[e]``: G on the
+    delayed far wave plus the state of H."""
+    y = x[e] if st.omega_l < math.inf else c_delayed
+    for k in range(st.friction_rates.size):
+        r = st.friction_ratios[k]
+        y = (1.0 - r) * x[e + 3 + k] + r * y
+    return (1.0 - st.ratio) * x[e + 1] + st.ratio * y + x[e + 2], y
+
+
+@njit(**INLINE)
+def end_rates(st, x, e, c_delayed, q, dx):
+    """Write the derivatives of one end's filter states ``x[e:e + end_size(st)]`` into
+    ``dx``; ``q`` is the flow into the line there."""
+    if st.omega_l < math.inf:
+        dx[e] = st.omega_l * (c_delayed - x[e])
+        y = x[e]
+    else:
+        dx[e] = 0.0
+        y = c_delayed
+    for k in range(st.friction_rates.size):
+        x_k, r = x[e + 3 + k], st.friction_ratios[k]
+        dx[e + 3 + k] = st.friction_rates[k] * (y - x_k)
+        y = (1.0 - r) * x_k + r * y
+    dx[e + 1] = st.omega_d * (y - x[e + 1])
+    dx[e + 2] = st.omega_d * (st.resistance * q - x[e + 2])
 
 
 @njit(**INLINE)
@@ -103,31 +134,29 @@ def leaving(st, p, q):
 
 @njit(**INLINE)
 def line_ends(st, x, first, c_j_delayed, c_i_delayed, p_j):
-    """(ψ_i, low-pass output at i, q_j, low-pass output at j) from the filter states
-    ``x[first:first + 6]``, the delayed waves and the pressure ``p_j`` prescribed at j."""
-    psi_i, y_i = arriving(st, x[first], x[first + 1], x[first + 2], c_j_delayed)
-    psi_j, y_j = arriving(st, x[first + 3], x[first + 4], x[first + 5], c_i_delayed)
-    return psi_i, y_i, (p_j - psi_j) * st.inverse_z0, y_j
+    """(ψ_i, q_j) from the filter states ``x[first:first + 2 end_size(st)]``, the delayed
+    waves and the pressure ``p_j`` prescribed at j."""
+    psi_i = arriving(st, x, first, c_j_delayed)[0]
+    psi_j = arriving(st, x, first + end_size(st), c_i_delayed)[0]
+    return psi_i, (p_j - psi_j) * st.inverse_z0
 
 
 @njit(**INLINE)
-def line_rates(st, x, first, c_j_delayed, c_i_delayed, y_i, y_j, q_i, q_j, dx):
-    """Write the derivatives of the filter states ``x[first:first + 6]`` into ``dx``."""
-    f = first
-    dx[f], dx[f + 1], dx[f + 2] = filter_rates(st, x[f], x[f + 1], x[f + 2], c_j_delayed,
-                                               y_i, q_i)
-    dx[f + 3], dx[f + 4], dx[f + 5] = filter_rates(st, x[f + 3], x[f + 4], x[f + 5],
-                                                   c_i_delayed, y_j, q_j)
+def line_rates(st, x, first, c_j_delayed, c_i_delayed, q_i, q_j, dx):
+    """Write the derivatives of the filter states ``x[first:first + 2 end_size(st)]`` into
+    ``dx``."""
+    end_rates(st, x, first, c_j_delayed, q_i, dx)
+    end_rates(st, x, first + end_size(st), c_i_delayed, q_j, dx)
 
 
 @njit(**LAW)
 def line_body(st, x, q_i, p_j, c_j_delayed, c_i_delayed, dx):
     """The line between its delays, flow prescribed at i and pressure at j.
 
-    Writes the derivatives of the six filter states ``x`` into ``dx`` and returns
+    Writes the derivatives of the filter states ``x`` into ``dx`` and returns
     (p_i, q_j, c_i, c_j): the end pressure and flow and the waves leaving each end.
     """
-    psi_i, y_i, q_j, y_j = line_ends(st, x, 0, c_j_delayed, c_i_delayed, p_j)
+    psi_i, q_j = line_ends(st, x, 0, c_j_delayed, c_i_delayed, p_j)
     p_i = psi_i + st.z0 * q_i
-    line_rates(st, x, 0, c_j_delayed, c_i_delayed, y_i, y_j, q_i, q_j, dx)
+    line_rates(st, x, 0, c_j_delayed, c_i_delayed, q_i, q_j, dx)
     return p_i, q_j, leaving(st, p_i, q_i), leaving(st, p_j, q_j)

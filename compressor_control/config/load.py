@@ -17,6 +17,7 @@ import numpy as np
 from .. import surge_control as sc
 from ..components.actuators import Actuator
 from ..components.characteristic import CompressorMap
+from ..components.friction import VardyBrownFriction, ZielkeFriction
 from ..components.gas import Gas
 from ..components.line import SwitchedCutoff, TransmissionLine
 from ..components.valves import IECValve, SquareRootThrottle
@@ -309,6 +310,27 @@ def _schedule(value, name, quantity="opening"):
 
 # -- objects ---------------------------------------------------------------------------------
 
+def _friction(t):
+    """A builder of the line's friction law (None: steady), its keys checked for the law."""
+    kind = t["friction"]
+    needs = {"steady": (), "zielke": ("viscosity",), "vardy_brown": ("viscosity", "reynolds")}
+    for key in ("viscosity", "reynolds", "diameter"):
+        if key in needs[kind] and t[key] is None:
+            raise ConfigError(f"line.{key}", f"missing: friction = {kind!r} needs it")
+        if t[key] is not None and not needs[kind]:
+            raise ConfigError(f"line.{key}", "only with friction = 'zielke' or 'vardy_brown'")
+        if key == "reynolds" and t[key] is not None and kind == "zielke":
+            raise ConfigError("line.reynolds", "only with friction = 'vardy_brown'")
+    if kind == "steady":
+        if t["resistance"] is None and t["resistance_per_length"] is None:
+            raise ConfigError("line.resistance", "give resistance_per_length or resistance "
+                              "(or a friction law)")
+        return None
+    if kind == "zielke":
+        return lambda: ZielkeFriction(t["viscosity"], t["diameter"])
+    return lambda: VardyBrownFriction(t["viscosity"], t["reynolds"], t["diameter"])
+
+
 def _checked(name, build, keys=()):
     """Call ``build``; re-raise a ParameterError under the key it concerns: for an argument
     of the object built that ``keys`` maps (to a key of section ``name``, or a dotted key),
@@ -390,15 +412,20 @@ def _line(t, gas):
     density = _checked("line", lambda: gas.density(t["pressure"], t["temperature"])) \
         if pressure_given else t["density"]
     resistance = t["resistance"]
-    if resistance is None:
+    if resistance is not None and t["resistance_per_length"] is not None:
+        raise ConfigError("line.resistance", "give exactly one of resistance_per_length and "
+                          "resistance")
+    if resistance is None and t["resistance_per_length"] is not None:
         resistance = t["resistance_per_length"] * length / area
     omega_l = t["omega_l"]
     if omega_l is None:
         omega_l = t["omega_l_tau"] * c0 / length
+    friction = _friction(t)
     return _checked("line", lambda: TransmissionLine(
         length=length, area=area, density=density, speed_of_sound=c0, resistance=resistance,
-        kappa=t["kappa"], omega_l=omega_l),
-        {"length": "length", "area": "area", "kappa": "kappa",
+        kappa=t["kappa"], omega_l=omega_l, friction=friction() if friction else None),
+        {"length": "length", "area": "area", "kappa": "kappa", "viscosity": "viscosity",
+         "reynolds": "reynolds", "diameter": "diameter",
          "resistance": "resistance" if t["resistance"] is not None else "resistance_per_length",
          "density": "pressure" if pressure_given else "density",
          "speed_of_sound": "temperature" if temperature_given else "speed_of_sound",

@@ -17,6 +17,7 @@ import numpy as np
 
 from .. import _atomic
 from ..components.characteristic import CompressorMap, SpeedLine
+from ..components.friction import VardyBrownFriction, ZielkeFriction
 from ..components.valves import IECValve, SquareRootThrottle
 from ..errors import ParameterError
 from ..model.system import CompressionSystem
@@ -80,7 +81,7 @@ def _sections(system, run):
     if line is not None:
         out["line"] = {"length": line.length, "area": line.area, "density": line.density,
                        "speed_of_sound": line.speed_of_sound, "resistance": line.resistance,
-                       "kappa": line.kappa, "omega_l": line.omega_l}
+                       "kappa": line.kappa, "omega_l": line.omega_l, **_friction(line.friction)}
     for valve, actuator in system.actuators.items():
         out[f"actuators.{valve}"] = {f.name: getattr(actuator, f.name)
                                      for f in dataclasses.fields(actuator)}
@@ -175,6 +176,19 @@ def _valve(name, valve, gas):
                 "rangeability": valve.rangeability}
     raise ParameterError(name, f"a rig file holds IEC and square-root valves, not "
                          f"{type(valve).__name__}")
+
+
+def _friction(law):
+    """The [line] keys of a friction law (none for steady friction)."""
+    if law is None:
+        return {}
+    keys = {"friction": "zielke" if isinstance(law, ZielkeFriction) else "vardy_brown",
+            "viscosity": law.viscosity}
+    if isinstance(law, VardyBrownFriction):
+        keys["reynolds"] = law.reynolds
+    if law.diameter is not None:
+        keys["diameter"] = law.diameter
+    return keys
 
 
 def _controller(controller):

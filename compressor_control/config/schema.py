@@ -192,8 +192,9 @@ SCHEMA = (
     _valve("close_coupled_valve", "Loss in series with the compressor (optional); adds the "
            "input ccv_opening.", types=("square_root",)),
     Section("line", "The discharge line (omit it for the Greitzer model). Give pressure and "
-            "temperature or density and speed_of_sound; resistance_per_length or resistance; "
-            "omega_l_tau or omega_l.", ("TransmissionLine",), (
+            "temperature or density and speed_of_sound; resistance_per_length or resistance "
+            "(optional with a friction law, which has its own); omega_l_tau or omega_l.",
+            ("TransmissionLine",), (
         Key("length", "positive", "m", "L_p", REQUIRED, "length"),
         Key("area", "positive", "m²", "A_p", REQUIRED, "area"),
         Key("pressure", "positive", "Pa", "mean pressure: sets ρ_0 with the temperature", None),
@@ -206,9 +207,17 @@ SCHEMA = (
         Key("kappa", "positive", "1", "κ of H's time constant κτ", 1.25, "kappa"),
         Key("omega_l_tau", "positive_or_inf", "1", "ω_l τ (the paper: 2; inf: no low-pass)",
             2.0),
-        Key("omega_l", "positive_or_inf", "rad/s", "ω_l", None, "omega_l")),
+        Key("omega_l", "positive_or_inf", "rad/s", "ω_l", None, "omega_l"),
+        Key("friction", "choice", "", "the friction law: steady (R alone, the paper's), zielke "
+            "(laminar, frequency-dependent) or vardy_brown (turbulent about reynolds, "
+            "frequency-dependent)", "steady", choices=("steady", "zielke", "vardy_brown")),
+        Key("viscosity", "positive", "Pa·s", "dynamic viscosity μ (zielke, vardy_brown)", None),
+        Key("reynolds", "positive", "1", "the mean flow's Reynolds number (vardy_brown)", None),
+        Key("diameter", "positive", "m", "the friction law's pipe diameter (default √(4A/π))",
+            None)),
         one_of=(("pressure", "density"), ("temperature", "speed_of_sound"),
-                ("resistance_per_length", "resistance"), ("omega_l_tau", "omega_l"))),
+                ("omega_l_tau", "omega_l")),
+        derived={"friction": "from friction, viscosity, reynolds and diameter"}),
     Section("actuators", "A valve's actuator, as [actuators.throttle_opening], "
             "[actuators.bleed_opening] or [actuators.ccv_opening] (optional: without one the "
             "valve follows its command at once).", ("Actuator",), (

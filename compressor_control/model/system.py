@@ -233,7 +233,8 @@ class CompressionSystem:
         """
         names = list(GREITZER_STATES)
         if self.pipeline is not None:
-            names += line_states("line", lowpass=math.isfinite(self.pipeline.omega_l))
+            names += line_states("line", lowpass=math.isfinite(self.pipeline.omega_l),
+                                 friction=self.pipeline.friction_count)
             if pade_order is not None:
                 order = checked_order(pade_order)
                 names += [f"line_delay_{d}_x{k}" for d in ("ij", "ji") for k in range(order)]

@@ -160,7 +160,7 @@ def rhs(m, inputs, grid, last, u, regime, mode, x, dx, row, work, full):
         omega_l_tau = m.relay.positive if mode > 0 else m.relay.negative
         st = with_cutoff(st, omega_l_tau)
     delay = m.delay_steps
-    psi = k = m_p = c_i_del = c_j_del = y_i = y_j = q_j = 0.0
+    psi = k = m_p = c_i_del = c_j_del = q_j = 0.0
     result = (0.0, 0.0, p_2, 0.0, 0.0, 0.0, CONVERGED)
     # A line that follows the pressure has its parameters at p_c, which its waves set: a
     # fixed point, iterated from the last sample's p_c until it is still to 1e-12.
@@ -176,7 +176,7 @@ def rhs(m, inputs, grid, last, u, regime, mode, x, dx, row, work, full):
             c_i_del, c_j_del = _delayed(grid, last, u - delay, work)
             if not math.isfinite(c_i_del):
                 return LONG_DELAY
-            psi, y_i, q_j, y_j = line_ends(st, x, 2, c_j_del, c_i_del, p_2)
+            psi, q_j = line_ends(st, x, 2, c_j_del, c_i_del, p_2)
             k, m_p = st.z0 * st.inverse_density, -st.density * q_j
         result = greitzer_rates(g, x[0], p_2, speed, work.weights[0], work.weights[1],
                                 y_0, y_1, y_2, m.coupled, psi, k, m_p)
@@ -199,7 +199,7 @@ def rhs(m, inputs, grid, last, u, regime, mode, x, dx, row, work, full):
         Y[row, OUT_POSITION + 2] = y_2
     if m.coupled:
         q_i = (x[0] - m_b) * st.inverse_density
-        line_rates(st, x, 2, c_j_del, c_i_del, y_i, y_j, q_i, q_j, dx)
+        line_rates(st, x, 2, c_j_del, c_i_del, q_i, q_j, dx)
         if full:
             Y[row, WAVE_I], Y[row, WAVE_J] = leaving(st, p_c, q_i), leaving(st, p_2, q_j)
     f = m.feedback

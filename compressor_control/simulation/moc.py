@@ -92,7 +92,7 @@ def simulate_line(line: TransmissionLine, t_final: float, *, inlet: Boundary,
         N; the step is L/(N c0), Courant number 1.
     friction : friction law, optional
         One of :data:`compressor_control.components.friction.KINDS`; default
-        ``LinearFriction(line.resistance)``, the line's own steady resistance.
+        the line's own law (``line.friction``), or ``LinearFriction(line.resistance)``.
     initial_state : (array_like, array_like), optional
         p (Pa) and Q (m³/s, towards x = L) at the N + 1 nodes; default the steady flow that
         the boundaries give at t = 0 (which needs at least one pressure end). The past is taken
@@ -178,8 +178,10 @@ def _characteristics(p, q, s, j_u, z, dx):
 
 
 def _friction(friction, line):
-    """The friction law, checked; default the line's own steady resistance."""
-    friction = LinearFriction(line.resistance) if friction is None else friction
+    """The friction law, checked; default the line's own (its steady resistance without
+    one)."""
+    if friction is None:
+        friction = line.friction or LinearFriction(line.resistance)
     if not isinstance(friction, KINDS):
         raise ParameterError("friction", f"must be one of {[k.__name__ for k in KINDS]}, got "
                              f"{friction!r}")
@@ -268,7 +270,7 @@ def simulate_system(system, times, values, *, reaches: int = 32, friction=None):
     reaches : int, default 32
         N reaches of the line.
     friction : friction law, optional
-        As for :func:`simulate_line`; default the line's steady resistance.
+        As for :func:`simulate_line`; default the line's own.
 
     Returns
     -------

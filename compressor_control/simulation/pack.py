@@ -34,7 +34,7 @@ from .structures import (
 
 __all__ = ["PiecewiseLinear", "piecewise_linear"]
 
-_NO_LINE = LineLaw(1.0, 1.0, 1.0, 1.0, 0.0, 1.0, 1.4, False)
+_NO_LINE = LineLaw(1.0, 1.0, 1.0, 1.0, 0.0, 1.0, 1.4, False, np.zeros(0), np.zeros(0))
 
 
 class PiecewiseLinear:
@@ -155,7 +155,7 @@ def state_layout(system, n_controller: int):
     """
     names = list(GREITZER_STATES)
     if system.pipeline is not None:
-        names += line_states("line")
+        names += line_states("line", friction=system.pipeline.friction_count)
     table = Actuators(np.full(3, -1, dtype=np.int64), np.ones(3), np.full(3, math.inf),
                       np.full(3, math.inf))
     for a, name in enumerate(VALVE_INPUTS):

@@ -107,7 +107,7 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
         With ``line_model="moc"``: the line's reaches N (default 32); the step is τ/N.
     friction : friction law, optional
         With ``line_model="moc"``: one of :data:`compressor_control.components.friction.KINDS`
-        (default the line's steady resistance).
+        (default the line's own law, or its steady resistance).
 
     Returns
     -------
@@ -153,7 +153,12 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
         raise ParameterError("pressure_dependent" if pressure_dependent else "switched_cutoff",
                              "needs a system with a pipeline")
     if coupled:
-        steps_per_delay = max(8, math.ceil(system.pipeline.tau / max_step))
+        line = system.pipeline
+        if pressure_dependent and line.friction_count:
+            raise ParameterError("pressure_dependent", "a line with frequency-dependent "
+                                 "friction has its filters fitted at one pressure")
+        steps_per_delay = max(8, math.ceil(line.tau / max_step),
+                              line.min_steps_per_delay)
         h = system.pipeline.tau / steps_per_delay
     else:
         steps_per_delay, h = 0, max_step
@@ -384,7 +389,7 @@ def _fill_start(system, grid, pre, x0, op, pressure_dependent, coupled):
         if pressure_dependent:
             line = line.at_pressure(p_guess, gamma=system.gas.gamma)
         states, c_i, c_j, p_i = line.steady_state((x0[0] - m_bleed) / line.density, x0[1])
-        grid.X[: pre + 1, 2:8] = states
+        grid.X[: pre + 1, 2:2 + states.size] = states
         grid.Y[: pre + 1, structures.WAVE_I] = c_i
         grid.Y[: pre + 1, structures.WAVE_J] = c_j
         grid.Y[: pre + 1, OUT_P_C] = p_i

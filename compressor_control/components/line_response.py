@@ -1,0 +1,104 @@
+"""The time response of a line alone, with its delays exact (:meth:`TransmissionLine.simulate`).
+
+The classical Runge–Kutta method (RK4) on the line's filter states, with the step h = τ/N so
+that the delayed waves at a step's ends are samples of the history; at its midpoint they are
+taken by cubic (four-point Lagrange) interpolation, fourth order like the method. The law is
+the compiled :func:`~.line_law.line_body`, the one the coupled simulator steps.
+"""
+
+import math
+
+import control as ct
+import numpy as np
+from numba import njit
+
+from .. import _checks
+from .._jit import LAW
+from ..errors import ParameterError
+from .line_law import line_body
+
+
+@njit(**LAW)
+def _delayed(history, k):
+    """The wave at (half-)step ``k`` (in half steps) of ``history`` (full steps; constant
+    before 0)."""
+    if k % 2 == 0:
+        return history[max(k // 2, 0)]
+    m = (k - 1) // 2  # between steps m and m + 1: Lagrange weights at the midpoint
+    a, b = history[max(m - 1, 0)], history[max(m, 0)]
+    c, d = history[max(m + 1, 0)], history[max(m + 2, 0)]
+    return (-a + 9.0 * b + 9.0 * c - d) / 16.0
+
+
+@njit(**LAW)
+def _march(st, n_delay, h, q_i, p_j, x, c_i, c_j, p_i, q_j):
+    """Step the filter states ``x`` over ``q_i.size // 2`` steps; ``q_i`` and ``p_j`` are the
+    inputs at every half step; fills the outputs and the waves at every step (``c_i[0]`` and
+    ``c_j[0]`` hold the steady waves on entry)."""
+    n_steps = q_i.size // 2
+    k1, k2, k3, k4, trial = (np.zeros(x.size), np.zeros(x.size), np.zeros(x.size),
+                             np.zeros(x.size), np.zeros(x.size))
+    for n in range(n_steps + 1):
+        half = 2 * n
+        past = half - 2 * n_delay  # the delayed time, in half steps
+        y = line_body(st, x, q_i[half], p_j[half], _delayed(c_j, past), _delayed(c_i, past), k1)
+        p_i[n], q_j[n], c_i[n], c_j[n] = y
+        if n == n_steps:
+            break
+        for k_in, k_out, weight, offset in ((k1, k2, 0.5, 1), (k2, k3, 0.5, 1),
+                                            (k3, k4, 1.0, 2)):
+            for i in range(x.size):
+                trial[i] = x[i] + weight * h * k_in[i]
+            line_body(st, trial, q_i[half + offset], p_j[half + offset],
+                      _delayed(c_j, past + offset), _delayed(c_i, past + offset), k_out)
+        for i in range(x.size):
+            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    return x
+
+
+def _samples(name, value, times, timepts):
+    """An input as its values at ``times``: a constant, a function of time, or an array at
+    ``timepts`` (piecewise linear)."""
+    if callable(value):
+        samples = np.array([float(value(t)) for t in times])
+    elif np.ndim(value) == 0:
+        samples = np.full(times.size, _checks.real(name, value))
+    else:
+        if timepts is None:
+            raise ParameterError(name, "an array of samples needs timepts")
+        values = np.asarray(value, dtype=float)
+        if values.shape != timepts.shape:
+            raise ParameterError(name, f"has {values.size} samples for {timepts.size} timepts")
+        if times[-1] > timepts[-1] * (1 + 1e-12):
+            raise ParameterError("timepts", f"end at {timepts[-1]:g} s, before t_final")
+        samples = np.interp(times, timepts, values)
+    if not np.all(np.isfinite(samples)):
+        raise ParameterError(name, "must be finite at every time")
+    return samples
+
+
+def line_response(line, t_final, q_i, p_j, *, timepts=None, steps_per_delay=64):
+    """:meth:`TransmissionLine.simulate` (see there)."""
+    t_final = _checks.positive("t_final", t_final)
+    n_delay = _checks.integer("steps_per_delay", steps_per_delay, 4)
+    if n_delay < line.min_steps_per_delay:
+        raise ParameterError("steps_per_delay", f"{n_delay} steps per delay leave the fastest "
+                             f"friction filter unstable: at least {line.min_steps_per_delay}")
+    if timepts is not None:
+        timepts = np.asarray(timepts, dtype=float)
+        if timepts.ndim != 1 or timepts.size < 2 or not np.all(np.diff(timepts) > 0):
+            raise ParameterError("timepts", "must be increasing times, at least two")
+    h = line.tau / n_delay
+    n_steps = math.ceil(t_final / h - 1e-9)
+    halves = 0.5 * h * np.arange(2 * n_steps + 1)
+    q = _samples("q_i", q_i, halves, timepts)
+    p = _samples("p_j", p_j, halves, timepts)
+    x, c_i0, c_j0, _ = line.steady_state(q[0], p[0])
+    waves = np.zeros((4, n_steps + 1))
+    waves[0, 0], waves[1, 0] = c_i0, c_j0
+    x = _march(line.state, n_delay, h, q, p, np.array(x), waves[0], waves[1], waves[2],
+               waves[3])
+    time = halves[::2]
+    return ct.TimeResponseData(time, waves[2:], inputs=np.vstack([q[::2], p[::2]]),
+                               output_labels=["p_i", "q_j"], input_labels=["q_i", "p_j"],
+                               sysname="line", params={"step": h})

@@ -2,6 +2,7 @@
 ``compressor-control check``, closed-loop scenarios from a file, errors that name the key."""
 
 import dataclasses
+import math
 import re
 from pathlib import Path
 
@@ -18,6 +19,7 @@ from compressor_control import (
 from compressor_control import surge_control as sc
 from compressor_control.analysis import flow_reversals
 from compressor_control.cli import main
+from compressor_control.components.friction import VardyBrownFriction, ZielkeFriction
 from compressor_control.components.gas import Gas
 from compressor_control.components.line import SwitchedCutoff, TransmissionLine
 from compressor_control.config import (
@@ -214,4 +216,49 @@ def test_references_to_missing_parts_exit_2(tmp_path, capsys):
     without = text[:text.index("[bleed_valve]")] + text[text.index("[run]"):]
     config.write_text(without)
     with pytest.raises(ConfigError, match="^run.bleed_opening: the rig has no"):
+        load_config(config)
+
+
+@pytest.mark.parametrize("friction", [
+    VardyBrownFriction(1.81e-5, 1.5e5), ZielkeFriction(1.81e-5, diameter=0.31)], ids=str)
+def test_a_line_with_frequency_dependent_friction_round_trips(tmp_path, friction):
+    preset = van_helvoirt_2007()
+    rig = dataclasses.replace(preset, pipeline=dataclasses.replace(
+        preset.pipeline, friction=friction, resistance=None, omega_l=math.inf))
+    run = RunSettings(1.0, 15723.0, 0.5, {"output_rate": 256.0, "max_step": 2e-3})
+    system, back = load_config(save_rig(tmp_path / "friction.toml", rig, run))
+    assert same_rig(system, rig) and same_rig(back, run)
+    assert system.pipeline.friction == friction
+
+
+@pytest.mark.parametrize(("new", "key"), [
+    ('friction = "zielke"', "line.viscosity"),  # missing
+    ('friction = "vardy_brown"\nviscosity = 1.8e-5', "line.reynolds"),  # missing
+    ('friction = "zielke"\nviscosity = 1.8e-5\nreynolds = 1e5', "line.reynolds"),
+    ("viscosity = 1.8e-5", "line.viscosity"),  # without a friction law
+    ('friction = "zielke"\nviscosity = -1.8e-5', "line.viscosity"),
+    ('friction = "vardy_brown"\nviscosity = 1.8e-5\nreynolds = 0.0', "line.reynolds"),
+    ('friction = "darcy"', "line.friction"),
+])
+def test_line_friction_keys_are_checked_by_name(tmp_path, new, key):
+    text = OPEN_LOOP.read_text()
+    old = "area = 0.0707            # A_p"
+    assert old in text
+    config = tmp_path / "rig.toml"
+    config.write_text(text.replace(old, f"{old}\n{new}", 1))
+    with pytest.raises(ConfigError, match=f"^{re.escape(key)}:"):
+        load_config(config)
+
+
+def test_a_friction_law_supplies_the_resistance(tmp_path):
+    text = OPEN_LOOP.read_text()
+    old = "resistance_per_length = 0.674"
+    config = tmp_path / "rig.toml"
+    config.write_text(text.replace(old, 'friction = "vardy_brown"\nviscosity = 1.81e-5\n'
+                                   "reynolds = 1.5e5\n#", 1))
+    line = load_config(config)[0].pipeline
+    assert line.resistance == pytest.approx(line.at_flow(
+        line.friction.mean_flow(line.density, line.area)).resistance, rel=1e-12)
+    config.write_text(text.replace(old, "#", 1))
+    with pytest.raises(ConfigError, match="^line.resistance: give"):
         load_config(config)

@@ -32,7 +32,9 @@ def _output(response, name):
     labels = list(response.output_labels)
     if name not in labels:
         raise ParameterError("output", f"{name!r} is not an output of the response ({labels})")
-    return np.asarray(response.time, dtype=float), np.asarray(response.outputs)[labels.index(name)]
+    outputs = np.asarray(response.outputs)
+    outputs = outputs[None, :] if outputs.ndim == 1 else outputs  # a SISO response
+    return np.asarray(response.time, dtype=float), outputs[labels.index(name)]
 
 
 def _window(t, y, t_start):

@@ -84,8 +84,10 @@ def ring_down(response, output: str, *, final: float, cycles: int = 6,
     crossings = crossings[:cycles + 1]
     amplitudes = np.empty(cycles)
     for k in range(cycles):
-        inside = (t >= crossings[k]) & (t < crossings[k + 1])
-        ti, di = t[inside], deviation[inside]
+        inside = (t > crossings[k]) & (t < crossings[k + 1])
+        # The window's ends are the crossings themselves, where the deviation is zero.
+        ti = np.concatenate([[crossings[k]], t[inside], [crossings[k + 1]]])
+        di = np.concatenate([[0.0], deviation[inside], [0.0]])
         phase = np.exp(-2j * np.pi * (ti - crossings[k]) / (crossings[k + 1] - crossings[k]))
         amplitudes[k] = 2.0 * abs(np.trapezoid(di * phase, ti)) / (ti[-1] - ti[0])
     return RingDown(crossings, amplitudes)

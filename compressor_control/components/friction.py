@@ -448,8 +448,9 @@ def steady_resistance(friction, *, length: float, area: float, density: float) -
 #: The band of the fitted unsteady filters, in units of the first quarter-wave frequency
 #: π/(2τ): the fit covers (0.05, 12), past the fifth resonance at 9, with rates from 1/3 of the
 #: band's bottom to 3 times its top at 3 per decade. Measured on a laminar and a turbulent
-#: water line and the paper's gas line: the first five |p_i/q_i| peaks of the Krus line within
-#: 0.02 % in frequency and 1.5 % in height of the exact F(s) response (tests/test_friction.py).
+#: water line and the paper's gas line: the first five peaks of abs(p_i/q_i) of the Krus line
+#: within 0.03 % in frequency and 1.5 % in height of the exact F(s) response
+#: (tests/test_friction.py).
 FIT_BAND = (0.05, 12.0)
 FIT_RATES = (FIT_BAND[0] / 3.0, 3.0 * FIT_BAND[1], 3)
 

@@ -37,13 +37,15 @@ from .. import _checks
 from ..errors import ConvergenceError, ParameterError
 from ..signals import line_states
 from . import interconnect as _interconnect
+from .cutoff import SwitchedCutoff
 from .delay import Delay, checked_order, pade_tf
+from .exact_line import exact_two_port
 from .friction import (
     LinearFriction,
     VardyBrownFriction,
     ZielkeFriction,
     blasius_resistance,
-    friction_factor,
+    diameter_of,
     steady_resistance,
     unsteady_filters,
 )
@@ -204,10 +206,11 @@ class TransmissionLine:
 
     @classmethod
     def from_blasius(cls, *, length: float, area: float, resistance_per_length: float,
-                     **kwargs) -> "TransmissionLine":
+                     tangent: bool = False, **kwargs) -> "TransmissionLine":
         """Build from Blasius' per-unit-length resistance R' in kg/(m³ s) (Table 2's form).
 
-        R = R'·L/A in Pa·s/m³; other keyword arguments as for the class.
+        R = R'·L/A in Pa·s/m³, the secant Δp/q of Eq. 15 (the paper's); small signals about
+        that flow see the tangent ∂Δp/∂q = 1.75 R'·L/A (Δp ∝ q^1.75).
 
         Parameters
         ----------
@@ -217,13 +220,45 @@ class TransmissionLine:
             A in m².
         resistance_per_length : float
             Table 2's R' in kg/(m³ s).
+        tangent : bool, default False
+            Take the tangent, 1.75 times the secant, for small-signal use.
         **kwargs
             The class's other parameters (density, speed_of_sound, kappa, omega_l).
         """
         r_prime = _checks.nonnegative("resistance_per_length", resistance_per_length)
         length = _checks.positive("length", length)
         area = _checks.positive("area", area)
-        return cls(length=length, area=area, resistance=r_prime * length / area, **kwargs)
+        factor = 1.75 if _checks.boolean("tangent", tangent) else 1.0
+        return cls(length=length, area=area, resistance=factor * r_prime * length / area,
+                   **kwargs)
+
+    def at_flow(self, q: float) -> "TransmissionLine":
+        """The line for small signals about the mean volume flow ``q`` (m³/s).
+
+        Vardy–Brown's friction is taken at the Reynolds number of ``q`` and the resistance
+        becomes the tangent of its Blasius steady law there (1.75 times the secant);
+        Zielke's laminar friction does not depend on the flow (the line itself is
+        returned). The paper's steady resistance (no friction law) is refused: it has no law
+        to take a tangent of (:meth:`from_blasius` with ``tangent=True`` gives it for one
+        flow).
+
+        Parameters
+        ----------
+        q : float
+            The mean flow in m³/s (its magnitude is used; > 0).
+        """
+        q = abs(_checks.real("q", q))
+        if q == 0.0:
+            raise ParameterError("q", "must be non-zero: turbulent friction needs a flow")
+        if isinstance(self.friction, ZielkeFriction):
+            return self
+        if not isinstance(self.friction, VardyBrownFriction):
+            raise ParameterError("friction", "a steady resistance has no flow dependence: "
+                                 "give friction=VardyBrownFriction(viscosity, reynolds)")
+        law = self.friction
+        reynolds = self.density * q / self.area * diameter_of(law, self.area) / law.viscosity
+        return dataclasses.replace(self, resistance=None,
+                                   friction=dataclasses.replace(law, reynolds=reynolds))
 
     @property
     def tau(self) -> float:
@@ -404,7 +439,7 @@ class TransmissionLine:
         if model == "krus":
             return _interconnect.frequency_response(self.blocks(name), TWO_PORT_INPUTS,
                                                     TWO_PORT_OUTPUTS, omega, name=name)
-        return ct.frd(self._eq8(omega, friction), omega, inputs=list(TWO_PORT_INPUTS),
+        return ct.frd(exact_two_port(self, omega, friction), omega, inputs=list(TWO_PORT_INPUTS),
                       outputs=list(TWO_PORT_OUTPUTS), name=name)
 
     def at_pressure(self, p: float, *, gamma: float = 1.4) -> "TransmissionLine":
@@ -521,21 +556,6 @@ class TransmissionLine:
             found.append(result.x)
         return np.array(found)
 
-    def _eq8(self, omega, friction=None):
-        """Eq. 8 solved for (p_i, q_j): [[Zc tanh Γ, 1/cosh Γ], [-1/cosh Γ, tanh Γ/Zc]]."""
-        law = friction or self.friction or LinearFriction(self.resistance)
-        resp = np.empty((2, 2, omega.size), dtype=complex)
-        s = 1j * omega[omega > 0]
-        f, resistance = friction_factor(law, s, length=self.length, area=self.area,
-                                        density=self.density, z0=self.Z0, tau=self.tau)
-        resp[:, :, omega == 0] = np.array([[resistance, 1.0], [-1.0, 0.0]])[:, :, None]
-        sqrt_f = np.sqrt(f)
-        gamma = self.tau * s * sqrt_f
-        zc = self.Z0 * sqrt_f
-        tanh, sech = np.tanh(gamma), 1.0 / np.cosh(gamma)
-        resp[:, :, omega > 0] = np.array([[zc * tanh, sech], [-sech, tanh / zc]])
-        return resp
-
     def blocks(self, name: str = "line"):
         """The named blocks of Fig. 8, for exact interconnection with other linear blocks.
 
@@ -571,29 +591,3 @@ class TransmissionLine:
             return dx[active], np.array(y)
 
         return _interconnect.linear_law_matrices(body, len(active), 4)
-
-
-@dataclass(frozen=True, kw_only=True)
-class SwitchedCutoff:
-    """ω_l switched by the sign of the line flow (paper §4, Fig. 18), with hysteresis.
-
-    Parameters
-    ----------
-    positive : float
-        ω_l·τ while the flow is positive (the paper: 1.4, i.e. 31.7 rad/s).
-    negative : float
-        ω_l·τ during reverse flow (the paper: 4.0).
-    hysteresis : float, default 0.05
-        Half-width of the relay's band in kg/s: switch to ``negative`` when
-        ṁ_c < -hysteresis, back to ``positive`` when ṁ_c > +hysteresis, so
-        the filter does not chatter around zero flow.
-    """
-
-    positive: float
-    negative: float
-    hysteresis: float = 0.05
-
-    def __post_init__(self):
-        _checks.positive("positive", self.positive)
-        _checks.positive("negative", self.negative)
-        _checks.nonnegative("hysteresis", self.hysteresis)

@@ -56,7 +56,7 @@ def _march(st, n_delay, h, q_i, p_j, x, c_i, c_j, p_i, q_j):
     return x
 
 
-def _samples(name, value, times, timepts):
+def _samples(name, value, times, timepts, t_final):
     """An input as its values at ``times``: a constant, a function of time, or an array at
     ``timepts`` (piecewise linear)."""
     if callable(value):
@@ -69,7 +69,7 @@ def _samples(name, value, times, timepts):
         values = np.asarray(value, dtype=float)
         if values.shape != timepts.shape:
             raise ParameterError(name, f"has {values.size} samples for {timepts.size} timepts")
-        if times[-1] > timepts[-1] * (1 + 1e-12):
+        if t_final > timepts[-1] * (1 + 1e-12):
             raise ParameterError("timepts", f"end at {timepts[-1]:g} s, before t_final")
         samples = np.interp(times, timepts, values)
     if not np.all(np.isfinite(samples)):
@@ -91,8 +91,8 @@ def line_response(line, t_final, q_i, p_j, *, timepts=None, steps_per_delay=64):
     h = line.tau / n_delay
     n_steps = math.ceil(t_final / h - 1e-9)
     halves = 0.5 * h * np.arange(2 * n_steps + 1)
-    q = _samples("q_i", q_i, halves, timepts)
-    p = _samples("p_j", p_j, halves, timepts)
+    q = _samples("q_i", q_i, halves, timepts, t_final)
+    p = _samples("p_j", p_j, halves, timepts, t_final)
     x, c_i0, c_j0, _ = line.steady_state(q[0], p[0])
     waves = np.zeros((4, n_steps + 1))
     waves[0, 0], waves[1, 0] = c_i0, c_j0

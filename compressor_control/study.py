@@ -4,9 +4,12 @@ Greitzer model (Table 1) and combined Greitzer-pipeline model (Table 2) of the
 test rig, driven into surge by closing the butterfly valve, at 15,723 and
 19,512 rev/min; the combined model with ω_l = 2/τ and with the §4 variant
 (pressure-dependent line parameters and ω_l switched between 1.4/τ and 4/τ by
-the sign of the flow). Figures and ``REPORT.md`` are written to one folder.
+the sign of the flow); and beyond the paper, the combined model whose line carries
+Vardy–Brown turbulent friction instead of the low-pass (issue #11), against the method of
+characteristics with the same friction. Figures and ``REPORT.md`` are written to one folder.
 """
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,9 +21,12 @@ import numpy as np
 from . import _atomic
 from .analysis import features as analysis
 from .analysis import plotting
+from .analysis.transients import ring_down
+from .components.friction import VardyBrownFriction
 from .components.line import SwitchedCutoff
 from .errors import ConvergenceError
 from .rigs import MEASURED_SPEEDS, van_helvoirt_2007
+from .simulation.moc import Boundary, simulate_line
 from .simulation.pack import piecewise_linear
 
 __all__ = ["PAPER_SPEEDS", "SurgeRun", "run_paper_study"]
@@ -33,7 +39,10 @@ SURGE_HEADER = ("| speed (rev/min) | model | throttle opening | surge frequency 
 LINE_HEADER = ("| speed (rev/min) | Greitzer opening | Greitzer ṁ (kg/s) | coupled opening "
                "| coupled ṁ (kg/s) |\n| --- | --- | --- | --- | --- |")
 PIPELINE_BAND = (3.0, 6.0)  # Hz: "the signal components around 4 Hz" of the paper's Fig. 16
-MODELS = ("Greitzer (Table 1)", "Greitzer + line, ω_l = 2/τ", "Greitzer + line, §4 variant")
+MODELS = ("Greitzer (Table 1)", "Greitzer + line, ω_l = 2/τ", "Greitzer + line, §4 variant",
+          "Greitzer + line, Vardy–Brown friction")
+#: Air at the line's 302.6 K: 1.86e-5 Pa·s (Sutherland's law).
+AIR_VISCOSITY = 1.86e-5
 
 
 @dataclass(frozen=True, eq=False)
@@ -105,6 +114,7 @@ def run_paper_study(out, *, record: float = 128.0, log=print):
     greitzer, coupled = van_helvoirt_2007(pipeline=False), van_helvoirt_2007(pipeline=True)
     log("surge lines ...")
     lines = [greitzer.surge_line(MEASURED_SPEEDS), coupled.surge_line(MEASURED_SPEEDS)]
+    frictional = friction_rig(coupled, lines[1])
     t_start = min(20.0, 0.25 * record)
     runs = []
     for speed in PAPER_SPEEDS:
@@ -116,12 +126,18 @@ def run_paper_study(out, *, record: float = 128.0, log=print):
             _run(MODELS[1], coupled, speed, y_surge, record, t_start),
             _run(MODELS[2], coupled, speed, y_surge, record, t_start, pressure_dependent=True,
                  switched_cutoff=SWITCHED),
+            _run(MODELS[3], frictional, speed, y_surge, record, t_start),
         ]
+    log("line transients (the MOC reference) ...")
+    reversal = _reversal_transients(runs, frictional, t_start)
+    lines_alone = line_transients(coupled.pipeline, frictional.pipeline)
     log("figures ...")
     with _atomic.file_set(out) as staging:  # the figures and REPORT.md appear together
         _figures(staging, runs, lines, greitzer, coupled, t_start)
-        (staging / "REPORT.md").write_text(_report(runs, lines, greitzer, coupled, record),
-                                           encoding="utf-8")
+        _reversal_figure(staging, reversal)
+        (staging / "REPORT.md").write_text(
+            _report(runs, lines, greitzer, coupled, record)
+            + _friction_report(frictional.pipeline, lines_alone), encoding="utf-8")
     log(f"wrote {out / 'REPORT.md'} and figures")
     return runs
 
@@ -240,4 +256,99 @@ speed.
 - `limit_cycles.png`: limit cycles in the (ṁ_c, Δp) plane (Fig. 7)
 - `surge_line.png`: the map with its speed lines, load lines and both surge lines
 - `bode.png`: Bode of the linearised coupled system against the Greitzer model
+- `line_transient.png`: the line's transient after a flow reversal, the paper's low-pass
+  against Vardy–Brown friction and the MOC line
+"""
+
+
+# -- beyond the paper: the line with physical friction (issue #11) ----------------------------
+
+def friction_rig(coupled, surge_line):
+    """The coupled rig with Vardy–Brown friction in the line instead of the low-pass: about
+    the line's flow on the coupled surge line at the first paper speed (Re ≈ 9e5), its
+    resistance the tangent of Blasius' law there."""
+    flow = float(np.interp(PAPER_SPEEDS[0], surge_line.speed, surge_line.m_dot))
+    line = coupled.pipeline
+    turbulent = dataclasses.replace(line, omega_l=math.inf, resistance=None,
+                                    friction=VardyBrownFriction(AIR_VISCOSITY, 1e5))
+    return dataclasses.replace(coupled, pipeline=turbulent.at_flow(flow / line.density))
+
+
+def line_transients(paper_line, friction_line):
+    """The line alone after a 1 % cut of its mean flow (the pressure held at the plenum end):
+    the frequency (1/period) and the log decrements over the first and the first five cycles
+    of p_i, for the paper's low-pass, the
+    friction lead-lags and the MOC with the same friction (128 reaches)."""
+    law = friction_line.friction
+    q0 = law.mean_flow(friction_line.density, friction_line.area)
+    inflow = lambda t: q0 if t <= 0 else 0.99 * q0  # noqa: E731
+    t_final = 12 * 4 * friction_line.tau
+    moc = simulate_line(friction_line, t_final, reaches=128, inlet=Boundary("flow", inflow),
+                        outlet=Boundary("pressure", 0.0))
+    drop = float(law.secant(0.99 * q0, friction_line.density, friction_line.area)) \
+        * friction_line.length * 0.99 * q0
+    paper = paper_line
+    found = {}
+    for label, response, final, cycles in (
+            ("ω_l = 2/τ (the paper)", paper.simulate(t_final, q_i=inflow),
+             paper.resistance * 0.99 * q0, 5),
+            ("Vardy–Brown lead-lags", friction_line.simulate(t_final, q_i=inflow),
+             friction_line.resistance * 0.99 * q0, 5),
+            ("MOC, Vardy–Brown friction", moc, drop, 5)):
+        ring = ring_down(response, "p_i", final=final, cycles=cycles + 1)
+        found[label] = (1.0 / ring.period, ring.decrement(1), ring.decrement(cycles))
+    return found
+
+
+def _reversal_transients(runs, frictional, t_start):
+    """p_c about the first reversal into reverse flow after ``t_start`` at the first paper
+    speed: the ω_l = 2/τ and friction runs, and the rig with the MOC line (32 reaches)."""
+    speed = PAPER_SPEEDS[0]
+    picked = {r.model: r for r in runs if r.speed == speed and r.model in MODELS[1::2]}
+    moc = frictional.simulate(t_start + 4.0, speed,
+                              _closing(0.6, picked[MODELS[3]].throttle_opening),
+                              line_model="moc", reaches=32)
+    responses = {"ω_l = 2/τ (the paper)": picked[MODELS[1]].response,
+                 "Vardy–Brown lead-lags": picked[MODELS[3]].response,
+                 "MOC line, Vardy–Brown friction": moc}
+    windows = {}
+    for label, response in responses.items():
+        t0 = analysis.flow_reversals(response, t_start=t_start).to_reverse[0]
+        keep = (response.time >= t0 - 0.2) & (response.time <= t0 + 1.2)
+        p_c = np.asarray(response.outputs)[list(response.output_labels).index("p_c")]
+        windows[label] = (response.time[keep] - t0, p_c[keep])
+    return windows
+
+
+def _reversal_figure(out, windows):
+    fig, ax = plt.subplots(figsize=(8.0, 4.0), layout="constrained")
+    for (label, (t, p_c)), style in zip(windows.items(), ("-", "-", "--"), strict=True):
+        ax.plot(t, p_c / 1e3, style, lw=1.2, label=label)
+    ax.set_xlabel("time since the flow reversal (s)")
+    ax.set_ylabel("p_c (kPa)")
+    ax.set_title(f"The line's transient after a flow reversal, {PAPER_SPEEDS[0]:,.0f} rev/min")
+    ax.legend(fontsize="small", loc="upper right")
+    fig.savefig(out / "line_transient.png", dpi=110)
+    plt.close(fig)
+
+
+def _friction_report(line, transients):
+    rows = "\n".join(f"| {label} | {f:.3f} | {d1:.3f} | {d5:.3f} |"
+                     for label, (f, d1, d5) in transients.items())
+    return f"""
+## Line damping from physics (beyond the paper)
+
+The model "{MODELS[3]}" replaces the low-pass by Vardy–Brown turbulent friction
+about the line's flow on the coupled surge line at {PAPER_SPEEDS[0]:,.0f} rev/min
+(Re = {line.friction.reynolds:.3g}, μ = {AIR_VISCOSITY:g} Pa·s), realised as
+{line.friction_count} lead-lags in G per end, with the tangent of Blasius' law there,
+R = {line.resistance:.1f} Pa·s/m³ (the paper's secant at its own flow: 146.8). Its surge rows
+are in the table above. The line alone after a 1 % cut of that flow, the plenum pressure held
+(frequency 1/period; log decrements over the first cycle and the first five):
+
+| line model | transient frequency (Hz) | log decrement, 1st cycle | log decrement, 5 cycles |
+| --- | --- | --- | --- |
+{rows}
+
+`line_transient.png`: p_c after a flow reversal in the coupled rig with each line.
 """

@@ -107,10 +107,17 @@ def test_help_and_usage_errors(capsys):
 def test_paper_command_writes_the_report_and_figures(tmp_path):
     assert main(["paper", "--out", str(tmp_path), "--record", "30"]) == 0
     for name in ("REPORT.md", "surge_15723.png", "surge_19512.png", "limit_cycles.png",
-                 "surge_line.png", "bode.png"):
+                 "surge_line.png", "bode.png", "line_transient.png"):
         assert (tmp_path / name).stat().st_size > 1000
     report = (tmp_path / "REPORT.md").read_text()
     assert "44.16 ms" in report and "surge frequency" in report
+    # The line alone: the friction lead-lags ring as the MOC line with the same friction
+    # (measured 5.657 and 5.657 Hz, decrements 0.089 and 0.088: the 1 % and 10 %).
+    rows = {line.split("|")[1].strip(): [float(v) for v in line.split("|")[2:5]]
+            for line in report.splitlines() if line.startswith(("| Vardy", "| MOC"))}
+    lead_lags, moc = rows["Vardy–Brown lead-lags"], rows["MOC, Vardy–Brown friction"]
+    assert lead_lags[0] == pytest.approx(moc[0], rel=0.01)
+    assert lead_lags[1:] == pytest.approx(moc[1:], rel=0.10)
     assert not list(tmp_path.glob(".*"))  # no temporary files left
     shutil.rmtree(tmp_path)
 

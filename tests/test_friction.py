@@ -263,3 +263,19 @@ def test_small_signals_see_the_tangent_of_the_steady_law():
         secant.at_flow(1.0)
     with pytest.raises(ParameterError, match="^q: must be non-zero"):
         line.at_flow(0.0)
+
+
+def test_a_friction_line_runs_on_the_same_compiled_kernel():
+    # The lead-lags are arrays in the line's law: a steady and a friction line must give the
+    # kernel the same types, or every new install compiles it twice (~25 s each).
+    steady = van_helvoirt_2007()
+    frictional = dataclasses.replace(steady, pipeline=dataclasses.replace(
+        steady.pipeline, friction=VardyBrownFriction(1.81e-5, 1.5e5), resistance=None))
+    laws = [numba_type(rig.pipeline.law()) for rig in (steady, frictional)]
+    assert laws[0] == laws[1]
+
+
+def numba_type(value):
+    from numba import typeof
+
+    return typeof(value)

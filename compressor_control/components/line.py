@@ -196,8 +196,8 @@ class TransmissionLine:
         z0 = self.density * self.speed_of_sound / self.area
         return LineLaw(float(self.density), float(self.speed_of_sound), float(self.area),
                        float(self.length), float(self.resistance), float(self.kappa),
-                       float(gamma), bool(pressure_dependent), rates,
-                       np.exp(-resistances / (2.0 * z0)))
+                       float(gamma), bool(pressure_dependent), np.array(rates),
+                       np.exp(-resistances / (2.0 * z0)))  # writable: one kernel type
 
     @property
     def state(self) -> LineState:

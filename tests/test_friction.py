@@ -279,3 +279,19 @@ def numba_type(value):
     from numba import typeof
 
     return typeof(value)
+
+
+def test_laminar_friction_beyond_re_2300_warns():
+    from compressor_control import ApproximationWarning
+
+    rig = dataclasses.replace(van_helvoirt_2007(), pipeline=gas(ZielkeFriction(1.81e-5)))
+    with pytest.warns(ApproximationWarning, match=r"^friction: simulate reached Re = "):
+        rig.simulate(0.2, 15723.0, 0.5)
+    line = CASES["water laminar"][0]
+    with pytest.warns(ApproximationWarning, match=r"^friction: at_flow reached Re = 1\.27e\+04"):
+        line.at_flow(1e-3)
+    with pytest.warns(ApproximationWarning, match=r"^friction: simulate_line reached"):
+        simulate_line(line, 0.1, reaches=8, inlet=Boundary("flow", 1e-2),
+                      outlet=Boundary("pressure", 0.0))
+    with pytest.warns(ApproximationWarning, match="^reynolds: 2000 is laminar"):
+        VardyBrownFriction(1e-3, 2000.0)

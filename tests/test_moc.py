@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from compressor_control import ParameterError, TransmissionLine
+from compressor_control.analysis import ring_down
 from compressor_control.components.friction import (
     BlasiusFriction,
     LinearFriction,
@@ -363,3 +364,56 @@ def test_exact_line_responses_with_frequency_dependent_friction():
         line.frequency_response(omega, friction=ZielkeFriction(mu, OIL["diameter"]))
     with pytest.raises(ParameterError, match="^friction:"):
         line.frequency_response(omega, "exact", friction=QuadraticFriction(0.02, 0.02))
+
+
+# -- the convective terms --------------------------------------------------------------------
+
+@pytest.mark.parametrize("mach", [0.1, 0.2])
+def test_convected_waves_take_l_over_a_plus_and_minus_v(mach):
+    # A lossless gas line with a mean flow at Mach M, the inflow cut by 0.1 % of the sound
+    # flow: waves run L/(a + V) downstream and L/(a - V) upstream, so p_i rings with the
+    # period 2L/(a + V) + 2L/(a - V) = (4L/a)/(1 - M²), 1 % and 4 % above 4L/a. Measured
+    # 2e-6 at 128 reaches (Courant 0.8, the interpolated feet): bound 1e-4. The jump is still
+    # Joukowsky's Z ΔQ (to rounding).
+    line = TransmissionLine(length=15.4, area=0.0707, density=1.6, speed_of_sound=348.0,
+                            resistance=0.0)
+    sound_flow = line.speed_of_sound * line.area
+    q0, dq = mach * sound_flow, 1e-3 * sound_flow
+    res = simulate_line(line, 12 * 4 * line.tau, reaches=128, convective=True,
+                        inlet=Boundary("flow", lambda t: q0 + dq if t <= 0 else q0),
+                        outlet=Boundary("pressure", 1e5))
+    ring = ring_down(res, "p_i", final=1e5, cycles=8)
+    assert ring.period == pytest.approx(4 * line.tau / (1 - mach**2), rel=1e-4)
+    jump = (res.outputs[0][1] - res.outputs[0][0]) / (line.Z0 * dq)
+    assert jump == pytest.approx(-1.0, abs=1e-9)
+    assert res.params["step"] == pytest.approx(0.8 * line.tau / 128, rel=1e-15)
+
+
+def test_interpolated_feet_damp_at_first_order():
+    # Space-line interpolation (Courant < 1) is dissipative: on the lossless line the ring's
+    # log decrement per cycle is numerical, 0.0155, 0.0077, 0.0039 at 64, 128, 256 reaches
+    # (Courant 0.8): it halves with the reach.
+    line = TransmissionLine(length=15.4, area=0.0707, density=1.6, speed_of_sound=348.0,
+                            resistance=0.0)
+    decrements = []
+    for reaches in (64, 128):
+        res = simulate_line(line, 8 * 4 * line.tau, reaches=reaches, courant=0.8,
+                            inlet=Boundary("flow", lambda t: 1.0 if t <= 0 else 0.0),
+                            outlet=Boundary("pressure", 1e5))
+        decrements.append(ring_down(res, "p_i", final=1e5, cycles=6).decrement(5))
+    assert 0.01 < decrements[0] < 0.02
+    assert decrements[0] / decrements[1] == pytest.approx(2.0, rel=0.05)
+
+
+def test_bad_courant_numbers_are_refused_by_name():
+    from compressor_control import ConvergenceError
+
+    line = water_line()
+    ends = dict(inlet=Boundary("flow", 0.01), outlet=Boundary("pressure", 1e5))
+    for bad in (0.0, 1.5, -0.5):
+        with pytest.raises(ParameterError, match="^courant:"):
+            simulate_line(line, 1.0, courant=bad, **ends)
+    with pytest.raises(ConvergenceError, match="^courant: the flow reached Mach"):
+        simulate_line(line, 1.0, convective=True, courant=1.0, **ends)
+    with pytest.raises(ParameterError, match="^convective:"):
+        simulate_line(line, 1.0, convective="yes", **ends)

@@ -19,7 +19,8 @@ from .. import _checks
 from ..errors import ApproximationWarning, ParameterError
 
 __all__ = ["FIT_BAND", "KINDS", "BlasiusFriction", "LinearFriction", "QuadraticFriction",
-           "VardyBrownFriction", "ZielkeFriction", "blasius_resistance", "diameter_of",
+           "VardyBrownFriction", "ZielkeFriction", "blasius_resistance", "check_regime",
+           "diameter_of",
            "friction_factor", "secant", "steady_resistance", "unsteady_filters"]
 
 
@@ -495,6 +496,31 @@ def unsteady_filters(friction, *, length: float, area: float, density: float,
                       np.concatenate([scaled.real, scaled.imag]))
     keep = weights > 0.0
     return rates[keep], weights[keep]
+
+
+def check_regime(friction, q, *, density: float, area: float, where: str) -> None:
+    """Warn (:class:`~compressor_control.ApproximationWarning`) where a flow leaves the law's
+    regime: Zielke's laminar friction above Re = 2300.
+
+    Parameters
+    ----------
+    friction : a friction law
+        The law (only ZielkeFriction is checked; Vardy–Brown checks its own Reynolds number).
+    q : array_like
+        Volume flows in m³/s (the largest magnitude is checked).
+    density, area : float
+        ρ in kg/m³ and the cross-section A in m².
+    where : str
+        What ran, for the message.
+    """
+    if not isinstance(friction, ZielkeFriction) or np.size(q) == 0:
+        return
+    reynolds = density * float(np.max(np.abs(q))) / area * diameter_of(friction, area) \
+        / friction.viscosity
+    if reynolds > 2300.0:
+        warnings.warn(ApproximationWarning(
+            f"friction: {where} reached Re = {reynolds:.3g}, turbulent, where Zielke's laminar "
+            "friction does not hold (VardyBrownFriction is the turbulent model)"), stacklevel=3)
 
 
 def diameter_of(friction, area: float) -> float:

@@ -45,6 +45,7 @@ from .friction import (
     VardyBrownFriction,
     ZielkeFriction,
     blasius_resistance,
+    check_regime,
     diameter_of,
     steady_resistance,
     unsteady_filters,
@@ -251,6 +252,8 @@ class TransmissionLine:
         if q == 0.0:
             raise ParameterError("q", "must be non-zero: turbulent friction needs a flow")
         if isinstance(self.friction, ZielkeFriction):
+            check_regime(self.friction, q, density=self.density, area=self.area,
+                         where="at_flow")
             return self
         if not isinstance(self.friction, VardyBrownFriction):
             raise ParameterError("friction", "a steady resistance has no flow dependence: "

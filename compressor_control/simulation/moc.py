@@ -16,7 +16,14 @@ adds Zielke's convolution, run recursively term by term of its exponential sum a
 the foot of each characteristic (tested against the exact laminar line's input impedance).
 Turbulent unsteady friction
 (:class:`~compressor_control.components.friction.VardyBrownFriction`) runs the same way on an
-exponential sum of its weighting function. The convective terms are not included.
+exponential sum of its weighting function.
+
+With ``convective=True`` the convective terms are kept: the characteristics run at
+dx/dt = V ± a (V = Q/A), the compatibility equations stay dp ± Z dQ ± a j dt = 0, and their
+feet, off the nodes now, are found by linear space-line interpolation (Wylie & Streeter's
+method of specified time intervals) with the step shortened to Courant number
+a Δt/Δx = ``courant`` < 1 so that every foot stays within its reach. A wave then takes L/(a + V)
+downstream and L/(a - V) upstream (tested).
 
 Each end prescribes its flow or its pressure, constant or a function of time; flows are
 reported as the two-port does, positive *into* the line (``q_i = Q(0)``, ``q_j = -Q(L)``).
@@ -29,7 +36,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .. import _checks
-from ..components.friction import KINDS, LinearFriction, secant
+from ..components.friction import KINDS, LinearFriction, check_regime, secant
 from ..components.greitzer import CONVERGED, greitzer_rates
 from ..components.line import TransmissionLine
 from ..components.map_law import map_weights
@@ -77,7 +84,8 @@ class Boundary:
 
 def simulate_line(line: TransmissionLine, t_final: float, *, inlet: Boundary,
                   outlet: Boundary, reaches: int = 64, friction=None,
-                  initial_state=None) -> ct.TimeResponseData:
+                  initial_state=None, convective: bool = False,
+                  courant: float | None = None) -> ct.TimeResponseData:
     """Time response of ``line`` alone by the method of characteristics.
 
     Parameters
@@ -97,6 +105,11 @@ def simulate_line(line: TransmissionLine, t_final: float, *, inlet: Boundary,
         p (Pa) and Q (m³/s, towards x = L) at the N + 1 nodes; default the steady flow that
         the boundaries give at t = 0 (which needs at least one pressure end). The past is taken
         as steady: unsteady friction starts without memory.
+    convective : bool, default False
+        Keep the convective terms (characteristics at V ± a).
+    courant : float, optional
+        a Δt/Δx in (0, 1]; default 1 without the convective terms, 0.8 with them (the
+        flow's Mach number may then reach 0.25). Below 1 the feet are interpolated.
 
     Returns
     -------
@@ -117,8 +130,12 @@ def simulate_line(line: TransmissionLine, t_final: float, *, inlet: Boundary,
     t_final = _checks.positive("t_final", t_final)
     reaches = _checks.integer("reaches", reaches, 1)
     friction = _friction(friction, line)
+    convective = _checks.boolean("convective", convective)
+    courant = (0.8 if convective else 1.0) if courant is None else courant
+    if not 0.0 < _checks.real("courant", courant) <= 1.0:
+        raise ParameterError("courant", f"must be in (0, 1], got {courant!r}")
     dx = line.length / reaches
-    dt = dx / line.speed_of_sound
+    dt = courant * dx / line.speed_of_sound
     steps = int(np.ceil(t_final / dt - 1e-9))
     if steps > MAX_STEPS:
         raise ParameterError("reaches", f"{steps:.3g} steps of {dt:.3g} s, more than "
@@ -132,9 +149,15 @@ def simulate_line(line: TransmissionLine, t_final: float, *, inlet: Boundary,
     out = np.empty((4, steps + 1))
     out[:, 0] = p[0], q[0], p[-1], -q[-1]
     unsteady, memory, j_u = _unsteady_start(friction, dt, line, q.size)
+    q_peak = float(np.max(np.abs(q)))
     for n in range(1, steps + 1):
         t = n * dt
-        cp, bp, cm, bm, p_new, q_new = _characteristics(p, q, slope(q), j_u, z, dx)
+        if convective or courant < 1.0:
+            feet = _feet(p, q, slope(q), j_u, courant, q / (line.area * line.speed_of_sound)
+                         if convective else np.zeros(q.size))
+            cp, bp, cm, bm, p_new, q_new = _characteristics(*feet, z, courant * dx)
+        else:
+            cp, bp, cm, bm, p_new, q_new = _characteristics(p, q, slope(q), j_u, z, dx)
         if inlet.kind == "flow":
             q_new[0] = inlet.at(t)
             p_new[0] = cm[0] + bm[0] * q_new[0]
@@ -151,8 +174,10 @@ def simulate_line(line: TransmissionLine, t_final: float, *, inlet: Boundary,
             memory, j_u = _unsteady(memory, q_new - q, *unsteady)
         p, q = p_new, q_new
         out[:, n] = p[0], q[0], p[-1], -q[-1]
+        q_peak = max(q_peak, float(np.max(np.abs(q))))
     if not np.all(np.isfinite(out)):
         raise ParameterError("friction", "the solution became non-finite")
+    check_regime(friction, q_peak, density=line.density, area=line.area, where="simulate_line")
     time = dt * np.arange(steps + 1)
     return ct.TimeResponseData(time, out, output_labels=["p_i", "q_i", "p_j", "q_j"],
                                title="compressor_control.moc", sysname="line", issiso=False,
@@ -161,17 +186,43 @@ def simulate_line(line: TransmissionLine, t_final: float, *, inlet: Boundary,
                                        "p": p, "Q": q})
 
 
+def _feet(p, q, s, j_u, courant, mach):
+    """The values at the feet of the characteristics, by linear interpolation within each
+    reach: for C+ (arriving at nodes 1..N) the foot lies θ (1 + M) of a reach upstream, for C-
+    (at nodes 0..N-1) θ (1 - M) downstream, θ the Courant number and M = V/a, itself
+    interpolated at the foot. Returns the four fields at the C+ feet and at the C- feet, each
+    as one array over the nodes (the ends' unused entries zero), as
+    :func:`_characteristics` takes them."""
+    if np.any(courant * (1.0 + np.abs(mach)) > 1.0):
+        raise ConvergenceError(f"courant: the flow reached Mach {np.max(np.abs(mach)):.3g}, "
+                               "so a foot left its reach: a smaller courant")
+    up = courant * (1.0 + mach[1:]) / (1.0 + courant * (mach[1:] - mach[:-1]))
+    down = courant * (1.0 - mach[:-1]) / (1.0 + courant * (mach[1:] - mach[:-1]))
+    fields = []
+    for values in (p, q, s, j_u):
+        plus, minus = np.zeros_like(values), np.zeros_like(values)
+        plus[:-1] = values[1:] - up * (values[1:] - values[:-1])  # C+ arriving at node k + 1
+        minus[1:] = values[:-1] + down * (values[1:] - values[:-1])  # C- arriving at node k
+        fields.append((plus, minus))
+    return fields
+
+
 def _characteristics(p, q, s, j_u, z, dx):
     """One step's characteristics: (C+, B+) arriving at nodes 1..N from upstream, (C-, B-)
     arriving at nodes 0..N-1 from downstream (p = C+ - B+ Q, p = C- + B- Q there), and the
     interior nodes' new p and Q (the ends left for their boundaries). Steady friction by the
-    trapezoid on its secant ``s``, the unsteady gradient ``j_u`` at the foot."""
+    trapezoid on its secant ``s``, the unsteady gradient ``j_u`` at the foot; ``dx`` is a Δt
+    (the reach at Courant number 1). Each field is an array over the nodes (the feet are the
+    neighbouring nodes) or, off the nodes, a pair of arrays: its values at the feet of C+
+    (entries 0..N-1 for nodes 1..N) and of C- (entries 1..N for nodes 0..N-1)."""
+    (p_p, p_m), (q_p, q_m), (s_p, s_m), (j_p, j_m) = (
+        v if isinstance(v, tuple) else (v, v) for v in (p, q, s, j_u))
     half = 0.5 * dx
-    cp = p[:-1] + (z - half * s[:-1]) * q[:-1] - dx * j_u[:-1]
-    bp = z + half * s[:-1]
-    cm = p[1:] - (z - half * s[1:]) * q[1:] + dx * j_u[1:]
-    bm = z + half * s[1:]
-    q_new, p_new = np.empty_like(q), np.empty_like(p)
+    cp = p_p[:-1] + (z - half * s_p[:-1]) * q_p[:-1] - dx * j_p[:-1]
+    bp = z + half * s_p[:-1]
+    cm = p_m[1:] - (z - half * s_m[1:]) * q_m[1:] + dx * j_m[1:]
+    bm = z + half * s_m[1:]
+    q_new, p_new = np.empty_like(q_p), np.empty_like(p_p)
     q_new[1:-1] = (cp[:-1] - cm[1:]) / (bp[:-1] + bm[1:])
     p_new[1:-1] = cp[:-1] - bp[:-1] * q_new[1:-1]
     return cp, bp, cm, bm, p_new, q_new

@@ -29,6 +29,7 @@ import control as ct
 import numpy as np
 
 from .. import _checks
+from ..components.friction import check_regime
 from ..components.line import SwitchedCutoff
 from ..errors import ConvergenceError, ParameterError
 from ..signals import COMMANDS, OUT_P_C, POSITIONS, SIMULATION_OUTPUTS, VALVE_INPUTS
@@ -216,7 +217,16 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     response = _response(system, result, state, h, t, values, wanted,
                          [names[k] for k in keep], steps_per_delay, output_rate)
     _warn_beyond_measured(system, response)
+    _warn_regime(system, response)
     return response
+
+
+def _warn_regime(system, response):
+    """An ApproximationWarning when the line's flow left its friction law's regime."""
+    line = system.pipeline
+    if line is not None and line.friction is not None:
+        check_regime(line.friction, np.asarray(response.outputs[0]) / line.density,
+                     density=line.density, area=line.area, where="simulate")
 
 
 def _simulate_moc(system, T, t_final, output_rate, values, reaches, friction, refused):
@@ -244,6 +254,7 @@ def _simulate_moc(system, T, t_final, output_rate, values, reaches, friction, re
         params={"line_model": "moc", "reaches": reaches, "step": system.pipeline.tau / reaches,
                 "output_rate": output_rate, "p_ambient": system.p_ambient})
     _warn_beyond_measured(system, response)
+    _warn_regime(system, response)
     return response
 
 

@@ -21,6 +21,7 @@ positive). ṁ_b is the optional blow-off (bleed) valve at the compressor outlet
 evaluates the same compiled laws.
 """
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -183,6 +184,13 @@ class CompressionSystem:
             if not isinstance(actuator, Actuator):
                 raise ParameterError("actuators", f"{name!r} must map to an Actuator")
         object.__setattr__(self, "actuators", MappingProxyType(dict(self.actuators)))
+
+    def __reduce__(self):
+        """Pickle by the init fields (a read-only mapping does not pickle): process pools
+        and clusters receive a system rebuilt, and validated, from them."""
+        fields = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.init}
+        fields["actuators"] = dict(self.actuators)
+        return _rebuild, (type(self), fields)
 
     # -- signals and parameters ---------------------------------------------------------
     @property
@@ -492,3 +500,8 @@ class CompressionSystem:
             As for :func:`compressor_control.model.stability.surge_line` (``openings``).
         """
         return stability.surge_line(self, speeds, pade_order=pade_order, **kwargs)
+
+
+def _rebuild(cls, fields):
+    """A system from its init fields (the other half of ``CompressionSystem.__reduce__``)."""
+    return cls(**fields)

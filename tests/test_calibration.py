@@ -1,0 +1,145 @@
+"""Calibration to a record (issue #10, item 3): hidden parameters recovered from a noisy
+synthetic p_c record; the periodic features it compares; parameters by dotted name; bad
+input refused by name, a fit that cannot converge saying so."""
+
+import math
+from concurrent.futures import ThreadPoolExecutor
+
+import control as ct
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+
+from compressor_control import ParameterError
+from compressor_control.analysis.periodic import periodic_features
+from compressor_control.calibration import calibrate, get_parameter, with_parameters
+from compressor_control.calibration.calibrate import _closing
+from compressor_control.rigs import van_helvoirt_2007
+
+SPEED = 15723.0
+BASE = van_helvoirt_2007()
+HIDDEN = {"duct_length": 1.1 * BASE.duct_length, "plenum_volume": 0.92 * BASE.plenum_volume,
+          "pipeline.length": 1.07 * BASE.pipeline.length, "throttle_opening": 0.26}
+START = {"duct_length": BASE.duct_length, "plenum_volume": BASE.plenum_volume,
+         "pipeline.length": BASE.pipeline.length, "throttle_opening": 0.25}
+
+
+def measured(values, *, seed, t_record=30.0, noise=0.01):
+    """A 'measured' p_c record: the rig with ``values`` in surge, 256 Hz, after 20 s, with
+    white measurement noise of ``noise`` times its peak-to-peak (seeded)."""
+    system, opening = with_parameters(BASE, values)
+    res = system.simulate(20.0 + t_record, SPEED, _closing(opening), output_rate=256.0)
+    keep = res.time >= 20.0
+    p_c = np.asarray(res.outputs)[1][keep]
+    p_c = p_c + noise * np.ptp(p_c) * np.random.default_rng(seed).standard_normal(p_c.size)
+    return ct.TimeResponseData(res.time[keep], p_c[None, :], output_labels=["p_c"],
+                               issiso=False)
+
+
+@pytest.fixture(scope="module")
+def fit():
+    bounds = {name: (0.7 * v, 1.3 * v) for name, v in START.items()}  # ±30 %
+    with ThreadPoolExecutor(2) as executor:
+        return calibrate(BASE, measured(HIDDEN, seed=7), speed=SPEED, throttle_opening=0.25,
+                         parameters=bounds, executor=executor)
+
+
+def test_calibration_recovers_hidden_parameters_within_their_errors(fit):
+    # The issue's acceptance: from ±30 % bounds, L_c, V_2 and L_p within 3 %, the opening
+    # within 2 %, every error within 3 standard errors. Measured: 0.06 %, 0.05 %, 0.17 %,
+    # 0.05 %; errors/stderr 0.8, 1.2, 1.8, 2.0; 55 model runs, 20-40 s on 2 cores.
+    assert fit.converged and not fit.at_bounds
+    for name, truth in HIDDEN.items():
+        tolerance = 0.02 if name == "throttle_opening" else 0.03
+        assert fit.values[name] == pytest.approx(truth, rel=tolerance), name
+        assert abs(fit.values[name] - truth) < 3 * fit.stderr[name], name
+    assert fit.system.duct_length == fit.values["duct_length"]
+    assert fit.system.pipeline.length == fit.values["pipeline.length"]
+    assert fit.throttle_opening == fit.values["throttle_opening"]
+    # Identifiability from p_c alone: L_c and V_2 correlate (their product sets ω_H) but stay
+    # separable; the correlation matrix is symmetric with a unit diagonal.
+    np.testing.assert_allclose(np.diag(fit.correlation), 1.0, rtol=1e-12)
+    np.testing.assert_allclose(fit.correlation, fit.correlation.T, atol=1e-12)
+    assert -0.95 < fit.correlation[0, 1] < -0.5
+
+
+def test_calibration_report_and_figure(fit):
+    report = fit.report()
+    assert report.startswith("# Calibration\n\nConverged")
+    for name in HIDDEN:
+        assert f"| {name} |" in report
+    assert "separable from the record" in report
+    fig = fit.plot()
+    assert [ax.get_ylabel() for ax in fig.axes[:1]] == ["p_c (kPa)"]
+    plt.close(fig)
+
+
+def test_periodic_features_of_a_known_waveform():
+    # 3 + cos(φ + 0.4) + 0.3 cos(3φ + 1.3), φ = 2π f (t + start), started anywhere: the
+    # frequency to 1e-8 (measured 7e-9: the bounded search on a quadratic minimum), the
+    # turned harmonics independent of the start (to 1e-6).
+    f = 0.617
+    t = np.arange(0.0, 30.0, 1 / 256)
+    found = []
+    for start in (0.0, 0.37, 1.1):
+        phase = 2 * np.pi * f * (t + start)
+        y = 3.0 + np.cos(phase + 0.4) + 0.3 * np.cos(3 * phase + 1.3)
+        res = ct.TimeResponseData(t, y[None, :], output_labels=["y"], issiso=False)
+        found.append(periodic_features(res, "y", harmonics=4))
+    for features in found:
+        assert features.frequency == pytest.approx(f, rel=1e-8)
+        assert features.mean == pytest.approx(3.0, rel=1e-8)
+        np.testing.assert_allclose(np.abs(features.harmonics), [1, 0, 0.3, 0], atol=1e-6)
+        np.testing.assert_allclose(features.harmonics, found[0].harmonics, atol=1e-6)
+    # Turned: the third harmonic's phase relative to three times the fundamental's.
+    assert np.angle(found[0].harmonics[2]) == pytest.approx(1.3 - 3 * 0.4, abs=1e-6)
+
+
+def test_parameters_by_dotted_name():
+    system, opening = with_parameters(BASE, {"pipeline.length": 16.0, "throttle.kv": 1600.0,
+                                             "compressor.shutoff_scale": 0.9})
+    assert system.pipeline.length == 16.0 and opening is None
+    # As dataclasses.replace: the resistance and the numeric ω_l stay.
+    assert system.pipeline.resistance == BASE.pipeline.resistance
+    assert system.pipeline.omega_l == BASE.pipeline.omega_l
+    for new, old in zip(system.compressor.lines, BASE.compressor.lines, strict=True):
+        assert new.shutoff_pressure == pytest.approx(0.9 * old.shutoff_pressure, rel=1e-15)
+    assert get_parameter(system, "throttle.kv") == 1600.0
+    for bad, match in (("pipeline.lenght", "TransmissionLine has no field 'lenght'"),
+                       ("gas", "is not a number"), ("volume", "has no field 'volume'")):
+        with pytest.raises(ParameterError, match=f"^parameters: .*{bad}.*{match}"):
+            with_parameters(BASE, {bad: 1.0})
+
+
+def test_bad_calibration_input_is_refused_by_name():
+    record = measured(START, seed=1, t_record=8.0)
+    ok = {"duct_length": (9.0, 12.0)}
+
+    def run(**changes):
+        kwargs = dict(speed=SPEED, throttle_opening=0.25, parameters=ok)
+        kwargs.update(changes)
+        return calibrate(BASE, kwargs.pop("record", record), **kwargs)
+
+    with pytest.raises(ParameterError, match="^parameters: 'duct_lenght' is not"):
+        run(parameters={"duct_lenght": (9.0, 12.0)})
+    with pytest.raises(ParameterError, match=r"^parameters: 'duct_length': the start 10.6 "):
+        run(parameters={"duct_length": (11.0, 12.0)})
+    with pytest.raises(ParameterError, match="^parameters: 'duct_length': bounds"):
+        run(parameters={"duct_length": (12.0, 11.0)})
+    with pytest.raises(ParameterError, match="^outputs: 'm_c' is not an output"):
+        run(outputs=("m_c",))
+    short = ct.TimeResponseData(record.time[:300], np.atleast_2d(record.outputs)[:, :300],
+                                output_labels=["p_c"], issiso=False)  # 1.2 s: < 2 cycles
+    with pytest.raises(ParameterError, match="^record: too short for two surge cycles"):
+        run(record=short)
+    with pytest.raises(ParameterError, match="^t_start:"):
+        run(t_start=1e3)
+
+
+def test_a_fit_out_of_budget_says_it_did_not_converge():
+    record = measured(START, seed=2, t_record=8.0)
+    fit = calibrate(BASE, record, speed=SPEED, throttle_opening=0.25,
+                    parameters={"duct_length": (9.0, 12.0)}, max_evaluations=1)
+    assert not fit.converged
+    assert "did not converge" in fit.report()
+    assert math.isfinite(fit.values["duct_length"])

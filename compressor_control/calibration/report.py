@@ -9,7 +9,7 @@ from ..signals import unit
 
 __all__ = ["calibration_figure", "calibration_report"]
 
-#: |correlation| beyond which two parameters are reported as not separable from the record.
+#: The absolute correlation beyond which two parameters are reported as not separable.
 STRONG = 0.9
 
 

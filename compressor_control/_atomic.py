@@ -34,9 +34,13 @@ def file_set(directory):
 
     On an exception (Ctrl-C included) nothing in ``directory`` changes and the staging
     folder is removed. Write plain files into the staging folder: the set is what makes them
-    appear together.
+    appear together. A set opened inside another's staging folder (``save_rig`` into it) is
+    that set's: its files appear with the outer set's.
     """
     directory = Path(directory)
+    if directory.name.startswith(STAGING):  # inside another set: that set is the atomic one
+        yield directory
+        return
     directory.mkdir(parents=True, exist_ok=True)
     remove_stale_staging(directory)
     staging = Path(tempfile.mkdtemp(prefix=STAGING, dir=directory))

@@ -2,7 +2,9 @@
 
 ``compressor-control paper --out DIR`` runs the paper's surge study;
 ``compressor-control simulate CONFIG.toml --out DIR`` simulates a user's rig
-and writes its CSV and NPZ results as one set (both or neither). Exit status 0 on success,
+and writes its CSV and NPZ results as one set (both or neither);
+``compressor-control calibrate`` and ``sweep`` fit a rig to a record and run many cases
+(:mod:`compressor_control.calibration.commands`). Exit status 0 on success,
 1 with a one-line reason on failure, 2 for usage errors (argparse's) and invalid rig files (a
 line naming the key as written and the value given), 130 on Ctrl-C (within a second; no
 results written).
@@ -37,6 +39,24 @@ def _parser():
     check = sub.add_parser("check", help="check a rig file and print its derived quantities "
                                          "(no simulation)")
     check.add_argument("config", type=Path, help="rig file (see examples/*.toml)")
+    fit = sub.add_parser("calibrate", help="fit a rig's parameters to a measured record "
+                                           "(REPORT.md, calibration.png, fitted.toml)")
+    fit.add_argument("config", type=Path, help="rig file (the starting values)")
+    fit.add_argument("record", type=Path, help="record (CSV with units in the header, or NPZ)")
+    fit.add_argument("--fit", required=True,
+                     help="comma-separated dotted names, each NAME (start ± 30 %%) or "
+                          "NAME=LOW:HIGH, e.g. duct_length,pipeline.length=14:17")
+    fit.add_argument("--speed", type=float, help="rev/min (default: the rig file's run)")
+    fit.add_argument("--throttle-opening", type=float,
+                     help="the run's opening (default: the rig file's run)")
+    fit.add_argument("--outputs", default="p_c", help="outputs compared (default: p_c)")
+    fit.add_argument("--t-start", type=float, help="start of the record's window in s")
+    fit.add_argument("--out", type=Path, required=True, help="output folder")
+    sweep = sub.add_parser("sweep", help="simulate many cases of a rig (sweep.csv)")
+    sweep.add_argument("config", type=Path, help="rig file")
+    sweep.add_argument("sweep", type=Path, help="sweep file: speed, throttle_opening, "
+                                                "[grid] or [[cases]]")
+    sweep.add_argument("--out", type=Path, required=True, help="output folder")
     return parser
 
 
@@ -48,9 +68,14 @@ def main(argv=None) -> int:
             return _paper(args)
         if args.command == "check":
             return _check(args)
+        if args.command in ("calibrate", "sweep"):
+            from .calibration import commands
+
+            return getattr(commands, f"{args.command}_command")(args)
         return _simulate(args)
-    except ConfigError as exc:  # a bad rig file: a usage error
-        print(f"compressor-control: error: {args.config}: {exc}", file=sys.stderr)
+    except ConfigError as exc:  # a bad rig or sweep file: a usage error
+        source = getattr(exc, "source", args.config)  # the sweep file sets its own
+        print(f"compressor-control: error: {source}: {exc}", file=sys.stderr)
         return 2
     except (ParameterError, ConvergenceError, OSError) as exc:
         print(f"compressor-control: error: {exc}", file=sys.stderr)

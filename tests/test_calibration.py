@@ -46,8 +46,8 @@ def fit():
 
 def test_calibration_recovers_hidden_parameters_within_their_errors(fit):
     # The issue's acceptance: from ±30 % bounds, L_c, V_2 and L_p within 3 %, the opening
-    # within 2 %, every error within 3 standard errors. Measured: 0.06 %, 0.05 %, 0.17 %,
-    # 0.05 %; errors/stderr 0.8, 1.2, 1.8, 2.0; 55 model runs, 20-40 s on 2 cores.
+    # within 2 %, every error within 3 standard errors, in under 90 s. Measured: 0.08 %,
+    # 0.06 %, 0.18 %, 0.04 %; errors/stderr 1.0, 1.4, 1.9, 1.8; 55 model runs in 5 s.
     assert fit.converged and not fit.at_bounds
     for name, truth in HIDDEN.items():
         tolerance = 0.02 if name == "throttle_opening" else 0.03
@@ -143,3 +143,50 @@ def test_a_fit_out_of_budget_says_it_did_not_converge():
     assert not fit.converged
     assert "did not converge" in fit.report()
     assert math.isfinite(fit.values["duct_length"])
+
+
+def test_calibrate_command_writes_report_figure_and_fitted_rig(tmp_path, capsys):
+    from compressor_control.calibration import write_record
+    from compressor_control.cli import main
+    from compressor_control.config import load_config
+
+    rig_file = "examples/van_helvoirt_2007.toml"
+    system, _ = load_config(rig_file)
+    hidden, opening = with_parameters(system, {"duct_length": 11.5, "throttle_opening": 0.26})
+    res = hidden.simulate(40.0, SPEED, _closing(opening), output_rate=256.0)
+    write_record(res, tmp_path / "record")
+    out = tmp_path / "fit"
+    status = main(["calibrate", rig_file, str(tmp_path / "record.csv"), "--fit",
+                   "duct_length,throttle_opening=0.2:0.3", "--speed", "15723",
+                   "--throttle-opening", "0.25", "--t-start", "20", "--out", str(out)])
+    assert status == 0
+    assert "converged: duct_length = 11.5" in capsys.readouterr().out
+    assert (out / "calibration.png").stat().st_size > 1000
+    assert "| duct_length |" in (out / "REPORT.md").read_text()
+    fitted, run = load_config(out / "fitted.toml")
+    # A noise-free record of the same model: recovered to 1e-4 (measured 7e-6).
+    assert fitted.duct_length == pytest.approx(11.5, rel=1e-4)
+    assert run.throttle_opening == pytest.approx(0.26, rel=1e-4)
+    assert main(["calibrate", rig_file, str(tmp_path / "record.csv"), "--fit", "volume",
+                 "--speed", "15723", "--throttle-opening", "0.25", "--out", str(out)]) == 1
+    assert "parameters: 'volume'" in capsys.readouterr().err
+
+
+def test_sweep_command_writes_a_table_and_names_bad_keys(tmp_path, capsys):
+    from compressor_control.cli import main
+
+    sweep_file = tmp_path / "sweep.toml"
+    sweep_file.write_text('speed = 15723.0\nthrottle_opening = 0.25\nt_final = 30.0\n'
+                          't_start = 10.0\n[grid]\n"pipeline.length" = [14.0, 16.0]\n'
+                          'duct_length = [10.0, -1.0]\n')
+    out = tmp_path / "out"
+    assert main(["sweep", "examples/van_helvoirt_2007.toml", str(sweep_file), "--out",
+                 str(out)]) == 0
+    rows = (out / "sweep.csv").read_text().splitlines()
+    assert rows[0].startswith("pipeline.length,duct_length,surge_frequency [Hz]")
+    assert len(rows) == 5 and rows[2].endswith('must be > 0, got -1.0"')  # reported in place
+    assert "4 cases" in capsys.readouterr().out
+    sweep_file.write_text("speed = 15723.0\nthrottle_opening = 0.25\nspeeds = 1\n")
+    assert main(["sweep", "examples/van_helvoirt_2007.toml", str(sweep_file), "--out",
+                 str(out)]) == 2
+    assert f"{sweep_file}: speeds: unknown key" in capsys.readouterr().err

@@ -252,6 +252,22 @@ def test_a_result_set_appears_whole_with_normal_permissions(tmp_path):
     assert (out / "a.csv").stat().st_mode & 0o777 == 0o666 & ~umask
 
 
+def test_a_set_written_inside_another_joins_it(tmp_path):
+    # save_rig into a command's staging folder: the inner set must not wait for the outer's
+    # lock (it deadlocked once) and its file must appear with the outer set, not before.
+    from compressor_control import _atomic
+    from compressor_control.config import save_rig
+    from compressor_control.config.load import RunSettings
+
+    out = tmp_path / "out"
+    with _atomic.file_set(out) as staging:
+        (staging / "REPORT.md").write_text("report")
+        save_rig(staging / "fitted.toml", van_helvoirt_2007(), RunSettings(1.0, 15723.0, 0.5,
+                                                                           {}))
+        assert listing(out) == [staging.name]
+    assert listing(out) == ["REPORT.md", "fitted.toml"]
+
+
 def test_result_sets_of_two_runs_commit_one_after_the_other(tmp_path):
     """Two runs into one folder: the second waits for the first's commit (a lock on the
     folder), so the files of one set are never mixed with the other's."""

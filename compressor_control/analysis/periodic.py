@@ -51,15 +51,18 @@ class PeriodicFeatures:
 
 
 def _fit(t, y, frequency, count):
-    """Least-squares mean and harmonics at ``frequency``: (coefficients, residual sum)."""
+    """Least-squares mean and harmonics at ``frequency``: (coefficients, residual sum).
+
+    By the normal equations: over whole windows of many periods the basis is nearly
+    orthogonal (its Gram matrix nearly diagonal), and they cost a tenth of an SVD."""
     phase = 2.0 * np.pi * frequency * (t - t[0])
+    waves = np.exp(1j * np.outer(phase, np.arange(1, count + 1)))
     basis = np.empty((t.size, 2 * count + 1))
     basis[:, 0] = 1.0
-    for k in range(1, count + 1):
-        basis[:, 2 * k - 1] = np.cos(k * phase)
-        basis[:, 2 * k] = np.sin(k * phase)
-    coefficients, *_ = np.linalg.lstsq(basis, y, rcond=None)
-    return coefficients, float(np.sum((basis @ coefficients - y) ** 2))
+    basis[:, 1::2] = waves.real
+    basis[:, 2::2] = waves.imag
+    coefficients = np.linalg.solve(basis.T @ basis, basis.T @ y)
+    return coefficients, float(np.sum((y - basis @ coefficients) ** 2))
 
 
 def periodic_features(response, output: str = "p_c", *, harmonics: int = 16,
@@ -91,12 +94,16 @@ def periodic_features(response, output: str = "p_c", *, harmonics: int = 16,
     if peak * span < 2.0:
         raise ConvergenceError(f"t_start: the window of {span:.3g} s holds fewer than two "
                                f"periods of {output!r} (strongest at {peak:.3g} Hz)")
-    # The fundamental may be weaker than a harmonic: try the peak and its subharmonics.
+    # The fundamental may be weaker than a harmonic: try the subharmonics of the peak whose
+    # spectrum holds at least 1 % of the peak's amplitude.
     best = None
     for divisor in (1, 2, 3):
         guess = peak / divisor
         if guess * span < 2.0:
             break
+        near = np.abs(frequencies - guess) <= 1.5 / span
+        if divisor > 1 and np.max(spectrum[near]) < 0.01 * np.max(spectrum[1:]):
+            continue
         found = minimize_scalar(lambda f: _fit(t, y, f, count)[1],
                                 bounds=(guess - 1.5 / span, guess + 1.5 / span),
                                 method="bounded", options={"xatol": 1e-10 * guess})

@@ -137,7 +137,8 @@ def run_paper_study(out, *, record: float = 128.0, log=print):
         _reversal_figure(staging, reversal)
         (staging / "REPORT.md").write_text(
             _report(runs, lines, greitzer, coupled, record)
-            + _friction_report(frictional.pipeline, lines_alone), encoding="utf-8")
+            + _friction_report(frictional.pipeline, lines_alone)
+            + _mode_report(coupled, frictional, runs), encoding="utf-8")
     log(f"wrote {out / 'REPORT.md'} and figures")
     return runs
 
@@ -351,4 +352,31 @@ are in the table above. The line alone after a 1 % cut of that flow, the plenum 
 {rows}
 
 `line_transient.png`: p_c after a flow reversal in the coupled rig with each line.
+"""
+
+
+def _mode_report(coupled, frictional, runs):
+    """The line's first mode in the linearised coupled rig at each run's equilibrium."""
+    from .calibration.sensitivity import feature_values
+
+    rows = []
+    for model, rig in ((MODELS[1], coupled), (MODELS[3], frictional)):
+        for r in (r for r in runs if r.model == model):
+            mode = feature_values(rig, speed=r.speed, throttle_opening=r.throttle_opening,
+                                  features=["transient_frequency", "transient_damping"])
+            rows.append(f"| {r.speed:,.0f} | {model} | {mode['transient_frequency']:.3f} | "
+                        f"{mode['transient_damping']:.4f} |")
+    return f"""
+## The line's mode in the linearised rig
+
+The pole of the coupled rig's linearisation (Padé order 12) at the equilibrium of each run's
+throttle opening nearest the line's own first resonance: a deterministic measure of the
+pipeline transient's frequency and damping ratio (the transient column of the surge table
+above depends on how its maxima are picked). The equilibria lie beyond the surge line; a
+negative damping ratio is a mode that grows there, fed by the characteristic's positive slope,
+which the low-pass at ω_l = 2/τ damps away and the physical friction does not.
+
+| speed (rev/min) | model | frequency (Hz) | damping ratio |
+| --- | --- | --- | --- |
+{chr(10).join(rows)}
 """

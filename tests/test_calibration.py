@@ -136,10 +136,12 @@ def test_bad_calibration_input_is_refused_by_name():
         run(t_start=1e3)
 
 
-def test_a_fit_out_of_budget_says_it_did_not_converge():
+def test_a_fit_out_of_budget_says_it_did_not_converge(capsys):
     record = measured(START, seed=2, t_record=8.0)
     fit = calibrate(BASE, record, speed=SPEED, throttle_opening=0.25,
-                    parameters={"duct_length": (9.0, 12.0)}, max_evaluations=1)
+                    parameters={"duct_length": (9.0, 12.0)}, max_evaluations=1,
+                    progress=True)
+    assert "2 model runs, cost" in capsys.readouterr().err
     assert not fit.converged
     assert "did not converge" in fit.report()
     assert math.isfinite(fit.values["duct_length"])
@@ -190,3 +192,26 @@ def test_sweep_command_writes_a_table_and_names_bad_keys(tmp_path, capsys):
     assert main(["sweep", "examples/van_helvoirt_2007.toml", str(sweep_file), "--out",
                  str(out)]) == 2
     assert f"{sweep_file}: speeds: unknown key" in capsys.readouterr().err
+
+
+def test_calibration_tolerates_flow_noise():
+    # Flow noise: the hidden rig's throttle fluctuates by 1 % (white, held over 1/32 s) as well
+    # as the 1 % measurement noise. Measured: errors 0.07 %, 0.06 %, 0.24 %, 0.01 %,
+    # errors/stderr 0.9, 1.2, 2.4, 0.5 (60 model runs); the bounds as above.
+    system, opening = with_parameters(BASE, HIDDEN)
+    t = np.arange(0.0, 50.0 + 1e-9, 1 / 256)
+    held = np.repeat(np.random.default_rng(3).standard_normal(t.size // 8 + 1), 8)[:t.size]
+    throttle = np.where(t < 2.0, 0.6 + (opening - 0.6) * t / 2.0, opening * (1 + 0.01 * held))
+    res = system.simulate(t, SPEED, throttle)
+    keep = res.time >= 20.0
+    p_c = np.asarray(res.outputs)[1][keep]
+    p_c = p_c + 0.01 * np.ptp(p_c) * np.random.default_rng(7).standard_normal(p_c.size)
+    record = ct.TimeResponseData(res.time[keep], p_c[None, :], output_labels=["p_c"],
+                                 issiso=False)
+    fit = calibrate(BASE, record, speed=SPEED, throttle_opening=0.25,
+                    parameters={name: (0.7 * v, 1.3 * v) for name, v in START.items()})
+    assert fit.converged
+    for name, truth in HIDDEN.items():
+        assert fit.values[name] == pytest.approx(truth, rel=0.02 if "throttle" in name
+                                                 else 0.03), name
+        assert abs(fit.values[name] - truth) < 3 * fit.stderr[name], name

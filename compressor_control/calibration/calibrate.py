@@ -15,6 +15,7 @@ they carry the record's noise and what the model cannot reproduce.
 """
 
 import math
+import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -208,7 +209,8 @@ def _jacobian(objective, executor):
 
 def calibrate(system: CompressionSystem, record, *, speed: float, throttle_opening: float,
               parameters, outputs=("p_c",), t_start=None, executor=None,
-              harmonics: int = 16, max_evaluations: int = 400) -> Calibration:
+              harmonics: int = 16, max_evaluations: int = 400,
+              progress: bool = False) -> Calibration:
     """Fit ``parameters`` of ``system`` to a measured surge ``record``.
 
     Parameters
@@ -236,6 +238,8 @@ def calibrate(system: CompressionSystem, record, *, speed: float, throttle_openi
         K, the harmonics compared.
     max_evaluations : int, default 400
         The optimiser's budget of residual evaluations.
+    progress : bool, default False
+        Write the model runs so far and the cost to stderr as the fit goes.
 
     Returns
     -------
@@ -267,19 +271,26 @@ def calibrate(system: CompressionSystem, record, *, speed: float, throttle_openi
         measured.append((found.frequency, found.mean, found.harmonics, scale))
     objective = _Objective(system, names, low, high, throttle_opening, speed, outputs, span,
                            rate, harmonics, tuple(measured))
-    cache = {}
+    cache, runs = {}, [0]
+    progress = _checks.boolean("progress", progress)
 
     def fun(u):
         key = tuple(u)
         if key not in cache:
             cache.clear()
             cache[key] = objective(u)
+            runs[0] += 1 + len(names)  # this run and the Jacobian's that follow it
+            if progress:
+                print(f"\r{runs[0]} model runs, cost {0.5 * cache[key] @ cache[key]:.4g}",
+                      end="", file=sys.stderr, flush=True)
         return cache[key]
 
     differences = _jacobian(objective, executor)
     fit = least_squares(fun, (start - low) / (high - low), jac=lambda u: differences(u, fun(u)),
                         bounds=(0.0, 1.0), x_scale=1.0, xtol=1e-10, ftol=1e-12, gtol=1e-10,
                         max_nfev=_checks.integer("max_evaluations", max_evaluations, 1))
+    if progress:
+        print(file=sys.stderr)
     jacobian, residual = fit.jac, fit.fun
     dof = max(residual.size - len(names), 1)
     try:

@@ -84,7 +84,8 @@ def calibrate_command(args) -> int:
     with ThreadPoolExecutor(2) as executor:
         fit = calibrate(system, record, speed=speed, throttle_opening=opening,
                         parameters=bounds, outputs=tuple(args.outputs.split(",")),
-                        t_start=args.t_start, executor=executor)
+                        t_start=args.t_start, executor=executor,
+                        progress=sys.stderr.isatty())
     with _atomic.file_set(args.out) as staging:
         (staging / "REPORT.md").write_text(fit.report(), encoding="utf-8")
         fig = fit.plot()

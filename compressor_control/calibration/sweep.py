@@ -19,7 +19,7 @@ import numpy as np
 
 from .. import _checks
 from ..analysis.features import surge_features
-from ..errors import ConvergenceError, ParameterError
+from ..errors import ParameterError
 from ..model.system import CompressionSystem
 from .calibrate import _closing
 from .parameters import get_parameter, with_parameters
@@ -110,7 +110,7 @@ def _run_case(system, case, speed, throttle_opening, t_final, t_start):
         row.update(surge_frequency=found.frequency, p_c_mean=found.mean,
                    p_c_peak_to_peak=found.peak_to_peak,
                    p_c_first_harmonic=float(found.harmonics[0]), error=None)
-    except (ParameterError, ConvergenceError) as exc:
+    except Exception as exc:  # any failure is the case's, reported in its row
         row.update(dict.fromkeys(FEATURES), error=f"{type(exc).__name__}: {exc}")
     return row
 

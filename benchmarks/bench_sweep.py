@@ -16,7 +16,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from compressor_control.calibration import calibrate, grid, sweep, with_parameters
-from compressor_control.calibration.calibrate import _closing
+from compressor_control.calibration.calibrate import into_surge
 from compressor_control.rigs import van_helvoirt_2007
 
 RIG = van_helvoirt_2007()
@@ -55,7 +55,7 @@ def main():
     hidden = {"duct_length": 1.1 * RIG.duct_length, "plenum_volume": 0.92 * RIG.plenum_volume,
               "pipeline.length": 1.07 * RIG.pipeline.length, "throttle_opening": 0.26}
     system, opening = with_parameters(RIG, hidden)
-    res = system.simulate(50.0, SPEED, _closing(opening), output_rate=256.0)
+    res = system.simulate(50.0, SPEED, into_surge(opening), output_rate=256.0)
     keep = res.time >= 20.0
     p_c = np.asarray(res.outputs)[1][keep]
     p_c = p_c + 0.01 * np.ptp(p_c) * np.random.default_rng(7).standard_normal(p_c.size)

@@ -22,12 +22,13 @@ from . import _atomic
 from .analysis import features as analysis
 from .analysis import plotting
 from .analysis.transients import ring_down
+from .calibration.calibrate import into_surge
+from .calibration.sensitivity import feature_values
 from .components.friction import VardyBrownFriction
 from .components.line import SwitchedCutoff
 from .errors import ConvergenceError
 from .rigs import MEASURED_SPEEDS, van_helvoirt_2007
 from .simulation.moc import Boundary, simulate_line
-from .simulation.pack import piecewise_linear
 
 __all__ = ["PAPER_SPEEDS", "SurgeRun", "run_paper_study"]
 
@@ -76,14 +77,9 @@ class SurgeRun:
     band_power: float
 
 
-def _closing(start, end, duration=2.0):
-    """Throttle opening closing linearly from ``start`` to ``end`` over ``duration`` s (its
-    corner declared, so the simulation tracks it)."""
-    return piecewise_linear([0.0, duration], [start, end])
-
 
 def _run(model, rig, speed, opening, record, t_start, **options):
-    res = rig.simulate(record, speed, _closing(0.6, opening), **options)
+    res = rig.simulate(record, speed, into_surge(opening), **options)
     try:
         transient = 1.0 / analysis.flow_reversals(res, t_start=t_start).mean_transient_period
     except ConvergenceError:  # the Greitzer model has no line transients
@@ -307,7 +303,7 @@ def _reversal_transients(runs, frictional, t_start):
     speed = PAPER_SPEEDS[0]
     picked = {r.model: r for r in runs if r.speed == speed and r.model in MODELS[1::2]}
     moc = frictional.simulate(t_start + 4.0, speed,
-                              _closing(0.6, picked[MODELS[3]].throttle_opening),
+                              into_surge(picked[MODELS[3]].throttle_opening),
                               line_model="moc", reaches=32)
     responses = {"ω_l = 2/τ (the paper)": picked[MODELS[1]].response,
                  "Vardy–Brown lead-lags": picked[MODELS[3]].response,
@@ -357,8 +353,6 @@ are in the table above. The line alone after a 1 % cut of that flow, the plenum 
 
 def _mode_report(coupled, frictional, runs):
     """The line's first mode in the linearised coupled rig at each run's equilibrium."""
-    from .calibration.sensitivity import feature_values
-
     rows = []
     for model, rig in ((MODELS[1], coupled), (MODELS[3], frictional)):
         for r in (r for r in runs if r.model == model):

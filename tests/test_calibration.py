@@ -13,7 +13,7 @@ import pytest
 from compressor_control import ParameterError
 from compressor_control.analysis.periodic import periodic_features
 from compressor_control.calibration import calibrate, get_parameter, with_parameters
-from compressor_control.calibration.calibrate import _closing
+from compressor_control.calibration.calibrate import into_surge
 from compressor_control.rigs import van_helvoirt_2007
 
 SPEED = 15723.0
@@ -28,7 +28,7 @@ def measured(values, *, seed, t_record=30.0, noise=0.01):
     """A 'measured' p_c record: the rig with ``values`` in surge, 256 Hz, after 20 s, with
     white measurement noise of ``noise`` times its peak-to-peak (seeded)."""
     system, opening = with_parameters(BASE, values)
-    res = system.simulate(20.0 + t_record, SPEED, _closing(opening), output_rate=256.0)
+    res = system.simulate(20.0 + t_record, SPEED, into_surge(opening), output_rate=256.0)
     keep = res.time >= 20.0
     p_c = np.asarray(res.outputs)[1][keep]
     p_c = p_c + noise * np.ptp(p_c) * np.random.default_rng(seed).standard_normal(p_c.size)
@@ -128,6 +128,8 @@ def test_bad_calibration_input_is_refused_by_name():
         run(parameters={"duct_length": (12.0, 11.0)})
     with pytest.raises(ParameterError, match="^outputs: 'm_c' is not an output"):
         run(outputs=("m_c",))
+    with pytest.raises(ParameterError, match="^outputs: name at least one"):
+        run(outputs=())
     short = ct.TimeResponseData(record.time[:300], np.atleast_2d(record.outputs)[:, :300],
                                 output_labels=["p_c"], issiso=False)  # 1.2 s: < 2 cycles
     with pytest.raises(ParameterError, match="^record: too short for two surge cycles"):
@@ -155,7 +157,7 @@ def test_calibrate_command_writes_report_figure_and_fitted_rig(tmp_path, capsys)
     rig_file = "examples/van_helvoirt_2007.toml"
     system, _ = load_config(rig_file)
     hidden, opening = with_parameters(system, {"duct_length": 11.5, "throttle_opening": 0.26})
-    res = hidden.simulate(40.0, SPEED, _closing(opening), output_rate=256.0)
+    res = hidden.simulate(40.0, SPEED, into_surge(opening), output_rate=256.0)
     write_record(res, tmp_path / "record")
     out = tmp_path / "fit"
     status = main(["calibrate", rig_file, str(tmp_path / "record.csv"), "--fit",

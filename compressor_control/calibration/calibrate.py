@@ -30,7 +30,7 @@ from ..model.system import CompressionSystem
 from ..simulation.pack import piecewise_linear
 from .parameters import get_parameter, with_parameters
 
-__all__ = ["Calibration", "calibrate"]
+__all__ = ["Calibration", "calibrate", "into_surge"]
 
 #: Model time before the analysed window (s): the drive into surge and its settling.
 SETTLE = 10.0
@@ -38,9 +38,21 @@ SETTLE = 10.0
 STEP = 1e-3
 
 
-def _closing(opening):
-    """The throttle closed over 2 s from 0.6 (the paper study's start) to ``opening``."""
-    return piecewise_linear([0.0, 2.0], [max(0.6, opening), opening])
+def into_surge(opening: float, start: float = 0.6, duration: float = 2.0):
+    """The throttle command that drives a rig into surge as the paper study does: closed
+    linearly from ``start`` (or ``opening`` if larger) to ``opening`` over ``duration`` s, its
+    corner declared so the simulation tracks it.
+
+    Parameters
+    ----------
+    opening : float
+        The final opening.
+    start : float, default 0.6
+        The opening at t = 0.
+    duration : float, default 2.0
+        The closing time in s.
+    """
+    return piecewise_linear([0.0, duration], [max(start, opening), opening])
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,7 +77,7 @@ class _Objective:
 
     def simulate(self, u):
         system, opening = with_parameters(self.system, self.values(u), self.throttle_opening)
-        response = system.simulate(SETTLE + self.span, self.speed, _closing(opening),
+        response = system.simulate(SETTLE + self.span, self.speed, into_surge(opening),
                                    output_rate=self.rate)
         return system, opening, response
 
@@ -255,7 +267,9 @@ def calibrate(system: CompressionSystem, record, *, speed: float, throttle_openi
     _checks.instance("system", system, CompressionSystem)
     speed = _checks.positive("speed", speed)
     throttle_opening = _checks.fraction("throttle_opening", throttle_opening)
-    outputs = tuple(outputs)
+    outputs = (outputs,) if isinstance(outputs, str) else tuple(outputs)
+    if not outputs:
+        raise ParameterError("outputs", "name at least one output of the record")
     names, low, high, start = _checked_bounds(system, parameters, throttle_opening)
     window, span, rate = _window(record, outputs, t_start)
     harmonics = _checks.integer("harmonics", harmonics, 1)

@@ -21,7 +21,7 @@ from .. import _checks
 from ..analysis.features import surge_features
 from ..errors import ParameterError
 from ..model.system import CompressionSystem
-from .calibrate import _closing
+from .calibrate import into_surge
 from .parameters import get_parameter, with_parameters
 
 __all__ = ["FEATURES", "SweepResult", "grid", "sweep"]
@@ -105,7 +105,7 @@ def _run_case(system, case, speed, throttle_opening, t_final, t_start):
     row = dict(case)
     try:
         rig, opening = with_parameters(system, case, throttle_opening)
-        response = rig.simulate(t_final, speed, _closing(opening))
+        response = rig.simulate(t_final, speed, into_surge(opening))
         found = surge_features(response, t_start=t_start, harmonics=1)
         row.update(surge_frequency=found.frequency, p_c_mean=found.mean,
                    p_c_peak_to_peak=found.peak_to_peak,

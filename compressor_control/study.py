@@ -21,7 +21,7 @@ import numpy as np
 from . import _atomic
 from .analysis import features as analysis
 from .analysis import plotting
-from .analysis.transients import ring_down
+from .analysis.transients import ReversalTransients, reversal_transients, ring_down
 from .calibration.calibrate import into_surge
 from .calibration.sensitivity import feature_values
 from .components.friction import VardyBrownFriction
@@ -36,7 +36,7 @@ __all__ = ["PAPER_SPEEDS", "SurgeRun", "run_paper_study"]
 PAPER_SPEEDS = (15723.0, 19512.0)
 SWITCHED = SwitchedCutoff(positive=1.4, negative=4.0, hysteresis=0.05)
 SURGE_HEADER = ("| speed (rev/min) | model | throttle opening | surge frequency (Hz) "
-                "| pipeline transients (Hz) | 3-6 Hz band (dB re Greitzer) |\n"
+                "| transient into reverse (Hz) | 3-6 Hz band (dB re Greitzer) |\n"
                 "| --- | --- | --- | --- | --- | --- |")
 LINE_HEADER = ("| speed (rev/min) | Greitzer opening | Greitzer ṁ (kg/s) | coupled opening "
                "| coupled ṁ (kg/s) |\n| --- | --- | --- | --- | --- |")
@@ -69,8 +69,12 @@ class SurgeRun:
         The simulation.
     surge_frequency : float
         In Hz (NaN without surge).
+    transients : ReversalTransients
+        The pipeline transients after the flow reversals
+        (:func:`~compressor_control.analysis.reversal_transients`).
     transient_frequency : float
-        Of the pipeline transients after the flow reversals, in Hz (NaN without them).
+        Their mean damped frequency after the reversals into reverse flow, in Hz (NaN where
+        none was found: the Greitzer model has no line).
     band_power : float
         p_c's power in the 3-6 Hz band in dB re the Greitzer model's.
     """
@@ -80,6 +84,7 @@ class SurgeRun:
     throttle_opening: float
     response: ct.TimeResponseData
     surge_frequency: float
+    transients: ReversalTransients
     transient_frequency: float
     band_power: float
 
@@ -87,13 +92,14 @@ class SurgeRun:
 
 def _run(model, rig, speed, opening, record, t_start, **options):
     res = rig.simulate(record, speed, into_surge(opening), **options)
+    transients = reversal_transients(res, t_start=t_start)
     try:
-        transient = 1.0 / analysis.flow_reversals(res, t_start=t_start).mean_transient_period
+        transient = transients.into_reverse.mean_frequency
     except ConvergenceError:  # the Greitzer model has no line transients
         transient = math.nan
     spectrum = analysis.power_spectrum(res, t_start=t_start)
     return SurgeRun(model, speed, opening, res, analysis.surge_frequency(res, t_start=t_start),
-                    transient, spectrum.band_power(*PIPELINE_BAND))
+                    transients, transient, spectrum.band_power(*PIPELINE_BAND))
 
 
 def run_paper_study(out, *, record: float = 128.0, log=print):
@@ -141,6 +147,7 @@ def run_paper_study(out, *, record: float = 128.0, log=print):
         (staging / "REPORT.md").write_text(
             _report(runs, lines, greitzer, coupled, record)
             + _friction_report(frictional.pipeline, lines_alone)
+            + _transient_report(runs)
             + _mode_report(coupled, frictional, runs)
             + _rotor_report(coupled, runs, record, t_start), encoding="utf-8")
     log(f"wrote {out / 'REPORT.md'} and figures")
@@ -241,9 +248,10 @@ the opening shown over 2 s; analysis from t = {min(20.0, 0.25 * record):g} s.
 
 ## Surge
 
-Surge frequency: the inverse of the mean period between flow reversals. Pipeline
-transients: frequency of the p_c oscillation after each flow reversal (high-passed at 1.5 Hz,
-median spacing of its maxima, mean over the reversals). 3-6 Hz band: p_c power between 3 and
+Surge frequency: the inverse of the mean period between flow reversals. Transient into
+reverse: the damped frequency of the line's ringing after each reversal into reverse flow, a
+damped-mode fit (see "Pipeline transients after the flow reversals" below), mean over the
+reversals. 3-6 Hz band: p_c power between 3 and
 6 Hz (the paper's "signal components around 4 Hz") relative to the Greitzer model at the same
 speed.
 
@@ -359,6 +367,59 @@ are in the table above. The line alone after a 1 % cut of that flow, the plenum 
 """
 
 
+def _transient_report(runs):
+    """The damped-mode fits of the line's ringing after the reversals, by direction."""
+    rows = []
+    for r in (r for r in runs if r.model != MODELS[0]):
+        into, recovery = r.transients.into_reverse, r.transients.recovery
+        rows.append(f"| {r.speed:,.0f} | {r.model} | {_fit_cells(into)} | "
+                    f"{_found(recovery)} |")
+    by_speed = {r.speed: r for r in runs if r.model == MODELS[1]}
+    low, high = (by_speed[speed].transient_frequency for speed in PAPER_SPEEDS)
+    recovered = sum(by_speed[speed].transients.recovery.times.size for speed in PAPER_SPEEDS)
+    window = by_speed[PAPER_SPEEDS[0]].transients
+    recovery = ("The recovery has no free ring-down to fit: the flow is still climbing to the "
+                "forward branch while p_c oscillates, so the fitted mode moves with the window "
+                "by more than 10 % and every recovery is reported as missed." if recovered == 0
+                else f"After the recovery the paper's line gives a free ring-down at "
+                     f"{recovered} reversals only (see the table): the flow is still climbing "
+                     f"to the forward branch while p_c oscillates.")
+    return f"""
+## Pipeline transients after the flow reversals
+
+After each flow reversal, eight damped exponentials are fitted to p_c (the matrix pencil)
+over the first 70, 80, 90 and 100 % of a window of 0.3 surge periods (cut at the next
+reversal; {window.window:.3f} s at {runs[1].speed:,.0f} rev/min); the transient is the ringing
+mode (ζ ≤ 0.5) between 3 surge frequencies and 64 Hz that carries most of the window, the
+median of the four fits. A reversal counts only where the four agree within 10 % (window
+scatter: their range over the median): a free ring-down does not depend on the window, a
+response still forced by the flow's change does. Greitzer's model has no line (not listed).
+Frequencies are damped, Im(s)/2π, in Hz; ± is the spread over the reversals; the recovery
+column gives the reversals where a transient was found.
+
+| speed (rev/min) | model | into reverse: f (Hz) | ζ | window scatter | found | recovery |
+| --- | --- | --- | --- | --- | --- | --- |
+{chr(10).join(rows)}
+
+Into reverse, the paper's line (ω_l = 2/τ) rings at {low:.3f} Hz at {PAPER_SPEEDS[0]:,.0f}
+and {high:.3f} Hz at {PAPER_SPEEDS[1]:,.0f} rev/min: {abs(high / low - 1):.1%} apart (the paper
+measured the duration independent of speed within 1.5 %). {recovery}
+"""
+
+
+def _found(fits):
+    return f"{fits.times.size}/{fits.times.size + fits.missed.size}"
+
+
+def _fit_cells(fits):
+    """Four table cells: frequency, damping ratio, window scatter, reversals found."""
+    if fits.times.size == 0:
+        return f"– | – | – | {_found(fits)}"
+    return (f"{fits.mean_frequency:.3f} ± {fits.frequency_spread:.3f} | "
+            f"{fits.mean_damping_ratio:.3f} ± {fits.damping_spread:.3f} | "
+            f"{np.median(fits.window_scatter):.1%} | {_found(fits)}")
+
+
 def _mode_report(coupled, frictional, runs):
     """The line's first mode in the linearised coupled rig at each run's equilibrium."""
     rows = []
@@ -372,11 +433,11 @@ def _mode_report(coupled, frictional, runs):
 ## The line's mode in the linearised rig
 
 The pole of the coupled rig's linearisation (Padé order 12) at the equilibrium of each run's
-throttle opening nearest the line's own first resonance: a deterministic measure of the
-pipeline transient's frequency and damping ratio (the transient column of the surge table
-above depends on how its maxima are picked). The equilibria lie beyond the surge line; a
-negative damping ratio is a mode that grows there, fed by the characteristic's positive slope,
-which the low-pass at ω_l = 2/τ damps away and the physical friction does not.
+throttle opening nearest the line's own first resonance (|s|/2π: the undamped frequency),
+against which the fits of the records above can be read. The equilibria lie beyond the surge
+line; a negative damping ratio is a mode that grows there, fed by the characteristic's
+positive slope, which the low-pass at ω_l = 2/τ damps away and the physical friction does
+not.
 
 | speed (rev/min) | model | frequency (Hz) | damping ratio |
 | --- | --- | --- | --- |

@@ -1,7 +1,10 @@
-"""The ring-down of a decaying oscillation: its period and logarithmic decrements.
+"""Decaying oscillations: ring-downs, damped modes, and the line's transients in surge.
 
-For a line's transient after a flow step (:meth:`~compressor_control.TransmissionLine.simulate`,
-:func:`~compressor_control.moc.simulate_line`) or any response that settles by oscillating.
+:func:`ring_down` measures a line's transient after a flow step
+(:meth:`~compressor_control.TransmissionLine.simulate`,
+:func:`~compressor_control.moc.simulate_line`) cycle by cycle. :func:`damped_modes` fits a sum
+of damped exponentials to a short window (the matrix pencil method); :func:`reversal_transients`
+uses it for the pipeline transient after each flow reversal of a surge record.
 """
 
 from dataclasses import dataclass
@@ -9,10 +12,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _checks
-from ..errors import ConvergenceError
+from ..errors import ConvergenceError, ParameterError
 from .features import _crossings, _output, _window
 
-__all__ = ["RingDown", "ring_down"]
+__all__ = ["WINDOW_SHARES", "DampedModes", "ReversalTransients", "RingDown", "TransientFits",
+           "damped_modes", "reversal_transients", "ring_down"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,3 +95,315 @@ def ring_down(response, output: str, *, final: float, cycles: int = 6,
         phase = np.exp(-2j * np.pi * (ti - crossings[k]) / (crossings[k + 1] - crossings[k]))
         amplitudes[k] = 2.0 * abs(np.trapezoid(di * phase, ti)) / (ti[-1] - ti[0])
     return RingDown(crossings, amplitudes)
+
+
+@dataclass(frozen=True, eq=False)
+class DampedModes:
+    """A window's samples as a sum of damped exponentials, y(t) ≈ Σ Re(a_k e^{s_k (t - t_0)}).
+
+    Parameters
+    ----------
+    poles : numpy.ndarray
+        s_k in 1/s, complex; a real pole is a trend, a pair an oscillation.
+    amplitudes : numpy.ndarray
+        a_k (complex, at the window's first sample t_0), in the signal's unit.
+    duration : float
+        The window's length in s.
+    """
+
+    poles: np.ndarray
+    amplitudes: np.ndarray
+    duration: float
+
+    def __post_init__(self):
+        _checks.freeze(self, "poles", "amplitudes")
+
+    @property
+    def frequency(self) -> np.ndarray:
+        """Damped frequencies Im(s)/2π in Hz."""
+        return self.poles.imag / (2 * np.pi)
+
+    @property
+    def damping_ratio(self) -> np.ndarray:
+        """ζ = -Re(s)/|s| of each mode."""
+        return -self.poles.real / np.abs(self.poles)
+
+    @property
+    def energy(self) -> np.ndarray:
+        """∫ |a e^{st}|² dt over the window: how much of the window each mode carries."""
+        two_sigma = 2 * self.poles.real
+        length = self.duration
+        growth = np.where(np.abs(two_sigma) * length > 1e-12,
+                          np.expm1(two_sigma * length) / np.where(two_sigma == 0, 1, two_sigma),
+                          length)
+        return np.abs(self.amplitudes) ** 2 * growth
+
+
+def damped_modes(time, values, order: int = 8) -> DampedModes:
+    """Fit ``order`` damped exponentials to uniformly sampled ``values`` (the matrix pencil).
+
+    Hua & Sarkar's (1990) matrix pencil: the samples' Hankel matrix (pencil parameter N/3), its
+    ``order`` dominant right singular vectors and the eigenvalues of their shift give the poles;
+    a least-squares fit of the exponentials gives the amplitudes. Exact for a noise-free sum of
+    at most ``order`` exponentials; a trend is fitted by its own real or slow modes, so no
+    filter is needed (a high-pass would shift the mode it leaves).
+
+    Parameters
+    ----------
+    time, values : array_like
+        The window's sample times (s, uniform) and values.
+    order : int, default 8
+        The number of exponentials (count a pair per oscillation and one or two for a trend).
+
+    Raises
+    ------
+    ParameterError
+        For non-uniform times, non-finite values, or fewer than 3 ``order`` samples.
+    """
+    t = np.asarray(time, dtype=float)
+    y = np.asarray(values, dtype=float)
+    order = _checks.integer("order", order, 1)
+    if t.shape != y.shape or t.ndim != 1:
+        raise ParameterError("values", "must be one-dimensional and as long as time")
+    if y.size < 3 * order:
+        raise ParameterError("order", f"{order} modes need at least {3 * order} samples, "
+                             f"the window holds {y.size}")
+    if not np.all(np.isfinite(y)):
+        raise ParameterError("values", "hold NaN or infinite samples")
+    dt = np.diff(t)
+    if dt.min() <= 0 or np.ptp(dt) > 1e-6 * dt.mean():
+        raise ParameterError("time", "must be uniformly increasing")
+    step, n = dt.mean(), y.size
+    pencil = n // 3
+    hankel = np.lib.stride_tricks.sliding_window_view(y, pencil + 1)
+    basis = np.linalg.svd(hankel, full_matrices=False)[2][:order].T
+    z = np.linalg.eigvals(np.linalg.pinv(basis[:-1]) @ basis[1:])
+    # A zero eigenvalue is no mode (nothing of it survives one sample); a pole in the upper
+    # half-plane stands for its conjugate pair, and one on the real axis for itself.
+    z = z[(np.abs(z) > 0) & (z.imag >= -1e-9 * np.abs(z))]
+    poles = np.log(z) / step
+    poles = np.where(np.abs(poles.imag) * step < 1e-9, poles.real, poles)
+    span = float(t[-1] - t[0])
+    poles = poles[np.abs(poles.real) * span < _MAX_DECAY]
+    return DampedModes(poles, _amplitudes(t - t[0], y, poles), span)
+
+
+#: Modes that grow or decay by more than e^40 over the window fit single samples (noise),
+#: and their columns would overflow.
+_MAX_DECAY = 40.0
+
+
+def _amplitudes(t, y, poles):
+    """The amplitudes a_k of the least-squares fit y ≈ Σ Re(a_k e^{s_k t})."""
+    pairs = poles.imag != 0
+    envelope = np.exp(np.outer(t, poles.real))
+    phase = np.outer(t, poles.imag)
+    columns = np.hstack([envelope * np.cos(phase), (envelope * np.sin(phase))[:, pairs]])
+    c = np.linalg.lstsq(columns, y, rcond=None)[0]
+    amplitudes = c[:poles.size].astype(complex)
+    amplitudes[pairs] -= 1j * c[poles.size:]  # Re(a e^{iωt}) = Re(a) cos ωt - Im(a) sin ωt
+    return amplitudes
+
+
+@dataclass(frozen=True, eq=False)
+class TransientFits:
+    """The line's transient after each flow reversal of one direction.
+
+    Parameters
+    ----------
+    times : numpy.ndarray
+        The reversals (s) where a mode was found in the band.
+    frequency, damping_ratio : numpy.ndarray
+        Its damped frequency (Hz) and damping ratio after each of them: the medians of the
+        fits to the first 70, 80, 90 and 100 % of the window.
+    window_scatter : numpy.ndarray
+        The range of those four frequencies over their median, per reversal: how much the
+        result depends on the window.
+    missed : numpy.ndarray
+        The reversals (s) whose windows held no ringing mode in the band, or whose four fits
+        disagreed by more than the stability allows: reported, not dropped silently.
+    """
+
+    times: np.ndarray
+    frequency: np.ndarray
+    damping_ratio: np.ndarray
+    window_scatter: np.ndarray
+    missed: np.ndarray
+
+    def __post_init__(self):
+        _checks.freeze(self, "times", "frequency", "damping_ratio", "window_scatter", "missed")
+
+    def _require(self):
+        if self.times.size == 0:
+            raise ConvergenceError(f"no transient was found after any of the {self.missed.size} "
+                                   "reversals")
+
+    @property
+    def mean_frequency(self) -> float:
+        """Mean over the reversals, in Hz."""
+        self._require()
+        return float(self.frequency.mean())
+
+    @property
+    def frequency_spread(self) -> float:
+        """Standard deviation over the reversals, in Hz."""
+        self._require()
+        return float(self.frequency.std())
+
+    @property
+    def mean_damping_ratio(self) -> float:
+        """Mean over the reversals."""
+        self._require()
+        return float(self.damping_ratio.mean())
+
+    @property
+    def damping_spread(self) -> float:
+        """Standard deviation of the damping ratio over the reversals."""
+        self._require()
+        return float(self.damping_ratio.std())
+
+
+@dataclass(frozen=True, eq=False)
+class ReversalTransients:
+    """The pipeline transients of a surge record, by direction of the flow reversal.
+
+    See :func:`reversal_transients`.
+
+    The compressor end of the line sits on a different branch of the characteristic after
+    each (reverse flow, then the forward branch), so the line need not ring the same way.
+
+    Parameters
+    ----------
+    into_reverse : TransientFits
+        After each reversal into reverse flow (ṁ_c falling through zero).
+    recovery : TransientFits
+        After each return to forward flow.
+    window : float
+        The fitted window's length in s.
+    band : tuple of float
+        The frequencies (Hz) a transient's mode was sought in.
+    """
+
+    into_reverse: TransientFits
+    recovery: TransientFits
+    window: float
+    band: tuple
+
+
+#: The shares of the window fitted after each reversal: a free ring-down's pole does not
+#: depend on the window; a shape fitted to a response still forced by the flow's change does.
+WINDOW_SHARES = (0.7, 0.8, 0.9, 1.0)
+
+
+@dataclass(frozen=True)
+class _Search:
+    """How a transient is sought in each window (the arguments of reversal_transients)."""
+
+    window: float
+    delay: float
+    order: int
+    band: tuple
+    max_damping: float
+    stability: float
+
+    def pole(self, t, y, start, stop):
+        """The ringing in-band mode carrying most of [start, stop], or None."""
+        keep = (t >= start) & (t <= stop)
+        if keep.sum() < 3 * self.order:
+            return None
+        modes = damped_modes(t[keep], y[keep] - y[keep].mean(), self.order)
+        inside = ((modes.frequency >= self.band[0]) & (modes.frequency <= self.band[1])
+                  & (np.abs(modes.damping_ratio) <= self.max_damping))
+        if not inside.any():
+            return None
+        return modes.poles[np.flatnonzero(inside)[np.argmax(modes.energy[inside])]]
+
+    def after(self, t, y, events, ends):
+        """TransientFits after each of ``events``, each window cut at the next of ``ends``."""
+        found, missed = [], []
+        for t0 in events:
+            later = ends[ends > t0]  # a window never spans the next reversal
+            start = t0 + self.delay
+            length = min(self.window, (later[0] if later.size else t[-1]) - start)
+            poles = [self.pole(t, y, start, start + share * length) for share in WINDOW_SHARES]
+            if any(pole is None for pole in poles):
+                missed.append(t0)
+                continue
+            frequency = np.array([pole.imag for pole in poles]) / (2 * np.pi)
+            zeta = np.array([-pole.real / abs(pole) for pole in poles])
+            scatter = float(np.ptp(frequency) / np.median(frequency))
+            if scatter > self.stability:
+                missed.append(t0)
+            else:
+                found.append((t0, np.median(frequency), np.median(zeta), scatter))
+        times, frequency, zeta, scatter = np.array(found, dtype=float).reshape(-1, 4).T
+        return TransientFits(times, frequency, zeta, scatter, np.array(missed, dtype=float))
+
+
+def reversal_transients(response, output: str = "p_c", *, t_start=None, window=None,
+                        delay: float = 0.0, order: int = 8, band=None,
+                        max_damping: float = 0.5, stability: float = 0.1
+                        ) -> ReversalTransients:
+    """The frequency and damping ratio of the line's transient after each flow reversal.
+
+    After each zero crossing of ``m_c`` (both directions, kept apart), ``order`` damped
+    exponentials are fitted to ``output`` over ``window`` s (:func:`damped_modes`); the
+    ringing mode (damping ratio at most ``max_damping``) in ``band`` that carries the most of
+    the window is the transient. The surge cycle's own slow motion is fitted by the other
+    modes, so no high-pass shifts it. A model without a line (Greitzer's) has no ringing mode:
+    its reversals come back as missed.
+
+    Parameters
+    ----------
+    response : control.TimeResponseData
+        Uniformly sampled, with outputs ``m_c`` and ``output``.
+    output : str, default "p_c"
+        The pressure signal.
+    t_start : float, optional
+        Ignore the response before this time (s), e.g. the drive into surge.
+    window : float, optional
+        Fitted length in s after each reversal (cut at the next reversal); default 0.3 of the
+        mean surge period: 0.52 s at the paper's 15,723 rev/min, about 2.4 periods of its line.
+    delay : float, default 0.0
+        Start of the window after the reversal, in s.
+    order : int, default 8
+        Exponentials fitted (the transient's pair, the last transient's tail, the surge
+        cycle's motion).
+    band : (float, float), optional
+        The transient's frequencies in Hz; default from 3 times the surge frequency (above its
+        harmonics that a window of a third of a cycle can resolve) to a quarter of the sampling
+        rate.
+    max_damping : float, default 0.5
+        The largest damping ratio of a transient: a mode damped more than that decays by
+        e^-3.6 within its first cycle and is the shape of the window's trend, not a ringing.
+    stability : float, default 0.1
+        The largest :attr:`TransientFits.window_scatter` of a reversal's fits to the first
+        70, 80, 90 and 100 % of the window. A free ring-down's pole does not depend on the
+        window; a response still forced by the flow's change (the compressor jumping between
+        branches) gives window-dependent poles, and such a reversal is reported as missed.
+
+    Raises
+    ------
+    ConvergenceError
+        If fewer than two flow reversals occur (no surge in the window).
+    """
+    t, m = _window(*_output(response, "m_c"), t_start)
+    _, y = _window(*_output(response, output), t_start)
+    down, up = _crossings(t, m, upward=False), _crossings(t, m, upward=True)
+    if down.size < 2:
+        raise ConvergenceError("fewer than two flow reversals: the response is not in surge")
+    period = float(np.mean(np.diff(down)))
+    window = 0.3 * period if window is None else _checks.positive("window", window)
+    delay = _checks.real("delay", delay)
+    order = _checks.integer("order", order, 2)
+    fs = 1.0 / np.mean(np.diff(t))
+    if band is None:
+        band = (3.0 / period, float(0.25 * fs))
+    else:
+        band = tuple(_checks.positive("band", f) for f in np.atleast_1d(band))
+        if len(band) != 2 or band[0] >= band[1]:
+            raise ParameterError("band", f"must be two increasing frequencies in Hz, not {band}")
+    search = _Search(window, delay, order, band, _checks.positive("max_damping", max_damping),
+                     _checks.positive("stability", stability))
+    return ReversalTransients(search.after(t, y, down, up), search.after(t, y, up, down),
+                              window, band)

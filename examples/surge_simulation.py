@@ -5,7 +5,8 @@ Surge with and without the discharge line
 Drives the van Helvoirt & de Jager (2007) rig into surge at 15,723 rev/min by closing the
 butterfly valve (0.6 to 0.25 in 2 s) and simulates 60 s with exact delays: the Greitzer model
 (Table 1) against the combined Greitzer-pipeline model (Table 2). Prints the surge frequency
-and the period of the pipeline transients after each flow reversal, and writes
+and the frequency and damping ratio of the pipeline transient after each reversal into reverse
+flow, and writes
 ``surge_simulation.png`` (time series and PSD in the style of the paper's Figs. 14-17) and
 ``surge_limit_cycles.png``.
 
@@ -21,7 +22,12 @@ matplotlib.use("Agg")
 
 
 from compressor_control import piecewise_linear
-from compressor_control.analysis import flow_reversals, limit_cycle, surge_figure, surge_frequency
+from compressor_control.analysis import (
+    limit_cycle,
+    reversal_transients,
+    surge_figure,
+    surge_frequency,
+)
 from compressor_control.rigs import van_helvoirt_2007
 
 SPEED = 15723.0
@@ -38,10 +44,12 @@ def main(out: Path) -> None:
     responses = {label: rig.simulate(60.0, SPEED, closing) for label, rig in rigs.items()}
     for label, res in responses.items():
         print(f"{label}: surge frequency {surge_frequency(res, t_start=20.0):.3f} Hz")
-    transients = flow_reversals(responses["Greitzer + line (Table 2)"], t_start=20.0)
-    print(f"pipeline transients after each reversal: period "
-          f"{transients.mean_transient_period * 1e3:.1f} ms "
-          f"({1 / transients.mean_transient_period:.2f} Hz)")
+    into_reverse = reversal_transients(responses["Greitzer + line (Table 2)"],
+                                       t_start=20.0).into_reverse
+    print(f"pipeline transient after each reversal into reverse flow: "
+          f"{into_reverse.mean_frequency:.3f} ± {into_reverse.frequency_spread:.3f} Hz, "
+          f"damping ratio {into_reverse.mean_damping_ratio:.3f} "
+          f"({into_reverse.times.size} reversals)")
     out.mkdir(parents=True, exist_ok=True)
     fig = surge_figure(responses, t_window=(20.0, 28.0))
     fig.suptitle(f"Surge at {SPEED:,.0f} rev/min")

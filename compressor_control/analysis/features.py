@@ -151,6 +151,10 @@ class FlowReversals:
         Per downward reversal, the period (s) of the pressure transients that
         follow it (median spacing of the maxima of high-pass filtered p_c in
         the window after the reversal); NaN where fewer than two maxima exist.
+        A quick estimate: the high-pass and the maxima pick up surge harmonics
+        when the transient lasts one or two cycles;
+        :func:`~compressor_control.analysis.reversal_transients` fits the
+        transient's frequency and damping ratio, by direction.
     """
 
     to_reverse: np.ndarray

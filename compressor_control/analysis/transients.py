@@ -15,7 +15,7 @@ from .. import _checks
 from ..errors import ConvergenceError, ParameterError
 from .features import _crossings, _output, _window
 
-__all__ = ["WINDOW_SHARES", "DampedModes", "ReversalTransients", "RingDown", "TransientFits",
+__all__ = ["DampedModes", "ReversalTransients", "RingDown", "TransientFits",
            "damped_modes", "reversal_transients", "ring_down"]
 
 
@@ -292,7 +292,7 @@ class ReversalTransients:
 
 #: The shares of the window fitted after each reversal: a free ring-down's pole does not
 #: depend on the window; a shape fitted to a response still forced by the flow's change does.
-WINDOW_SHARES = (0.7, 0.8, 0.9, 1.0)
+_WINDOW_SHARES = (0.7, 0.8, 0.9, 1.0)
 
 
 @dataclass(frozen=True)
@@ -325,7 +325,7 @@ class _Search:
             later = ends[ends > t0]  # a window never spans the next reversal
             start = t0 + self.delay
             length = min(self.window, (later[0] if later.size else t[-1]) - start)
-            poles = [self.pole(t, y, start, start + share * length) for share in WINDOW_SHARES]
+            poles = [self.pole(t, y, start, start + share * length) for share in _WINDOW_SHARES]
             if any(pole is None for pole in poles):
                 missed.append(t0)
                 continue
@@ -363,7 +363,7 @@ def reversal_transients(response, output: str = "p_c", *, t_start=None, window=N
         Ignore the response before this time (s), e.g. the drive into surge.
     window : float, optional
         Fitted length in s after each reversal (cut at the next reversal); default 0.3 of the
-        mean surge period: 0.52 s at the paper's 15,723 rev/min, about 2.4 periods of its line.
+        mean surge period: 0.52 s at the paper's 15,723 rev/min, about 2.3 periods of its line.
     delay : float, default 0.0
         Start of the window after the reversal, in s.
     order : int, default 8

@@ -125,12 +125,12 @@ class DampedModes:
 
     @property
     def damping_ratio(self) -> np.ndarray:
-        """ζ = -Re(s)/|s| of each mode."""
+        """ζ = -Re(s)/abs(s) of each mode."""
         return -self.poles.real / np.abs(self.poles)
 
     @property
     def energy(self) -> np.ndarray:
-        """∫ |a e^{st}|² dt over the window: how much of the window each mode carries."""
+        """The integral of abs(a e^{st})² over the window: how much of it each mode carries."""
         two_sigma = 2 * self.poles.real
         length = self.duration
         growth = np.where(np.abs(two_sigma) * length > 1e-12,

@@ -389,8 +389,9 @@ def _transient_report(runs):
 
 After each flow reversal, eight damped exponentials are fitted to p_c (the matrix pencil)
 over the first 70, 80, 90 and 100 % of a window of 0.3 surge periods (cut at the next
-reversal; {window.window:.3f} s at {runs[1].speed:,.0f} rev/min); the transient is the ringing
-mode (ζ ≤ 0.5) between 3 surge frequencies and 64 Hz that carries most of the window, the
+reversal; {window.window:.3f} s at {PAPER_SPEEDS[0]:,.0f} rev/min); the transient is the ringing
+mode (ζ ≤ 0.5) between 3 surge frequencies ({window.band[0]:.2f} Hz there) and a quarter of the
+sampling rate ({window.band[1]:g} Hz) that carries most of the window, the
 median of the four fits. A reversal counts only where the four agree within 10 % (window
 scatter: their range over the median): a free ring-down does not depend on the window, a
 response still forced by the flow's change does. Greitzer's model has no line (not listed).
@@ -401,10 +402,18 @@ column gives the reversals where a transient was found.
 | --- | --- | --- | --- | --- | --- | --- |
 {chr(10).join(rows)}
 
-Into reverse, the paper's line (ω_l = 2/τ) rings at {low:.3f} Hz at {PAPER_SPEEDS[0]:,.0f}
-and {high:.3f} Hz at {PAPER_SPEEDS[1]:,.0f} rev/min: {abs(high / low - 1):.1%} apart (the paper
-measured the duration independent of speed within 1.5 %). {recovery}
+{_speed_comparison(low, high)} {recovery}
 """
+
+
+def _speed_comparison(low, high):
+    """The paper line's transient into reverse at the two speeds."""
+    if math.isnan(low) or math.isnan(high):
+        return "Into reverse the paper's line (ω_l = 2/τ) gave no transient at one speed."
+    return (f"Into reverse, the paper's line (ω_l = 2/τ) rings at {low:.3f} Hz at "
+            f"{PAPER_SPEEDS[0]:,.0f} and {high:.3f} Hz at {PAPER_SPEEDS[1]:,.0f} rev/min: "
+            f"{abs(high / low - 1):.1%} apart (the paper measured the duration independent of "
+            "speed within 1.5 %).")
 
 
 def _found(fits):

@@ -391,10 +391,12 @@ After each flow reversal, eight damped exponentials are fitted to p_c (the matri
 over the first 70, 80, 90 and 100 % of a window of 0.3 surge periods (cut at the next
 reversal; {window.window:.3f} s at {PAPER_SPEEDS[0]:,.0f} rev/min); the transient is the ringing
 mode (ζ ≤ 0.5) between 3 surge frequencies ({window.band[0]:.2f} Hz there) and a quarter of the
-sampling rate ({window.band[1]:g} Hz) that carries most of the window, the
-median of the four fits. A reversal counts only where the four agree within 10 % (window
-scatter: their range over the median): a free ring-down does not depend on the window, a
-response still forced by the flow's change does. Greitzer's model has no line (not listed).
+sampling rate ({window.band[1]:g} Hz) that carries most of the whole window, followed into
+the shorter three; the medians are reported. A reversal counts only where the mode stays within
+10 % of its pole in all four (window scatter: the largest distance over the pole's magnitude):
+a free ring-down does not depend on the window, a response still forced by the flow's change
+does, and so does a line whose damping changes within the window (the §4 variant's relay
+switches ω_l at each reversal). Greitzer's model has no line (not listed).
 Frequencies are damped, Im(s)/2π, in Hz; ± is the spread over the reversals; the recovery
 column gives the reversals where a transient was found.
 

@@ -85,13 +85,13 @@ def test_a_forced_response_is_no_transient():
 def test_measurement_noise_costs_a_stated_accuracy(seed):
     """White noise of 1 % of p_c's swing (200 Pa): 7 % of the transient into reverse (3 kPa).
 
-    Noise scatters the fits to the four window shares (median range 7-11 %, up to 20 %), so
-    ``stability`` is raised to 0.2. Measured over these seeds: at most 1 of 21 reversals
-    missed; the mean frequency +0.6 to +1.6 % (a mode that decays by e^-2.6 over its window
-    is fitted with a bias at this signal-to-noise), its scatter over the reversals 2.0-2.4 %;
-    ζ -6 to +0.3 %, scatter 11-12 %. Bounds: 2 % and 8 % on the means, 3 % and 15 % on the
-    scatter. The weaker recovery transient (2 kPa, ζ = 0.1) is found after only 1 to 7 of
-    20 reversals at this noise; the others are reported as missed."""
+    Noise moves the mode between the window shares (window scatter: median 7-9 %, up to
+    18 %), so ``stability`` is raised to 0.2. Measured over these seeds: no reversal missed;
+    the mean frequency +0.7 to +1.5 % (a mode that decays by e^-2.6 over its window is fitted
+    with a bias at this signal-to-noise), its scatter over the reversals 2.0-2.4 %; ζ -5 to
+    +0.1 %, scatter 11 %. Bounds: 2 % and 8 % on the means, 3 % and 15 % on the scatter. The
+    weaker recovery transient (2 kPa, ζ = 0.1) is found after only 1 to 3 of 20 reversals at
+    this noise; the others are reported as missed."""
     record = surge_record(noise=200.0, seed=seed)
     fits = reversal_transients(record, t_start=2.0, stability=0.2)
     found = fits.into_reverse

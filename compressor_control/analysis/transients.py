@@ -214,14 +214,16 @@ class TransientFits:
     times : numpy.ndarray
         The reversals (s) where a mode was found in the band.
     frequency, damping_ratio : numpy.ndarray
-        Its damped frequency (Hz) and damping ratio after each of them: the medians of the
-        fits to the first 70, 80, 90 and 100 % of the window.
+        Its damped frequency (Hz) and damping ratio after each of them: the medians over the
+        whole window's mode and the same mode followed into the window's first 70, 80 and
+        90 %.
     window_scatter : numpy.ndarray
-        The range of those four frequencies over their median, per reversal: how much the
-        result depends on the window.
+        Per reversal, the largest distance of those shorter windows' poles from the whole
+        window's, over its magnitude (frequency and damping both count): how much the result
+        depends on the window.
     missed : numpy.ndarray
-        The reversals (s) whose windows held no ringing mode in the band, or whose four fits
-        disagreed by more than the stability allows: reported, not dropped silently.
+        The reversals (s) whose windows held no ringing mode in the band, or whose mode moved
+        with the window by more than the stability allows: reported, not dropped silently.
     """
 
     times: np.ndarray
@@ -306,8 +308,9 @@ class _Search:
     max_damping: float
     stability: float
 
-    def pole(self, t, y, start, stop):
-        """The ringing in-band mode carrying most of [start, stop], or None."""
+    def pole(self, t, y, start, stop, near=None):
+        """The ringing in-band mode of [start, stop] carrying the most energy, or the one
+        nearest the pole ``near``; None if there is none."""
         keep = (t >= start) & (t <= stop)
         if keep.sum() < 3 * self.order:
             return None
@@ -316,7 +319,8 @@ class _Search:
                   & (np.abs(modes.damping_ratio) <= self.max_damping))
         if not inside.any():
             return None
-        return modes.poles[np.flatnonzero(inside)[np.argmax(modes.energy[inside])]]
+        score = modes.energy[inside] if near is None else -np.abs(modes.poles[inside] - near)
+        return modes.poles[np.flatnonzero(inside)[np.argmax(score)]]
 
     def after(self, t, y, events, ends):
         """TransientFits after each of ``events``, each window cut at the next of ``ends``."""
@@ -325,17 +329,21 @@ class _Search:
             later = ends[ends > t0]  # a window never spans the next reversal
             start = t0 + self.delay
             length = min(self.window, (later[0] if later.size else t[-1]) - start)
-            poles = [self.pole(t, y, start, start + share * length) for share in _WINDOW_SHARES]
-            if any(pole is None for pole in poles):
+            whole = self.pole(t, y, start, start + length)
+            # The whole window's mode, followed into its shorter shares.
+            poles = None if whole is None else [
+                self.pole(t, y, start, start + share * length, near=whole)
+                for share in _WINDOW_SHARES[:-1]] + [whole]
+            if poles is None or any(pole is None for pole in poles):
                 missed.append(t0)
                 continue
-            frequency = np.array([pole.imag for pole in poles]) / (2 * np.pi)
-            zeta = np.array([-pole.real / abs(pole) for pole in poles])
-            scatter = float(np.ptp(frequency) / np.median(frequency))
+            poles = np.array(poles)
+            scatter = float(np.max(np.abs(poles - whole)) / abs(whole))
             if scatter > self.stability:
                 missed.append(t0)
             else:
-                found.append((t0, np.median(frequency), np.median(zeta), scatter))
+                found.append((t0, np.median(poles.imag) / (2 * np.pi),
+                              np.median(-poles.real / np.abs(poles)), scatter))
         times, frequency, zeta, scatter = np.array(found, dtype=float).reshape(-1, 4).T
         return TransientFits(times, frequency, zeta, scatter, np.array(missed, dtype=float))
 
@@ -349,9 +357,10 @@ def reversal_transients(response, output: str = "p_c", *, t_start=None, window=N
     After each zero crossing of ``m_c`` (both directions, kept apart), ``order`` damped
     exponentials are fitted to ``output`` over ``window`` s (:func:`damped_modes`); the
     ringing mode (damping ratio at most ``max_damping``) in ``band`` that carries the most of
-    the window is the transient. The surge cycle's own slow motion is fitted by the other
-    modes, so no high-pass shifts it. A model without a line (Greitzer's) has no ringing mode:
-    its reversals come back as missed.
+    the window is the transient, followed into fits of the window's first 70, 80 and 90 %.
+    The surge cycle's own slow motion is fitted by the other modes, so no high-pass shifts
+    it. A model without a line (Greitzer's) has no ringing mode: its reversals come back as
+    missed.
 
     Parameters
     ----------
@@ -377,10 +386,11 @@ def reversal_transients(response, output: str = "p_c", *, t_start=None, window=N
         The largest damping ratio of a transient: a mode damped more than that decays by
         e^-3.6 within its first cycle and is the shape of the window's trend, not a ringing.
     stability : float, default 0.1
-        The largest :attr:`TransientFits.window_scatter` of a reversal's fits to the first
-        70, 80, 90 and 100 % of the window. A free ring-down's pole does not depend on the
-        window; a response still forced by the flow's change (the compressor jumping between
-        branches) gives window-dependent poles, and such a reversal is reported as missed.
+        The largest :attr:`TransientFits.window_scatter` of a reversal. A free ring-down's
+        pole does not depend on the window; a response still forced by the flow's change (the
+        compressor jumping between branches) gives window-dependent poles, and such a
+        reversal is reported as missed. Measurement noise scatters the poles too: raise it
+        to the scatter the noise alone gives (0.2 for noise of 1 % of p_c's swing).
 
     Raises
     ------

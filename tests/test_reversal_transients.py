@@ -51,6 +51,11 @@ def test_damped_modes_are_exact_for_a_sum_of_exponentials():
     assert upper[0] == pytest.approx(s[0], rel=1e-8)
     assert modes.frequency[modes.frequency > 1][0] == pytest.approx(4.6, rel=1e-8)
     assert modes.damping_ratio[modes.frequency > 1][0] == pytest.approx(0.16, rel=1e-7)
+    # y = Σ Re(a e^{st}): the pair's a = 5 e^{0.3i}, the decay's 2, the constant's 1.
+    amplitude = dict(zip(np.round(modes.poles, 6), modes.amplitudes, strict=True))
+    assert amplitude[np.round(upper[0], 6)] == pytest.approx(5.0 * np.exp(0.3j), rel=1e-7)
+    reals = sorted((p.real, a.real) for p, a in amplitude.items() if p.imag == 0)
+    np.testing.assert_allclose([a for _, a in reals], [2.0, 1.0], rtol=1e-7)
 
 
 def test_each_direction_gets_its_own_transient():

@@ -5,7 +5,13 @@ import numpy as np
 import pytest
 from scipy.integrate import simpson
 
-from compressor_control import ConvergenceError, ParameterError, SquareRootThrottle, SwitchedCutoff
+from compressor_control import (
+    ConvergenceError,
+    ParameterError,
+    SquareRootThrottle,
+    SwitchedCutoff,
+    piecewise_linear,
+)
 from compressor_control.analysis import flow_reversals, surge_periods
 from compressor_control.rigs import van_helvoirt_2007
 
@@ -195,3 +201,14 @@ def test_records_at_a_fine_rate_start_at_the_equilibrium(coupled):
     early = res.time <= 2e-3
     np.testing.assert_allclose(res.outputs[0][early], op.m_dot, atol=1e-6)
     np.testing.assert_allclose(res.outputs[1][early], op.p_c, rtol=1e-9)
+
+
+def test_chunks_do_not_change_the_run(coupled, capsys):
+    """The kernel is called in chunks (a Ctrl-C is seen between them; the progress bar takes
+    40): a chunk ends after a whole step, so a run in 40 chunks is bit-identical to one."""
+    closing = piecewise_linear([0.0, 2.0], [0.6, 0.25])
+    whole = coupled.simulate(30.0, SPEED, closing)
+    chunked = coupled.simulate(30.0, SPEED, closing, progress=True)
+    assert "simulating [" in capsys.readouterr().err
+    np.testing.assert_array_equal(chunked.outputs, whole.outputs)
+    np.testing.assert_array_equal(chunked.states, whole.states)

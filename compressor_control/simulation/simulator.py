@@ -505,8 +505,9 @@ def _declared_kinks(corners, feedback, explicit_start, t_final, h):
     return np.array(keys) / h, np.array([table[k] for k in keys], dtype=np.int64)
 
 
-#: Steps per call of the kernel (0.15-0.5 s): between calls Python sees a Ctrl-C.
-CHUNK_STEPS = 1_000_000
+#: Steps per call of the kernel (0.1 s at 465 ns a step, 0.4 s on a machine 3.3 times
+#: slower): between calls Python sees a Ctrl-C. Chunks do not change the steps.
+CHUNK_STEPS = 250_000
 
 
 def _run(model, inputs, grid, state, work, stages, result, n_grid, h, progress):

@@ -148,6 +148,15 @@ def test_bad_input_is_named():
                                output_labels=["m_c", "p_c"], issiso=False)
     with pytest.raises(ConvergenceError, match="not in surge"):
         reversal_transients(flat)
+    outputs = np.asarray(record.outputs).copy()
+    outputs[1, 100] = np.nan
+    with pytest.raises(ParameterError, match="response.*NaN"):
+        reversal_transients(ct.TimeResponseData(record.time, outputs,
+                                                output_labels=["m_c", "p_c"], issiso=False))
+    uneven = np.asarray(record.time) * (1 + 1e-3 * np.asarray(record.time))
+    with pytest.raises(ParameterError, match="response.*uniformly sampled"):
+        reversal_transients(ct.TimeResponseData(uneven, record.outputs,
+                                                output_labels=["m_c", "p_c"], issiso=False))
     t = np.arange(0.0, 0.1, 1 / FS)
     with pytest.raises(ParameterError, match="order"):
         damped_modes(t, np.sin(t), order=20)

@@ -170,10 +170,7 @@ def damped_modes(time, values, order: int = 8) -> DampedModes:
                              f"the window holds {y.size}")
     if not np.all(np.isfinite(y)):
         raise ParameterError("values", "hold NaN or infinite samples")
-    dt = np.diff(t)
-    if dt.min() <= 0 or np.ptp(dt) > 1e-6 * dt.mean():
-        raise ParameterError("time", "must be uniformly increasing")
-    step, n = dt.mean(), y.size
+    step, n = _uniform_step("time", t), y.size
     pencil = n // 3
     hankel = np.lib.stride_tricks.sliding_window_view(y, pencil + 1)
     basis = np.linalg.svd(hankel, full_matrices=False)[2][:order].T
@@ -186,6 +183,14 @@ def damped_modes(time, values, order: int = 8) -> DampedModes:
     span = float(t[-1] - t[0])
     poles = poles[np.abs(poles.real) * span < _MAX_DECAY]
     return DampedModes(poles, _amplitudes(t - t[0], y, poles), span)
+
+
+def _uniform_step(name, t):
+    """The sample step of uniformly increasing times ``t``, or a ParameterError naming ``name``."""
+    dt = np.diff(t)
+    if dt.min() <= 0 or np.ptp(dt) > 1e-6 * dt.mean():
+        raise ParameterError(name, "must be uniformly sampled (increasing times)")
+    return float(dt.mean())
 
 
 #: Modes that grow or decay by more than e^40 over the window fit single samples (noise),
@@ -235,34 +240,32 @@ class TransientFits:
     def __post_init__(self):
         _checks.freeze(self, "times", "frequency", "damping_ratio", "window_scatter", "missed")
 
-    def _require(self):
+    def _over_reversals(self, values, statistic):
+        """``statistic`` of ``values`` over the reversals found (none: ConvergenceError)."""
         if self.times.size == 0:
             raise ConvergenceError(f"no transient was found after any of the {self.missed.size} "
                                    "reversals")
+        return float(statistic(values))
 
     @property
     def mean_frequency(self) -> float:
         """Mean over the reversals, in Hz."""
-        self._require()
-        return float(self.frequency.mean())
+        return self._over_reversals(self.frequency, np.mean)
 
     @property
     def frequency_spread(self) -> float:
         """Standard deviation over the reversals, in Hz."""
-        self._require()
-        return float(self.frequency.std())
+        return self._over_reversals(self.frequency, np.std)
 
     @property
     def mean_damping_ratio(self) -> float:
         """Mean over the reversals."""
-        self._require()
-        return float(self.damping_ratio.mean())
+        return self._over_reversals(self.damping_ratio, np.mean)
 
     @property
     def damping_spread(self) -> float:
         """Standard deviation of the damping ratio over the reversals."""
-        self._require()
-        return float(self.damping_ratio.std())
+        return self._over_reversals(self.damping_ratio, np.std)
 
 
 @dataclass(frozen=True, eq=False)
@@ -330,14 +333,16 @@ class _Search:
             start = t0 + self.delay
             length = min(self.window, (later[0] if later.size else t[-1]) - start)
             whole = self.pole(t, y, start, start + length)
-            # The whole window's mode, followed into its shorter shares.
-            poles = None if whole is None else [
-                self.pole(t, y, start, start + share * length, near=whole)
-                for share in _WINDOW_SHARES[:-1]] + [whole]
-            if poles is None or any(pole is None for pole in poles):
+            if whole is None:
                 missed.append(t0)
                 continue
-            poles = np.array(poles)
+            # The whole window's mode, followed into its shorter shares.
+            poles = [self.pole(t, y, start, start + share * length, near=whole)
+                     for share in _WINDOW_SHARES[:-1]]
+            if any(pole is None for pole in poles):
+                missed.append(t0)
+                continue
+            poles = np.array([*poles, whole])
             scatter = float(np.max(np.abs(poles - whole)) / abs(whole))
             if scatter > self.stability:
                 missed.append(t0)
@@ -399,6 +404,9 @@ def reversal_transients(response, output: str = "p_c", *, t_start=None, window=N
     """
     t, m = _window(*_output(response, "m_c"), t_start)
     _, y = _window(*_output(response, output), t_start)
+    if not (np.all(np.isfinite(m)) and np.all(np.isfinite(y))):
+        raise ParameterError("response", f"m_c or {output!r} holds NaN or infinite samples")
+    step = _uniform_step("response", t)
     down, up = _crossings(t, m, upward=False), _crossings(t, m, upward=True)
     if down.size < 2:
         raise ConvergenceError("fewer than two flow reversals: the response is not in surge")
@@ -406,7 +414,7 @@ def reversal_transients(response, output: str = "p_c", *, t_start=None, window=N
     window = 0.3 * period if window is None else _checks.positive("window", window)
     delay = _checks.real("delay", delay)
     order = _checks.integer("order", order, 2)
-    fs = 1.0 / np.mean(np.diff(t))
+    fs = 1.0 / step
     if band is None:
         band = (3.0 / period, float(0.25 * fs))
     else:

@@ -2,9 +2,11 @@
 
 Workload: the coupled rig driven into surge at 15,723 rev/min as bench_simulate does, 128 s
 at 256 Hz, with the Table 2 line; the same line in two halves joined directly; three
-segments with a volume; and Table 2 with a suction line. The step is set by the shortest
-line (τ/8 or max_step), so a chain of short pieces takes more steps: the table gives the
-time per step and line as well. Best of ``--repeat`` runs each, compilation excluded.
+segments with a volume; Table 2 with a suction line; and Table 2's line ending in the
+throttle without a plenum (its end a valve junction solved at every evaluation). The step
+is set by the shortest line (τ/8 or max_step), so a chain of short pieces takes more steps:
+the table gives the time per step and line as well. Best of ``--repeat`` runs each,
+compilation excluded.
 
 Run by hand:  python benchmarks/bench_piping.py
 """
@@ -43,6 +45,8 @@ def main(repeat):
                            piece(line, 5.0)]),
         "Table 2 and a suction line": dataclasses.replace(
             rig, suction_line=piece(dataclasses.replace(line, density=1.2), 7.7)),
+        "Table 2's line to the throttle, no plenum": dataclasses.replace(
+            rig, plenum_volume=None),
     }
     for system in cases.values():
         system.simulate(1.0, SPEED, 0.5)  # compile (once for all)

@@ -10,7 +10,7 @@ they share come in the same order:
 states, in order            meaning (unit)                     present
 ==========================  =================================  ==============================
 ``m_c``                     compressor mass flow (kg/s)        always
-``p_2``                     plenum pressure (Pa)               always
+``p_2``                     plenum pressure (Pa)               with a plenum
 ``line_G_ji_lowpass``       low-pass of G on the wave          with a line and a finite ω_l
                             arriving at the compressor end
                             (Pa)
@@ -34,7 +34,8 @@ states, in order            meaning (unit)                     present
 ``controller_x0``, ...      feedback controller states         with a controller (simulate)
 ==========================  =================================  ==============================
 
-Outputs: ``m_c``, ``p_c``, ``p_2``, ``m_t``, with a bleed valve ``m_b`` and with a rotor
+Outputs: ``m_c``, ``p_c``, ``p_2`` (without a plenum the pressure upstream of the throttle,
+at the discharge line's end), ``m_t``, with a bleed valve ``m_b`` and with a rotor
 ``speed`` in the python-control models; :func:`~compressor_control.simulate` adds ``m_p``
 (flow into the plenum) after ``m_t``, ``omega_l`` with a line, the valve positions, with a
 feedback controller every valve's command (``throttle_command``, ...) and with a rotor
@@ -53,12 +54,25 @@ __all__ = [
     "SIMULATION_OUTPUTS",
     "UNITS",
     "VALVE_INPUTS",
+    "greitzer_states",
     "line_states",
     "unit",
 ]
 
 #: States of the Greitzer block.
 GREITZER_STATES = ("m_c", "p_2")
+
+
+def greitzer_states(plenum: bool = True) -> tuple:
+    """The Greitzer block's states: ``m_c`` and, with a plenum, ``p_2`` (without one the
+    discharge line ends in the throttle and p_2 is an output only).
+
+    Parameters
+    ----------
+    plenum : bool, default True
+        Whether the system has a plenum.
+    """
+    return GREITZER_STATES if plenum else GREITZER_STATES[:1]
 
 #: The rotor's state (and output), rev/min.
 ROTOR_STATE = "speed"

@@ -1,11 +1,13 @@
 """
-Piping chains: a second segment, a volume, a suction line
-=========================================================
+Piping chains: a second segment, a volume, a suction line, no plenum
+====================================================================
 
 The paper models its 41.9 m discharge piping only up to the first diameter change (15.4 m,
 Table 2). Here the same rig with more of its piping: one discharge line (Table 2); the line
 followed by a 2 m³ volume and a second, wider 10 m segment (3.3 m³ more for the compressor
-to fill: its surge is slower); and Table 2 with a 6 m suction line from the inlet reservoir. Writes
+to fill: its surge is slower); Table 2 with a 6 m suction line from the inlet reservoir; and
+the second termination of the paper's Sect. 3.3, Table 2's line ending in the throttle
+without a plenum (the line's own 1.1 m³ is then all the compressor fills). Writes
 ``piping_chain.png`` (how the elements are joined), ``piping_bode.png`` (throttle → p_c,
 exact delays), ``piping_surge.png`` (p_c in deep surge) and prints the surge lines.
 
@@ -43,7 +45,9 @@ def rigs():
     return {"one line (Table 2)": table2,
             "line, volume, second segment": dataclasses.replace(
                 table2, pipeline=[line, Volume(2.0, table2.sound_speed), wider]),
-            "Table 2 and a suction line": dataclasses.replace(table2, suction_line=suction)}
+            "Table 2 and a suction line": dataclasses.replace(table2, suction_line=suction),
+            "Table 2's line to the throttle, no plenum": dataclasses.replace(
+                table2, plenum_volume=None)}
 
 
 def main(out: Path) -> None:
@@ -69,7 +73,7 @@ def main(out: Path) -> None:
     axes[0].legend(fontsize=8)
     fig.suptitle(f"Throttle opening → p_c at {SPEED:,.0f} rev/min, y = 0.5, exact delays")
     fig.savefig(out / "piping_bode.png", dpi=110)
-    fig, ax = plt.subplots(figsize=(8.0, 4.0), layout="constrained")
+    fig, ax = plt.subplots(figsize=(8.0, 4.6), layout="constrained")
     for label, system in systems.items():
         res = system.simulate(40.0, SPEED, into_surge(opening))
         shown = (res.time >= 30.0) & (res.time <= 34.0)
@@ -78,7 +82,7 @@ def main(out: Path) -> None:
               f"(throttle {opening:.3f})")
     ax.set_xlabel("t (s)")
     ax.set_ylabel("p_c (bar)")
-    ax.legend(fontsize=8)
+    fig.legend(fontsize=8, ncols=2, loc="outside lower center")
     ax.set_title("Deep surge")
     fig.savefig(out / "piping_surge.png", dpi=110)
     print(f"wrote {out / 'piping_chain.png'}, {out / 'piping_bode.png'} and "
@@ -88,29 +92,32 @@ def main(out: Path) -> None:
 def chain_figure():
     """How a chain is joined: every line end is characteristic, p = ψ + k ṁ; nodes set the
     pressure (a volume, the plenum, the reservoir), the flow (the compressor) or both by
-    solving a direct junction."""
-    fig, ax = plt.subplots(figsize=(10.0, 3.6), layout="constrained")
+    solving a junction (two lines joined directly, the throttle without a plenum)."""
+    fig, ax = plt.subplots(figsize=(10.0, 4.6), layout="constrained")
     ax.set_xlim(0, 10.4)
-    ax.set_ylim(0, 3.2)
+    ax.set_ylim(-1.3, 3.2)
     ax.axis("off")
-    boxes = [(0.2, "reservoir\np = p_1\n(pressure)"), (2.3, "compressor\nṁ_c out of the\n"
-             "suction line, into\nthe discharge"), (4.9, "direct junction\none p, Σ ṁ = 0\n"
-             "(solved, no state)"), (7.0, "volume\n(V/c²) dp/dt\n= Σ ṁ\n(pressure)"),
-             (9.1, "plenum\np = p_2\n(pressure)")]
-    for x, text in boxes:
-        ax.add_patch(plt.Rectangle((x - 0.1, 0.95), 1.3, 1.3, fill=False, lw=1.2))
-        ax.text(x + 0.55, 1.6, text, ha="center", va="center", fontsize=9)
+    boxes = [(0.2, 0.95, "reservoir\np = p_1\n(pressure)"), (2.3, 0.95, "compressor\nṁ_c out "
+             "of the\nsuction line, into\nthe discharge"), (4.9, 0.95, "direct junction\none "
+             "p, Σ ṁ = 0\n(solved, no state)"), (7.0, 0.95, "volume\n(V/c²) dp/dt\n= Σ ṁ\n"
+             "(pressure)"), (9.1, 0.95, "plenum\np = p_2\n(pressure)"),
+             (9.1, -1.0, "or throttle\nto p_1: p =\nψ − k ṁ_t(p)\n(solved,\nno state)")]
+    for x, y, text in boxes:
+        ax.add_patch(plt.Rectangle((x - 0.1, y), 1.3, 1.3, fill=False, lw=1.2))
+        ax.text(x + 0.55, y + 0.65, text, ha="center", va="center", fontsize=9)
+    ax.annotate("", (9.35, 0.32), (8.6, 1.55), arrowprops={"arrowstyle": "-", "lw": 3,
+                                                            "color": "tab:blue", "ls": ":"})
     for x0, x1, label in ((1.4, 2.2, "suction"), (3.5, 4.8, "line"),
                           (6.1, 6.9, "line"), (8.2, 9.0, "line")):
         ax.annotate("", (x1, 1.6), (x0, 1.6), arrowprops={"arrowstyle": "-", "lw": 3,
                                                            "color": "tab:blue"})
         ax.text(0.5 * (x0 + x1), 1.75, label, ha="center", fontsize=9, color="tab:blue")
-    ax.text(5.2, 0.45, "every line end: p = ψ + k ṁ (k = Z0/ρ; ψ from the line's filters and "
-            "the wave that left its far end τ ago): either causality", ha="center",
-            fontsize=9.5)
-    ax.text(5.2, 2.75, "refused: two volumes in a row, a volume next to the plenum or at the "
-            "reservoir (capacitances with nothing between)", ha="center", fontsize=9.5,
-            color="tab:red")
+    ax.text(4.3, -0.35, "every line end: p = ψ + k ṁ (k = Z0/ρ; ψ from the line's filters\n"
+            "and the wave that left its far end τ ago): either causality", ha="center",
+            va="center", fontsize=9.5)
+    ax.text(5.2, 2.75, "refused: two volumes in a row, a volume next to the plenum, before the "
+            "throttle or at the\nreservoir (capacitances with nothing between)", ha="center",
+            va="center", fontsize=9.5, color="tab:red")
     return fig
 
 

@@ -399,6 +399,10 @@ def reversal_transients(response, output: str = "p_c", *, t_start=None, window=N
 
     Raises
     ------
+    ParameterError
+        Naming ``response`` for NaN samples or uneven sampling, or the argument out of
+        range (``output``, ``window``, ``delay``, ``order``, ``band``, ``max_damping``,
+        ``stability``).
     ConvergenceError
         If fewer than two flow reversals occur (no surge in the window).
     """

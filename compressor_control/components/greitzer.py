@@ -10,7 +10,9 @@ them. In full dimensions::
 p_s is the suction pressure at the compressor inlet: p_1, or the end of a suction chain.
 Without a line p_c = p_2 and ṁ_p = ṁ_c - ṁ_b(p_2). With a line the compressor outlet is the
 line's flow-prescribed end: p_c = ψ_i + (Z0/ρ) (ṁ_c - ṁ_b(p_c)), solved by
-:func:`outlet_junction`, and ṁ_p comes from the line's far end.
+:func:`outlet_junction`, and ṁ_p comes from the line's far end. Without a plenum (a
+discharge chain ending in the throttle, Sect. 3.3) there is no p_2 state: ``plenum`` is 0 and
+p_2 is the pressure the throttle junction at the chain's end sets (:func:`valve_junction`).
 """
 
 from typing import NamedTuple
@@ -29,7 +31,7 @@ class GreitzerLaw(NamedTuple):
     """The Greitzer block's parameters as the compiled laws take them (SI units)."""
 
     duct: float           #: A_c/L_c in m
-    plenum: float         #: c_2²/V_2 in m⁻¹ s⁻² (per unit mass: dp_2/dt = plenum · Δṁ)
+    plenum: float         #: c_2²/V_2 in m⁻¹ s⁻² (dp_2/dt = plenum · Δṁ); 0 without a plenum
     p_ambient: float      #: p_1 in Pa
     compressor: MapTable  #: the map
     throttle: tuple       #: plenum to ambient: a valve law (SquareRootLaw or IECLaw)
@@ -55,23 +57,23 @@ def compressor_rise(g, m_c, speed, c, dc, ccv_opening):
 
 
 @njit(**INLINE)
-def outlet_junction(g, psi, k, m_c, bleed_opening):
-    """(p_c, ṁ_b, status): p_c = ψ + k (ṁ_c - ṁ_b(p_c)) with the bleed valve to ambient.
+def valve_junction(valve, p_1, psi, k, m_in, opening):
+    """(p, ṁ_v, status): the pressure p = ψ + k (ṁ_in - ṁ_v(p)) at a characteristic line end
+    (ψ, k = Z0/ρ) where the flow ``m_in`` arrives and the valve ``valve`` to p_1 takes ṁ_v.
 
-    F(p) = p - ψ - k (ṁ_c - ṁ_b(p)) increases with p and changes sign between the
-    bleed-free pressure ψ + k ṁ_c and p_1 (where ṁ_b = 0): Newton's method with the valve's
-    analytic slope, kept inside that bracket by bisection.
+    F(p) = p - ψ - k (ṁ_in - ṁ_v(p)) increases with p and changes sign between the
+    valve-free pressure ψ + k ṁ_in and p_1 (where ṁ_v = 0): Newton's method with the valve's
+    analytic slope, kept inside that bracket by bisection. The compressor outlet with its
+    bleed valve (:func:`outlet_junction`) and a discharge line ending in the throttle
+    without a plenum (ṁ_in = 0) are both this junction.
     """
-    p = psi + k * m_c
-    if not valve_present(g.bleed):
-        return p, 0.0, CONVERGED
-    p1 = g.p_ambient
-    lo, hi = min(p, p1), max(p, p1)
+    p = psi + k * m_in
+    lo, hi = min(p, p_1), max(p, p_1)
     for _ in range(100):
-        m_b, slope, _, _ = valve_flow(g.bleed, p, p1, bleed_opening)
-        f = p - psi - k * (m_c - m_b)
+        m_v, slope, _, _ = valve_flow(valve, p, p_1, opening)
+        f = p - psi - k * (m_in - m_v)
         if f == 0.0:
-            return p, m_b, CONVERGED
+            return p, m_v, CONVERGED
         if f > 0.0:
             hi = p
         else:
@@ -82,8 +84,17 @@ def outlet_junction(g, psi, k, m_c, bleed_opening):
             nxt = 0.5 * (lo + hi)
         step, p = p - nxt, nxt
         if abs(step) <= 1e-10 * abs(p):
-            return p, valve_flow(g.bleed, p, p1, bleed_opening)[0], CONVERGED
-    return p, valve_flow(g.bleed, p, p1, bleed_opening)[0], NOT_CONVERGED
+            return p, valve_flow(valve, p, p_1, opening)[0], CONVERGED
+    return p, valve_flow(valve, p, p_1, opening)[0], NOT_CONVERGED
+
+
+@njit(**INLINE)
+def outlet_junction(g, psi, k, m_c, bleed_opening):
+    """(p_c, ṁ_b, status): p_c = ψ + k (ṁ_c - ṁ_b(p_c)) with the bleed valve to ambient
+    (:func:`valve_junction`; without a bleed valve p_c = ψ + k ṁ_c)."""
+    if not valve_present(g.bleed):
+        return psi + k * m_c, 0.0, CONVERGED
+    return valve_junction(g.bleed, g.p_ambient, psi, k, m_c, bleed_opening)
 
 
 @njit(**INLINE)

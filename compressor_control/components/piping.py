@@ -15,11 +15,16 @@ elements are *nodes*:
   p = (ψ_a/k_a + ψ_b/k_b)/(1/k_a + 1/k_b) — solved exactly, no state;
 * the compressor outlet prescribes the flow into the first discharge element (the duct's
   ṁ_c less the bleed), the plenum the pressure at the last; the reservoir prescribes p_1 at
-  the suction chain's start and the compressor inlet the flow ṁ_c out of its end.
+  the suction chain's start and the compressor inlet the flow ṁ_c out of its end;
+* without a plenum (``plenum_volume=None``, the paper's Sect. 3.3) the discharge chain's last
+  line ends in the throttle to the reservoir: a node without capacitance where
+  p = ψ_j - k ṁ_t(p, p_1, y), solved exactly like the bleed valve's outlet junction
+  (:func:`~compressor_control.components.greitzer.valve_junction`), no state.
 
 A chain cannot be closed where two capacitances would meet with nothing between them: two
 volumes in a row, a volume next to the plenum (it is part of the plenum: add it to
-``plenum_volume``) or at the reservoir (it holds p_1). Those, an empty chain and elements of
+``plenum_volume``), before the throttle of a chain without a plenum (it would be the plenum)
+or at the reservoir (it holds p_1). Those, an empty chain and elements of
 other kinds are refused by name (``pipeline[2]``).
 
 The node kinds and their order are laid out here once; the kernel and the python-control
@@ -42,8 +47,8 @@ __all__ = ["NODE_KINDS", "Node", "SteadyFlow", "Volume", "chain", "element_names
            "steady_flow"]
 
 #: Node kinds, in the kernel's codes.
-RESERVOIR, OUTLET, JUNCTION, VOLUME, PLENUM, INLET = range(6)
-NODE_KINDS = ("reservoir", "outlet", "junction", "volume", "plenum", "inlet")
+RESERVOIR, OUTLET, JUNCTION, VOLUME, PLENUM, INLET, THROTTLE = range(7)
+NODE_KINDS = ("reservoir", "outlet", "junction", "volume", "plenum", "inlet", "throttle")
 
 
 @dataclass(frozen=True)
@@ -121,7 +126,7 @@ def end_pressure(psi, z0, q):
     return psi + z0 * q
 
 
-def chain(name: str, value) -> tuple:
+def chain(name: str, value, *, plenum: bool = True) -> tuple:
     """The elements of a chain given as ``value`` (None, a line, or a sequence of lines and
     volumes), checked: a ParameterError names ``name`` or ``name[k]`` for a chain that
     cannot be closed.
@@ -132,6 +137,8 @@ def chain(name: str, value) -> tuple:
         The argument the chain was given as: the discharge or the suction side.
     value : None, TransmissionLine or sequence
         The chain.
+    plenum : bool, default True
+        Whether the discharge chain ends in a plenum (else in the throttle).
     """
     if value is None:
         return ()
@@ -157,7 +164,8 @@ def chain(name: str, value) -> tuple:
                                  "merge them (the chain cannot be closed between them)")
     if name == "pipeline" and isinstance(elements[-1], Volume):
         raise ParameterError(f"{name}[{len(elements) - 1}]", "a volume next to the plenum is "
-                             "part of it: add it to plenum_volume")
+                             "part of it: add it to plenum_volume" if plenum else "a volume "
+                             "before the throttle is a plenum: give it as plenum_volume")
     if name == "suction_line" and isinstance(elements[0], Volume):
         raise ParameterError(f"{name}[0]", "a volume at the reservoir holds p_1: it does nothing")
     return elements
@@ -201,18 +209,21 @@ class Node(NamedTuple):
     capacitance: float
 
 
-def nodes(suction: tuple, discharge: tuple) -> tuple:
+def nodes(suction: tuple, discharge: tuple, *, plenum: bool = True) -> tuple:
     """(lines, nodes): the lines in order (suction first, each as (name, line)) and the nodes
-    of both chains, reservoir to inlet, then outlet to plenum.
+    of both chains, reservoir to inlet, then outlet to plenum (or throttle).
 
     Parameters
     ----------
     suction, discharge : tuple
         The chains' elements, from :func:`chain`.
+    plenum : bool, default True
+        Whether the discharge chain ends in a plenum (else in the throttle).
     """
     lines, out = [], []
     for side, elements, start, end in (("suction", suction, RESERVOIR, INLET),
-                                       ("pipeline", discharge, OUTLET, PLENUM)):
+                                       ("pipeline", discharge, OUTLET,
+                                        PLENUM if plenum else THROTTLE)):
         if not elements and side == "suction":
             continue
         names = element_names(side, elements)
@@ -296,7 +307,8 @@ def steady_flow(suction: tuple, discharge: tuple, *, m_c: float, m_bleed: float,
     m_c, m_bleed : float
         Compressor and bleed mass flows in kg/s.
     p_1, p_2 : float
-        Reservoir and plenum pressures in Pa.
+        Reservoir and plenum pressures in Pa (without a plenum p_2 is the throttle's
+        upstream pressure, at the discharge chain's end).
     """
     volumes, ahead = {}, []
     p = p_1

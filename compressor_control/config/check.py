@@ -3,7 +3,6 @@ before running a rig file."""
 
 import math
 
-from ..components import piping
 from ..errors import ConvergenceError, ParameterError
 from ..simulation.pack import PiecewiseLinear
 
@@ -23,24 +22,28 @@ def check_report(system, run) -> list[str]:
         Its run settings.
     """
     speed = _command(run.speed, 0)  # the run's speed at its start
-    model = ("Greitzer + line" if system.single_line else "Greitzer + piping chains"
+    model = ("Greitzer + line" if system.single_line else "duct + piping to the throttle "
+             "(no plenum)" if not system.has_plenum else "Greitzer + piping chains"
              if system.discharge or system.suction else "Greitzer")
     lines = [f"rig: {model} model"
              f"{' with a free spool' if system.rotor is not None else ''}; "
              f"valve inputs {list(system.valve_inputs)}"
              + (f"; actuators on {sorted(system.actuators)}" if system.actuators else "")]
-    w_h = system.helmholtz_frequency
-    text = f"Helmholtz frequency ω_H = {w_h:.4g} rad/s ({w_h / (2 * math.pi):.4g} Hz)"
-    if system.impeller_diameter is not None:
-        text += f"; Greitzer B = {system.greitzer_b(speed):.4g} at {speed:g} rev/min"
+    if system.has_plenum:
+        w_h = system.helmholtz_frequency
+        text = f"Helmholtz frequency ω_H = {w_h:.4g} rad/s ({w_h / (2 * math.pi):.4g} Hz)"
+        if system.impeller_diameter is not None:
+            text += f"; Greitzer B = {system.greitzer_b(speed):.4g} at {speed:g} rev/min"
+    else:
+        text = "no plenum: the discharge line ends in the throttle (no ω_H, no Greitzer B)"
     lines.append(text)
-    for name, line in piping.nodes(system.suction, system.discharge)[0]:
+    for name, line in system.piping_nodes[0]:
         lines.append(f"{name}: τ = {1e3 * line.tau:.4g} ms, Z0 = {line.Z0:.5g} Pa·s/m³, "
                      f"R/Z0 = {line.resistance / line.Z0:.3g}, quarter-wave "
                      f"{1 / (4 * line.tau):.4g} Hz")
         lines.append(f"{name} filters: ω_n = {line.omega_n:.4g}, ω_d = {line.omega_d:.4g}, "
                      f"ω_l = {line.omega_l:.4g} rad/s (ω_l τ = {line.omega_l * line.tau:.3g})")
-    for point in piping.nodes(system.suction, system.discharge)[1]:
+    for point in system.piping_nodes[1]:
         if point.volume is not None:
             lines.append(f"{point.volume}: volume, c²/V = {point.capacitance:.5g} Pa/kg")
     try:

@@ -75,7 +75,8 @@ def _sections(system, run):
     out = {"gas": {"gas_constant": gas.gas_constant, "gamma": gas.gamma},
            "ambient": {"pressure": system.p_ambient},
            "duct": {"length": system.duct_length, "area": system.duct_area},
-           "plenum": {"volume": system.plenum_volume, "sound_speed": system.sound_speed},
+           "plenum": {**({"volume": system.plenum_volume} if system.has_plenum else {}),
+                      "sound_speed": system.sound_speed},
            "compressor": _compressor(system.compressor, system.impeller_diameter),
            "throttle": _valve("throttle", system.throttle, gas)}
     for name in ("bleed_valve", "close_coupled_valve"):

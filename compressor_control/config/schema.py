@@ -198,9 +198,10 @@ SCHEMA = (
     Section("duct", "The compressor duct.", ("CompressionSystem",), (
         Key("length", "positive", "m", "L_c", REQUIRED, "duct_length"),
         Key("area", "positive", "m²", "A_c", REQUIRED, "duct_area")), required=True),
-    Section("plenum", "The plenum; give its temperature or its speed of sound.",
-            ("CompressionSystem",), (
-        Key("volume", "positive", "m³", "V_2", REQUIRED, "plenum_volume"),
+    Section("plenum", "The plenum; give its temperature or its speed of sound (of the "
+            "discharge gas).", ("CompressionSystem",), (
+        Key("volume", "positive", "m³", "V_2; leave it out for a discharge line that ends in "
+            "the throttle without a plenum (Sect. 3.3)", None, "plenum_volume"),
         Key("temperature", "positive", "K", "sets c_2 = √(γ R T)", None),
         Key("sound_speed", "positive", "m/s", "c_2", None, "sound_speed")),
         required=True, one_of=(("temperature", "sound_speed"),)),

@@ -6,10 +6,11 @@ both ends and the waves leaving them), built from the compiled line law at unit 
 each node is a static block (or, with a volume, a one-state block) built from the compiled
 node laws. Signal names carry the element's name (``pipeline1_q_i``, ``pipeline1_psi_j``,
 ...); the chains' external signals are ``m_in`` (ṁ_c less the bleed, into the discharge
-chain), ``p_2`` and ``m_c``, ``p_1`` (when ``reservoir`` is a signal), and they give ``p_c``,
-``m_p`` (into the plenum), ``p_s`` (at the compressor inlet), the pressures and mass flows
-at every element end (``<element>_p_i``, ``_m_i`` into the line, ``_p_j``, ``_m_j`` out of
-it) and the volumes' pressures (``<element>_p``).
+chain), ``p_2`` (or, without a plenum, ``m_t`` out through the throttle), ``m_c``, ``p_1``
+(when ``reservoir`` is a signal), and they give ``p_c``, ``m_p`` (into the plenum; ``p_2``
+and ``m_p`` = ``m_t`` without one), ``p_s`` (at the compressor inlet), the pressures and
+mass flows at every element end (``<element>_p_i``, ``_m_i`` into the line, ``_p_j``,
+``_m_j`` out of it) and the volumes' pressures (``<element>_p``).
 """
 
 import control as ct
@@ -85,7 +86,7 @@ def chain_blocks(system, *, reservoir: bool = False):
         Take the reservoir pressure as the signal ``p_1`` (the nonlinear model); otherwise it
         is held (a deviation of zero, the linearisation).
     """
-    lines, points = piping.nodes(system.suction, system.discharge)
+    lines, points = system.piping_nodes
     names = [name for name, _ in lines]
     states = {name: line._state for name, line in lines}
     blocks = []
@@ -154,6 +155,13 @@ def _node(point, names, states, reservoir, label):
                              piping.end_flow(p, u[1], b.inverse_z0)])
         return [_static(junction, [f"{up}_psi_j", f"{down}_psi_i"],
                         [f"{up}_p_j", f"{down}_p_i", f"{up}_q_j", f"{down}_q_i"], label)]
+    if kind == piping.THROTTLE:  # the throttle's flow ṁ_t out of the last line, no plenum
+        def throttle(u):
+            q = -u[0] * a.inverse_density
+            p = piping.end_pressure(u[1], a.z0, q)
+            return np.array([q, p, p, u[0]])
+        return [_static(throttle, ["m_t", f"{up}_psi_j"],
+                        [f"{up}_q_j", f"{up}_p_j", "p_2", "m_p"], label)]
     if kind == piping.PLENUM:
         def plenum(u):
             q = piping.end_flow(u[0], u[1], a.inverse_z0)

@@ -23,7 +23,7 @@ from ..components.map_law import map_weights
 from ..components.rotor import compressor_torque
 from ..components.valves import valve_flow
 from ..errors import ApproximationWarning, ParameterError
-from ..signals import GREITZER_STATES, ROTOR_STATE
+from ..signals import ROTOR_STATE, greitzer_states
 from . import chains
 
 __all__ = ["frequency_response", "linear_blocks", "linearize", "transfer_matrix"]
@@ -50,15 +50,18 @@ def linear_blocks(system, op):
         raise ParameterError("op", "the throttle has no finite slope at zero pressure drop")
     valves = system.valve_inputs
     ccv = ["ccv_opening_actual"] if "ccv_opening" in valves else []
-    suction = bool(system.suction)
-    parts = [_core(law._replace(p_ambient=0.0), suction),  # deviations: p_1 drops out
+    suction, plenum = bool(system.suction), system.has_plenum
+    throttle = _static([[g, g_y]], ["p_2", "throttle_opening_actual"], ["m_t"], "throttle")
+    parts = [_core(law._replace(p_ambient=0.0), suction, plenum),  # deviations: no p_1
              _static([[rise_m, rise_n, *([rise_y] if ccv else [])]], ["m_c", "speed", *ccv],
-                     ["rise"], "compressor"),
-             _static([[g, g_y]], ["p_2", "throttle_opening_actual"], ["m_t"], "throttle")]
-    # The Greitzer block with its own dynamics (finite at s = 0, unlike the bare core).
-    blocks = [interconnect.state_space(parts, ["speed", "throttle_opening_actual", *ccv,
-                                               "p_c", "m_p", *(["p_s"] if suction else [])],
-                                       ["m_c", "p_2", "m_t"], pade_order=1, name="greitzer")]
+                     ["rise"], "compressor"), *([throttle] if plenum else [])]
+    # The Greitzer block with its own dynamics (finite at s = 0, unlike the bare core);
+    # without a plenum the throttle is the chain end's (its p_2 from the end node).
+    inputs = ["speed", *(["throttle_opening_actual"] if plenum else []), *ccv, "p_c",
+              *(["m_p"] if plenum else []), *(["p_s"] if suction else [])]
+    blocks = [interconnect.state_space(parts, inputs, ["m_c", "p_2", "m_t"] if plenum else
+                                       ["m_c"], pade_order=1, name="greitzer"),
+              *([] if plenum else [throttle])]
     bleed = []
     if system.bleed_valve is not None:
         _, b_p, _, b_u = valve_flow(law.bleed, op.p_c, p1, op.bleed_opening)
@@ -96,17 +99,20 @@ def _rotor(law, op):
                  name="rotor")
 
 
-def _core(law, suction=False):
-    """Eqs. 1-2 as a block: states m_c, p_2; inputs rise, p_c, m_p, m_t (and p_s with a
-    suction chain; else p_s = p_1, a deviation of zero); outputs the states."""
-    def core(x, u):
-        return np.array(greitzer_core(law, u[0], u[1], u[4] if suction else 0.0, u[2],
-                                      u[3])), x
+def _core(law, suction=False, plenum=True):
+    """Eqs. 1-2 as a block: states m_c, p_2 (m_c alone without a plenum); inputs rise, p_c,
+    m_p, m_t (without a plenum rise, p_c) and p_s with a suction chain (else p_s = p_1, a
+    deviation of zero); outputs the states."""
+    states = list(greitzer_states(plenum))
 
-    inputs = ["rise", "p_c", "m_p", "m_t", *(["p_s"] if suction else [])]
-    A, B, C, D = interconnect.linear_law_matrices(core, 2, len(inputs))
-    return ct.ss(A, B, C, D, inputs=inputs, outputs=list(GREITZER_STATES),
-                 states=list(GREITZER_STATES), name="greitzer")
+    def core(x, u):
+        rates = greitzer_core(law, u[0], u[1], u[-1] if suction else 0.0,
+                              *((u[2], u[3]) if plenum else (0.0, 0.0)))
+        return np.array(rates[:len(states)]), x
+
+    inputs = ["rise", "p_c", *(["m_p", "m_t"] if plenum else []), *(["p_s"] if suction else [])]
+    A, B, C, D = interconnect.linear_law_matrices(core, len(states), len(inputs))
+    return ct.ss(A, B, C, D, inputs=inputs, outputs=states, states=states, name="greitzer")
 
 
 def _static(gain, inputs, outputs, name):

@@ -13,11 +13,11 @@ import numpy as np
 from .. import _checks
 from ..components import interconnect
 from ..components.delay import checked_order
-from ..components.greitzer import CONVERGED, greitzer_rates
+from ..components.greitzer import CONVERGED, greitzer_rates, outlet_junction, valve_junction
 from ..components.map_law import map_weights
 from ..components.rotor import rotor_rate
 from ..errors import ConvergenceError
-from ..signals import GREITZER_STATES, ROTOR_STATE
+from ..signals import ROTOR_STATE, greitzer_states
 from . import chains
 
 __all__ = ["greitzer_block", "nonlinear_system", "rotor_block", "steady_state"]
@@ -32,6 +32,9 @@ def greitzer_block(system, inlet_impedance: float | None = None) -> ct.Nonlinear
     ``psi_i`` (the line's inlet pressure less its instantaneous part Z q_i,
     Z = ``inlet_impedance``) and ``m_p`` (flow delivered into the plenum), and outputs
     ``q_i`` for the line as well; it solves the outlet junction with the bleed valve itself.
+    Without a plenum (a chain ending in the throttle) its state is ``m_c`` alone and it takes
+    ``psi_t``, the chain's pressure at the throttle less its instantaneous part, instead of
+    ``m_p``: it solves the throttle junction too (see :func:`nonlinear_system`).
 
     Parameters
     ----------
@@ -52,11 +55,16 @@ def greitzer_block(system, inlet_impedance: float | None = None) -> ct.Nonlinear
     return _greitzer(system, 0.0, "m_in", 1.0)
 
 
-def _greitzer(system, k, flow_output, flow_scale):
+def _greitzer(system, k, flow_output, flow_scale, feedthrough=None):
     """The Greitzer block; with a discharge chain it takes ``psi_i`` and ``m_p`` and gives
     ``flow_output`` = ``flow_scale`` (ṁ_c - ṁ_b), the outlet junction solved with the
-    chain's instantaneous k (Pa per kg/s); with a suction chain it takes ``p_s``."""
+    chain's instantaneous k (Pa per kg/s); with a suction chain it takes ``p_s``. Without a
+    plenum it takes ``psi_t`` instead of ``m_p`` and solves the throttle junction at the
+    chain's end too, with the chain's instantaneous ``feedthrough`` from (ṁ_in, ṁ_t) to
+    (p_c, p_2) (:func:`_end_junctions`)."""
     law = system.law()
+    plenum = system.has_plenum
+    d = np.zeros((2, 2)) if feedthrough is None else feedthrough
     cmap = system.compressor
     coupled, suction = bool(system.discharge), bool(system.suction)
     valves = system.valve_inputs
@@ -75,23 +83,26 @@ def _greitzer(system, k, flow_output, flow_scale):
         map_weights(law.compressor, speed, weights[0], weights[1])
         y_b = u[slot["bleed_opening"]] if "bleed_opening" in slot else 0.0
         y_c = u[slot["ccv_opening"]] if "ccv_opening" in slot else 1.0
-        psi, m_p = (u[n_in], u[n_in + 1]) if coupled else (0.0, 0.0)
+        psi, m_p = (float(u[n_in]), float(u[n_in + 1])) if coupled else (0.0, 0.0)
         p_s = u[-1] if suction else law.p_ambient
-        result = greitzer_rates(law, float(x[0]), float(x[1]), speed, weights[0], weights[1],
-                                float(u[1]), float(y_b), float(y_c), coupled, float(psi), k,
-                                float(m_p), float(p_s))
+        if plenum:
+            p_2 = float(x[1])
+        else:  # the second input is the chain's ψ at the throttle, not ṁ_p
+            p_2, m_p, psi = _end_junctions(law, psi, m_p, d, float(x[0]), y_b, float(u[1]))
+        result = greitzer_rates(law, float(x[0]), p_2, speed, weights[0], weights[1],
+                                float(u[1]), float(y_b), float(y_c), coupled, psi, k,
+                                m_p, float(p_s))
         if result[-1] != CONVERGED:
             raise ConvergenceError("the compressor-outlet junction (bleed valve) did not "
                                    "converge")
-        return result
+        return result, p_2
 
     def rhs(t, x, u, params):
-        d_m, d_p = evaluate(x, u)[:2]
-        return np.array([d_m, d_p])
+        return np.array(evaluate(x, u)[0][:2 if plenum else 1])
 
     def out(t, x, u, params):
-        _, _, p_c, m_b, m_t, _, _ = evaluate(x, u, rates=False)
-        values = [x[0], p_c, x[1], m_t, *([m_b] if bleed else [])]
+        (_, _, p_c, m_b, m_t, _, _), p_2 = evaluate(x, u, rates=False)
+        values = [x[0], p_c, p_2, m_t, *([m_b] if bleed else [])]
         if coupled:
             values.append((x[0] - m_b) * flow_scale)
         return np.array(values)
@@ -99,12 +110,42 @@ def _greitzer(system, k, flow_output, flow_scale):
     inputs = ["speed", *(f"{name}_actual" for name in valves)]
     outputs = ["m_c", "p_c", "p_2", "m_t", *(["m_b"] if bleed else [])]
     if coupled:
-        inputs += ["psi_i", "m_p"]
+        inputs += ["psi_i", "m_p" if plenum else "psi_t"]
         outputs.append(flow_output)
     if suction:
         inputs.append("p_s")
-    return ct.nlsys(rhs, out, inputs=inputs, outputs=outputs, states=list(GREITZER_STATES),
-                    name="greitzer")
+    return ct.nlsys(rhs, out, inputs=inputs, outputs=outputs,
+                    states=list(greitzer_states(plenum)), name="greitzer")
+
+
+def _end_junctions(law, psi_c, psi_t, d, m_c, bleed_opening, throttle_opening):
+    """(p_2, ṁ_t, ψ for the outlet junction) at the ends of a discharge chain without a
+    plenum: p_c = ψ_c + d₀₀ ṁ_in + d₀₁ ṁ_t and p_2 = ψ_t + d₁₀ ṁ_in + d₁₁ ṁ_t with
+    ṁ_in = ṁ_c - ṁ_b(p_c) and ṁ_t(p_2), each junction solved exactly by its compiled law.
+    The cross terms d₀₁, d₁₀ are the Padé delays' feedthrough (nonzero for lines without a
+    low-pass); with a bleed valve they couple the two: the secant method on ṁ_t, to 1e-12."""
+    def through(m_t):  # both junctions for a guess of the throttle flow: (p_2, ṁ_t)
+        _, m_b, status = outlet_junction(law, psi_c + d[0, 1] * m_t, d[0, 0], m_c,
+                                         bleed_opening)
+        p_2, m_next, status_t = valve_junction(law.throttle, law.p_ambient,
+                                               psi_t + d[1, 0] * (m_c - m_b), -d[1, 1], 0.0,
+                                               throttle_opening)
+        if status != CONVERGED or status_t != CONVERGED:
+            raise ConvergenceError("a valve junction (bleed valve, or the throttle at the "
+                                   "line's end) did not converge")
+        return p_2, m_next
+
+    guess, f_guess = 0.0, through(0.0)[1]
+    m_t = f_guess  # one pass: exact without a bleed valve (ṁ_in does not depend on ṁ_t)
+    for _ in range(100):
+        p_2, m_next = through(m_t)
+        f = m_next - m_t
+        if abs(f) <= 1e-12 * max(abs(m_t), 1e-6):
+            return p_2, m_next, psi_c + d[0, 1] * m_next
+        step = f * (m_t - guess) / (f - f_guess) if f != f_guess else -f  # (else: a pass)
+        guess, m_t, f_guess = m_t, m_t - step, f
+    raise ConvergenceError("the junctions at the ends of the discharge line (bleed valve, "
+                           "throttle) did not converge")
 
 
 def rotor_block(system) -> ct.NonlinearIOSystem:
@@ -151,11 +192,14 @@ def nonlinear_system(system, pade_order: int = 8):
     piped = {name: "piping" for name in system.chain_signals}
     if not system.single_line and (system.discharge or system.suction):
         checked_order(pade_order)
-        chain, k = _chain_block(system, pade_order)
-        blocks = [_greitzer(system, k, "m_in", 1.0), chain]
-        if system.discharge:
+        chain, d = _chain_block(system, pade_order)
+        blocks = [_greitzer(system, d[0, 0], "m_in", 1.0, d), chain]
+        if system.discharge and system.has_plenum:
             connections = [["piping.m_in", "greitzer.m_in"], ["piping.p_2", "greitzer.p_2"],
                            ["greitzer.psi_i", "piping.psi_c"], ["greitzer.m_p", "piping.m_p"]]
+        elif system.discharge:  # the throttle at the chain's end
+            connections = [["piping.m_in", "greitzer.m_in"], ["piping.m_t", "greitzer.m_t"],
+                           ["greitzer.psi_i", "piping.psi_c"], ["greitzer.psi_t", "piping.psi_t"]]
         if system.suction:
             p_1 = float(system.p_ambient)
             blocks.append(ct.nlsys(None, lambda t, x, u, params: np.array([p_1]), inputs=0,
@@ -190,13 +234,17 @@ def nonlinear_system(system, pade_order: int = 8):
 
 
 def _chain_block(system, pade_order):
-    """(the piping as one ``control.StateSpace`` named ``piping``, with Padé delays, and k):
-    inputs ``m_in``, ``p_2`` (with a discharge chain), ``m_c``, ``p_1`` (with a suction
-    chain); outputs ``psi_c`` (p_c less its instantaneous part k ṁ_in, moved into the
-    Greitzer block), ``m_p``, ``p_s`` and the chain's signals."""
+    """(the piping as one ``control.StateSpace`` named ``piping``, with Padé delays, and its
+    feedthrough d, 2 x 2): inputs ``m_in``, ``p_2`` (with a discharge chain; ``m_t`` without
+    a plenum), ``m_c``, ``p_1`` (with a suction chain); outputs ``psi_c`` (p_c less its
+    instantaneous part d₀₀ ṁ_in, moved into the Greitzer block), ``m_p`` (without a plenum
+    ``psi_t``: p_2 less its instantaneous part from ṁ_in and ṁ_t, moved there too),
+    ``p_s`` and the chain's signals."""
     inputs, outputs = [], []
     if system.discharge:
         inputs, outputs = ["m_in", "p_2"], ["p_c", "m_p"]
+        if not system.has_plenum:
+            inputs[1], outputs[1] = "m_t", "p_2"
     if system.suction:
         inputs += ["m_c", "p_1"]
         outputs.append("p_s")
@@ -204,13 +252,14 @@ def _chain_block(system, pade_order):
     sys = interconnect.state_space(chains.chain_blocks(system, reservoir=True), inputs,
                                    outputs, pade_order=pade_order, name="piping")
     D = sys.D.copy()
-    k = 0.0
+    d = np.zeros((2, 2))
     if system.discharge:
-        k = float(D[0, 0])
-        D[0, 0] = 0.0
-        outputs[0] = "psi_c"
+        ends = 1 if system.has_plenum else 2
+        d[:ends, :ends] = D[:ends, :ends]
+        D[:ends, :ends] = 0.0
+        outputs[:ends] = ["psi_c", "psi_t"][:ends]
     return ct.ss(sys.A, sys.B, sys.C, D, inputs=inputs, outputs=outputs,
-                 states=sys.state_labels, name="piping"), k
+                 states=sys.state_labels, name="piping"), d
 
 
 def steady_state(system, op, pade_order: int = 8) -> np.ndarray:
@@ -230,15 +279,16 @@ def steady_state(system, op, pade_order: int = 8) -> np.ndarray:
     pade_order : int, default 8
         Padé order of the line's delays.
     """
-    parts = [np.array([op.m_dot, op.p_2])]
+    parts = [np.array([op.m_dot, op.p_2] if system.has_plenum else [op.m_dot])]
     if not system.single_line and (system.discharge or system.suction):
-        chain, _ = _chain_block(system, pade_order)
+        chain, d = _chain_block(system, pade_order)
         u = []
         if system.discharge:
-            u += [op.m_dot - op.m_bleed, op.p_2]
+            m_in = op.m_dot - op.m_bleed  # and p_2, or without a plenum ṁ_t = ṁ_in
+            u += [m_in, op.p_2 if system.has_plenum else m_in]
         if system.suction:
             u += [op.m_dot, system.p_ambient]
-        parts.append(-np.linalg.solve(chain.A, chain.B @ np.array(u)))
+        parts.append(_chain_steady(system, op, chain, d, np.array(u)))
     elif system.pipeline is not None:
         line = system.pipeline.two_port(pade_order=pade_order)
         u = np.array([(op.m_dot - op.m_bleed) / system.pipeline.density, op.p_2])
@@ -250,6 +300,18 @@ def steady_state(system, op, pade_order: int = 8) -> np.ndarray:
     parts += [np.array([positions[name]]) for name in system.valve_inputs
               if system.actuator(name).is_dynamic]
     return np.concatenate(parts)
+
+
+def _chain_steady(system, op, chain, d, u):
+    """The chain's steady state for the inputs ``u``. Without a plenum both ends of the
+    discharge chain take flows: its pressure level (the gas it holds) is an integrator, A is
+    singular, and the level is the one that gives ``op.p_2`` at the throttle."""
+    if system.has_plenum:
+        return -np.linalg.solve(chain.A, chain.B @ u)
+    psi_t = op.p_2 - chain.D[1] @ u - d[1] @ u[:2]  # the chain's part of p_2: C x
+    x, *_ = np.linalg.lstsq(np.vstack([chain.A, chain.C[1]]),
+                            np.concatenate([-chain.B @ u, [psi_t]]), rcond=None)
+    return x
 
 
 def _split_inlet(two_port):

@@ -42,71 +42,14 @@ from ..components.line import TransmissionLine
 from ..components.rotor import NO_ROTOR, Rotor, RotorLaw
 from ..components.valves import NO_VALVE, IECValve, SquareRootThrottle
 from ..errors import ConvergenceError, ParameterError
-from ..signals import GREITZER_STATES, ROTOR_STATE, VALVE_INPUTS, line_states
+from ..signals import ROTOR_STATE, VALVE_INPUTS, greitzer_states, line_states
 from . import linear, nonlinear, stability
+from .operating_point import OperatingPoint
 
 __all__ = ["CompressionSystem", "OperatingPoint"]
 
 #: Valve types every analysis (the compiled laws) supports.
 VALVE_TYPES = (SquareRootThrottle, IECValve)
-
-
-@dataclass(frozen=True)
-class OperatingPoint:
-    """An equilibrium of a :class:`CompressionSystem`.
-
-    Parameters
-    ----------
-    speed : float
-        Rotor speed N in rev/min.
-    throttle_opening : float
-        Throttle opening y in [0, 1].
-    m_dot : float
-        Compressor mass flow in kg/s (through line and throttle too, less ``m_bleed``).
-    p_c, p_2, p_1 : float
-        Compressor outlet, plenum and ambient pressures in Pa.
-    compressor_slope : float
-        a = ∂Δp_c/∂ṁ in Pa/(kg/s).
-    throttle_slope : float
-        g = ∂ṁ_t/∂p_2 in kg/(s Pa).
-    bleed_opening, ccv_opening : float
-        Openings of the bleed and close-coupled valves (where the system has them).
-    m_bleed : float
-        Bleed mass flow in kg/s.
-    drive_torque : float
-        With a :class:`Rotor`, the drive torque τ_d in N·m that holds ``speed`` (the
-        compressor's torque there); 0 without one (the speed is then an input).
-    """
-
-    speed: float
-    throttle_opening: float
-    m_dot: float
-    p_c: float
-    p_2: float
-    p_1: float
-    compressor_slope: float
-    throttle_slope: float
-    bleed_opening: float = 0.0
-    ccv_opening: float = 1.0
-    m_bleed: float = 0.0
-    drive_torque: float = 0.0
-
-    def __post_init__(self):
-        # An operating point may be written by hand (to linearise at it): every field is
-        # checked, so that a NaN cannot reach a state-space model.
-        _checks.positive("speed", self.speed)
-        for name in ("throttle_opening", "bleed_opening", "ccv_opening"):
-            _checks.fraction(name, getattr(self, name))
-        for name in ("p_c", "p_2", "p_1"):
-            _checks.positive(name, getattr(self, name))
-        for name in ("m_dot", "compressor_slope", "m_bleed", "drive_torque"):
-            _checks.real(name, getattr(self, name))
-        _checks.nonnegative("throttle_slope", self.throttle_slope)
-
-    @property
-    def pressure_rise(self) -> float:
-        """Δp_c = p_c - p_1 in Pa."""
-        return self.p_c - self.p_1
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -119,10 +62,12 @@ class CompressionSystem:
         L_c in m.
     duct_area : float
         A_c in m².
-    plenum_volume : float
-        V_2 in m³.
+    plenum_volume : float or None
+        V_2 in m³; ``None`` for a discharge chain that ends in the throttle to the reservoir
+        without a plenum (the paper's Sect. 3.3): p_2 is then no state but the pressure
+        upstream of the throttle, and ω_H and B are undefined.
     sound_speed : float
-        c_2, speed of sound in the plenum, in m/s.
+        c_2, speed of sound in the plenum, in m/s (not used without a plenum).
     p_ambient : float
         p_1, suction and throttle-exit pressure, in Pa.
     compressor : CompressorMap
@@ -156,7 +101,7 @@ class CompressionSystem:
 
     duct_length: float
     duct_area: float
-    plenum_volume: float
+    plenum_volume: float | None
     sound_speed: float
     p_ambient: float
     compressor: CompressorMap
@@ -172,7 +117,11 @@ class CompressionSystem:
 
     def __post_init__(self):
         for name in ("duct_length", "duct_area", "plenum_volume", "sound_speed", "p_ambient"):
-            object.__setattr__(self, name, _checks.positive(name, getattr(self, name)))
+            if name != "plenum_volume" or self.has_plenum:
+                object.__setattr__(self, name, _checks.positive(name, getattr(self, name)))
+        if not self.has_plenum and self.pipeline is None:
+            raise ParameterError("plenum_volume", "None (the discharge line ends in the "
+                                 "throttle) needs a pipeline: give the plenum's volume")
         if not isinstance(self.compressor, CompressorMap):
             raise ParameterError("compressor", f"must be a CompressorMap, got {self.compressor!r}")
         for name in ("throttle", "bleed_valve"):
@@ -187,7 +136,7 @@ class CompressionSystem:
             raise ParameterError("close_coupled_valve", "must be a SquareRootThrottle or None")
         for name in ("pipeline", "suction_line"):
             value = getattr(self, name)
-            elements = piping.chain(name, value)  # checked: raises naming the element
+            elements = piping.chain(name, value, plenum=self.has_plenum)  # raises by name
             if value is not None and not isinstance(value, TransmissionLine):
                 object.__setattr__(self, name, elements)  # a chain: kept as a tuple
         if len(self.delays) > 8:
@@ -221,9 +170,14 @@ class CompressionSystem:
 
     # -- signals and parameters ---------------------------------------------------------
     @property
+    def has_plenum(self) -> bool:
+        """Whether the discharge side ends in a plenum (else a line ends in the throttle)."""
+        return self.plenum_volume is not None
+
+    @property
     def discharge(self) -> tuple:
         """The discharge chain's elements, outlet to plenum (empty for the Greitzer model)."""
-        return piping.chain("pipeline", self.pipeline)
+        return piping.chain("pipeline", self.pipeline, plenum=self.has_plenum)
 
     @property
     def suction(self) -> tuple:
@@ -233,12 +187,19 @@ class CompressionSystem:
     @property
     def delays(self) -> tuple:
         """τ in s of every line of the piping, suction first (empty without piping)."""
-        return tuple(line.tau for _, line in piping.nodes(self.suction, self.discharge)[0])
+        return tuple(line.tau for _, line in self.piping_nodes[0])
+
+    @property
+    def piping_nodes(self) -> tuple:
+        """(lines, nodes) of the piping (:func:`compressor_control.components.piping.nodes`)."""
+        return piping.nodes(self.suction, self.discharge, plenum=self.has_plenum)
 
     @property
     def single_line(self) -> bool:
-        """Whether the piping is the paper's: one discharge line, no suction chain."""
-        return isinstance(self.pipeline, TransmissionLine) and not self.suction
+        """Whether the piping is the paper's: one discharge line to a plenum, no suction
+        chain."""
+        return (isinstance(self.pipeline, TransmissionLine) and not self.suction
+                and self.has_plenum)
 
     @property
     def chain_signals(self) -> list:
@@ -295,8 +256,8 @@ class CompressionSystem:
         pade_order : int, optional
             Padé order of the line's delays (their states included), or none.
         """
-        names = list(GREITZER_STATES)
-        lines, points = piping.nodes(self.suction, self.discharge)
+        names = list(greitzer_states(self.has_plenum))
+        lines, points = self.piping_nodes
         order = checked_order(pade_order) if pade_order is not None and lines else 0
         for name, line in lines:
             names += line_states(name, lowpass=math.isfinite(line.omega_l),
@@ -321,8 +282,8 @@ class CompressionSystem:
     def law(self) -> GreitzerLaw:
         """The Greitzer block's parameters as the compiled laws take them."""
         ccv = self.close_coupled_valve
-        return GreitzerLaw(self.duct_area / self.duct_length,
-                           self.sound_speed**2 / self.plenum_volume, float(self.p_ambient),
+        plenum = self.sound_speed**2 / self.plenum_volume if self.has_plenum else 0.0
+        return GreitzerLaw(self.duct_area / self.duct_length, plenum, float(self.p_ambient),
                            self.compressor.table, self.throttle.law(),
                            NO_VALVE if self.bleed_valve is None else self.bleed_valve.law(),
                            0.0 if ccv is None else float(ccv.gain))
@@ -351,7 +312,10 @@ class CompressionSystem:
 
     @property
     def helmholtz_frequency(self) -> float:
-        """ω_H = c_2 √(A_c/(V_2 L_c)) in rad/s."""
+        """ω_H = c_2 √(A_c/(V_2 L_c)) in rad/s (a system without a plenum has none)."""
+        if not self.has_plenum:
+            raise ParameterError("plenum_volume", "the system has no plenum (None): the "
+                                 "Helmholtz frequency and Greitzer's B need one")
         return self.sound_speed * math.sqrt(
             self.duct_area / (self.plenum_volume * self.duct_length))
 
@@ -403,7 +367,8 @@ class CompressionSystem:
                     ccv_opening: float = 1.0) -> OperatingPoint:
         """The operating point at ``speed`` (rev/min) and the valve openings.
 
-        For each plenum pressure p_2 the throttle passes ṁ_t(p_2), the line
+        For each plenum pressure p_2 (without a plenum: the pressure upstream of
+        the throttle) the throttle passes ṁ_t(p_2), the line
         drops R ṁ_t/ρ_2 so p_c = p_2 + R ṁ_t/ρ_2, the bleed takes ṁ_b(p_c) and
         the compressor delivers ṁ_c = ṁ_t + ṁ_b; the equilibrium is where
         Δp_c(ṁ_c) - Δp_ccv(ṁ_c) = p_c - p_1, solved for p_2 on

@@ -12,18 +12,20 @@ import math
 from numba import njit
 
 from .._jit import KERNEL_INLINE
+from ..components.greitzer import CONVERGED, valve_junction
 from ..components.line_law import arriving, end_rates, end_size, leaving, line_state, with_cutoff
 from ..components.piping import (
     INLET,
     OUTLET,
     PLENUM,
     RESERVOIR,
+    THROTTLE,
     end_flow,
     end_pressure,
     junction_pressure,
 )
 from .history import interpolate, locate, stencil
-from .structures import END_SIGNALS, LONG_DELAY, OK, SHORT_DELAY, WAVE_I, WAVE_J
+from .structures import END_SIGNALS, JUNCTION, LONG_DELAY, OK, SHORT_DELAY, WAVE_I, WAVE_J
 
 
 @njit(**KERNEL_INLINE)
@@ -91,13 +93,14 @@ def arriving_waves(m, grid, last, u, work, x, st0):
 
 
 @njit(**KERNEL_INLINE)
-def node_flows(m, work, x, p_1):
+def node_flows(m, work, x, p_1, throttle_opening):
     """Pressures and end flows at every node but the compressor outlet without a volume
-    (which the outlet junction solves), into ``work.ends``; returns the suction pressure at
-    the compressor inlet (p_1 without a suction chain)."""
+    (which the outlet junction solves), into ``work.ends``; returns (the suction pressure at
+    the compressor inlet (p_1 without a suction chain), the pressure at the throttle ending
+    a discharge chain without a plenum (0 with one), status)."""
     c = m.chains
     ends = work.ends
-    p_s = p_1
+    p_s, p_t = p_1, 0.0
     for n in range(c.kind.size):
         kind, up, down, v = c.kind[n], c.upstream[n], c.downstream[n], c.volume[n]
         if kind == OUTLET and v < 0:
@@ -111,7 +114,14 @@ def node_flows(m, work, x, p_1):
             elif kind == RESERVOIR:
                 p = p_1
             elif kind == PLENUM:
-                p = x[1]
+                p = x[m.plenum_state]
+            elif kind == THROTTLE:  # the line's end flows out through the throttle to p_1
+                p, _, status = valve_junction(c.end_valve, p_1, ends[up, PSI_J],
+                                              ends[up, Z0] * ends[up, INV_RHO], 0.0,
+                                              throttle_opening)
+                if status != CONVERGED:
+                    return p_s, p, JUNCTION
+                p_t = p
             else:  # two lines joined directly: one pressure, mass conserved
                 p = junction_pressure(ends[up, PSI_J], ends[up, RHO] * ends[up, INV_Z0],
                                       ends[down, PSI_I], ends[down, RHO] * ends[down, INV_Z0])
@@ -125,7 +135,7 @@ def node_flows(m, work, x, p_1):
             ends[up, P_J] = p
         if down >= 0:
             ends[down, P_I] = p
-    return p_s
+    return p_s, p_t, OK
 
 
 @njit(**KERNEL_INLINE)

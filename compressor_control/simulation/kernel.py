@@ -133,8 +133,9 @@ def rhs(m, inputs, grid, last, u, regime, mode, x, dx, row, work, full):
     needs them). ``regime``
     is the step time that decides discrete choices (the controller's start); ``mode`` the
     relay state. Returns a status code."""
-    p_2 = x[1]
-    if not p_2 > 0.0:
+    plenum = m.plenum_state >= 0
+    p_2 = x[m.plenum_state] if plenum else 0.0  # without a plenum: the throttle junction's
+    if plenum and not p_2 > 0.0:
         return BAD_PRESSURE
     g = m.greitzer
     values = work.inputs  # speed (drive torque), the valve commands; constants set once
@@ -170,7 +171,13 @@ def rhs(m, inputs, grid, last, u, regime, mode, x, dx, row, work, full):
         status = arriving_waves(m, grid, last, u, work, x, st0)
         if status != OK:
             return status
-        p_s = node_flows(m, work, x, g.p_ambient)
+        p_s, p_t, status = node_flows(m, work, x, g.p_ambient, y_0)
+        if status != OK:
+            return status
+        if not plenum:
+            p_2 = p_t
+            if not p_2 > 0.0:
+                return BAD_PRESSURE
         if m.coupled:
             o = c.outlet
             first = c.downstream[o]
@@ -191,7 +198,9 @@ def rhs(m, inputs, grid, last, u, regime, mode, x, dx, row, work, full):
     d_m, d_p, p_c, m_b, m_t, m_p, status = result
     if status != CONVERGED:
         return JUNCTION
-    dx[0], dx[1] = d_m, d_p
+    dx[0] = d_m
+    if plenum:
+        dx[m.plenum_state] = d_p
     if m.coupled and c.volume[c.outlet] < 0:  # the outlet junction's flow into the line
         first = c.downstream[c.outlet]
         ends[first, Q_I] = (x[0] - m_b) * ends[first, INV_RHO]

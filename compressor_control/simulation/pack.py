@@ -13,10 +13,10 @@ import numpy as np
 from .. import _checks
 from ..components.feedback import no_feedback
 from ..components.line_law import LineLaw, line_state
-from ..components.piping import INLET, OUTLET, PLENUM
-from ..components.piping import nodes as chain_nodes
+from ..components.piping import INLET, OUTLET, PLENUM, THROTTLE
+from ..components.valves import NO_VALVE
 from ..errors import ParameterError
-from ..signals import GREITZER_STATES, POSITIONS, ROTOR_STATE, VALVE_INPUTS, line_states
+from ..signals import POSITIONS, ROTOR_STATE, VALVE_INPUTS, greitzer_states, line_states
 from .structures import (
     DECLARED,
     K1_VALID,
@@ -130,6 +130,27 @@ def table(name, value, n_grid, h, corners):
     return times, _evaluate(name, value, times * h), np.isin(times, u_corners).astype(np.int8)
 
 
+def declared_kinks(corners, feedback, explicit_start, t_final, h):
+    """Sorted (times in step units, orders) of the kinks known before the run."""
+    times, orders = [], []
+    for points in corners.values():
+        times += list(points)
+        orders += [1] * len(points)
+    if feedback is not None and 0.0 < feedback.start_time <= t_final:
+        times.append(feedback.start_time)
+        orders.append(0)  # the command jumps
+    if explicit_start:
+        times.append(0.0)
+        orders.append(1)
+    if not times:
+        return np.zeros(0), np.zeros(0, dtype=np.int64)
+    table = {}
+    for t, order in zip(times, orders, strict=True):
+        table[t] = min(order, table.get(t, order))
+    keys = sorted(table)
+    return np.array(keys) / h, np.array([table[k] for k in keys], dtype=np.int64)
+
+
 def inputs(tables) -> Inputs:
     """The kernel's :class:`Inputs` from the tables of speed and the three valve commands."""
     first = np.cumsum([0] + [t[0].size for t in tables]).astype(np.int64)
@@ -157,8 +178,8 @@ def state_layout(system, n_controller: int):
     Names as in :mod:`compressor_control.signals`; the line's low-pass states are kept in the
     kernel's vector even without a low-pass (held constant) and dropped from the result.
     """
-    names = list(GREITZER_STATES)
-    lines, points = chain_nodes(system.suction, system.discharge)
+    names = list(greitzer_states(system.has_plenum))
+    lines, points = system.piping_nodes
     for name, line in lines:
         names += line_states(name, friction=line.friction_count)
     names += [f"{point.volume}_p" for point in points if point.volume is not None]
@@ -190,14 +211,14 @@ def model(system, *, h, pressure_dependent, switched_cutoff, feedback, actuators
     return Model(system.law(), bool(system.discharge), chains, relay, actuators,
                  feedback if feedback is not None else no_feedback(),
                  first_controller, float(np.max(chains.delay)), h, system.rotor_law(),
-                 rotor_state, speed_range(system.compressor))
+                 rotor_state, 1 if system.has_plenum else -1, speed_range(system.compressor))
 
 
 def pack_chains(system, h, pressure_dependent) -> Chains:
     """The kernel's :class:`Chains`: the lines (suction first) and nodes of the system's
     piping. The lines are a tuple, so the kernel is compiled once per number of lines (the
     Greitzer model shares the one-line kernel); the arrays are sized for MAX_LINES."""
-    lines, points = chain_nodes(system.suction, system.discharge)
+    lines, points = system.piping_nodes
     if len(lines) > MAX_LINES:
         raise ParameterError("pipeline", f"the chains hold {len(lines)} lines; the simulation "
                              f"takes at most {MAX_LINES}")
@@ -225,7 +246,9 @@ def pack_chains(system, h, pressure_dependent) -> Chains:
                   np.array([p.downstream for p in points], dtype=np.int64),
                   np.array([index.get(p.volume, -1) for p in points], dtype=np.int64),
                   np.array([p.capacitance for p in points], dtype=float),
-                  find(OUTLET), find(PLENUM), find(INLET), n_columns(0) + 2 * len(lines))
+                  find(OUTLET), max(find(PLENUM), find(THROTTLE)), find(INLET),
+                  n_columns(0) + 2 * len(lines),
+                  NO_VALVE if system.has_plenum else system.throttle.law())
 
 
 def speed_range(compressor) -> tuple:

@@ -19,7 +19,8 @@ __all__ = ["derivatives"]
 
 def derivatives(system, state, *, speed, throttle_opening, bleed_opening=0.0, ccv_opening=1.0,
                 controller=None, time=0.0, delayed_waves=None, pressure_dependent=False,
-                switched_cutoff=None, reverse_mode=False, p_c_guess=None, drive_torque=0.0):
+                switched_cutoff=None, reverse_mode=False, p_c_guess=None, drive_torque=0.0,
+                p_2=None):
     """The kernel's state derivative, outputs and event functions at one state.
 
     Parameters
@@ -45,6 +46,9 @@ def derivatives(system, state, *, speed, throttle_opening, bleed_opening=0.0, cc
         Start of the pressure-following line's iteration for p_c, in Pa (default p_2).
     drive_torque : float, default 0.0
         With a rotor: the drive torque in N·m.
+    p_2 : float, optional
+        Without a plenum (no p_2 state): the pressure in Pa at the line's end that the
+        default waves' steady flow ends at. With a plenum the state's p_2 is taken.
 
     Returns
     -------
@@ -62,7 +66,12 @@ def derivatives(system, state, *, speed, throttle_opening, bleed_opening=0.0, cc
     x = np.asarray(state, dtype=float)
     if x.shape != (len(names),):
         raise ParameterError("state", f"must have {len(names)} entries: {names}")
-    chain_lines = piping.nodes(system.suction, system.discharge)[0]
+    if system.has_plenum:
+        p_2 = x[1]
+    elif p_2 is None:
+        raise ParameterError("p_2", "the system has no plenum (no p_2 state): give the "
+                             "pressure at the line's end")
+    chain_lines = system.piping_nodes[0]
     tau = min((line.tau for _, line in chain_lines), default=1.0)
     h = tau / 23.0
     rotor_state = names.index(ROTOR_STATE) if system.rotor is not None else -1
@@ -75,20 +84,20 @@ def derivatives(system, state, *, speed, throttle_opening, bleed_opening=0.0, cc
     tables = [pack.table(name, float(values[name]), np.zeros(1), h, np.zeros(0))
               for name in ("speed", *VALVE_INPUTS)]
     pre = 64
-    lines = piping.nodes(system.suction, system.discharge)[0]
+    lines = system.piping_nodes[0]
     grid = pack.grid(pre + 2, len(names), len(lines))
     grid.T[: pre + 1] = np.arange(-pre, 1, dtype=float) + time / h
     grid.X[: pre + 1] = x
     if lines:
         if delayed_waves is None:
             steady = piping.steady_flow(system.suction, system.discharge, m_c=x[0], m_bleed=0.0,
-                                        p_1=system.p_ambient, p_2=x[1])
+                                        p_1=system.p_ambient, p_2=p_2)
             delayed_waves = [line.steady_state(q_i, p_j)[1:3]
                              for (_, line), (q_i, p_j) in zip(lines, steady.lines, strict=True)]
         waves = np.asarray(delayed_waves, dtype=float).reshape(len(lines), 2)
         for k, (c_i, c_j) in enumerate(waves):
             grid.Y[: pre + 1, WAVE_I + 2 * k], grid.Y[: pre + 1, WAVE_J + 2 * k] = c_i, c_j
-    grid.Y[: pre + 1, SIMULATION_OUTPUTS.index("p_c")] = x[1] if p_c_guess is None else p_c_guess
+    grid.Y[: pre + 1, SIMULATION_OUTPUTS.index("p_c")] = p_2 if p_c_guess is None else p_c_guess
     work = pack.work(system, n_controller or 1)
     state = pack.progress(len(names), pre, -1 if reverse_mode else 1, np.zeros(0),
                           np.zeros(0, dtype=np.int64))

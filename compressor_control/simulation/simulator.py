@@ -56,9 +56,9 @@ _DEFAULT_MAX_STEP, _DEFAULT_OUTPUT_RATE = 2e-3, 256.0
 
 _STATUS = {
     structures.NONFINITE: "the state became non-finite",
-    structures.BAD_PRESSURE: "the plenum pressure p_2 fell to zero or below",
+    structures.BAD_PRESSURE: "p_2 (plenum or throttle pressure) fell to zero or below",
     structures.SHORT_DELAY: "the line's delay fell below 4 steps (lower max_step)",
-    structures.JUNCTION: "the compressor-outlet junction (bleed valve) did not converge",
+    structures.JUNCTION: "a valve junction (bleed, or throttle at a line) did not converge",
     structures.TOO_MANY_KINKS: "too many discontinuities within one delay to track",
     structures.LONG_DELAY: "the line's delay grew beyond twice its reference value",
     structures.LINE_PRESSURE: "the pressure-dependent line's parameters did not converge",
@@ -97,7 +97,8 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
         Default: the equilibrium at the inputs' values at t = 0, with every line
         state, wave history and actuator position consistent, so no start-up
         transient appears. ``[m_c, p_2]`` starts there with the line in steady
-        flow m_c (a kink at t = 0, which is tracked).
+        flow m_c (a kink at t = 0, which is tracked); without a plenum p_2 is the
+        pressure at the line's end that this steady flow starts from.
     output_rate : float, optional
         Output sampling rate in Hz; default 256.0 (the paper's acquisition rate) unless the
         times ``T`` are given.
@@ -172,8 +173,8 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     if (pressure_dependent or switched_cutoff is not None) and not coupled:
         raise ParameterError(variant, "needs a system with a pipeline")
     if (pressure_dependent or switched_cutoff is not None) and not system.single_line:
-        raise ParameterError(variant, "applies to the paper's single discharge line, not to "
-                             "a chain")
+        raise ParameterError(variant, "applies to the paper's single discharge line to a "
+                             "plenum, not to a chain")
     if pressure_dependent and system.pipeline.friction_count:
         raise ParameterError("pressure_dependent", "a line with frequency-dependent "
                              "friction has its filters fitted at one pressure")
@@ -233,16 +234,16 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
                        switched_cutoff=switched_cutoff, feedback=feedback, actuators=actuators,
                        first_controller=first_controller, rotor_state=rotor_state)
     start_speed = speed if system.rotor is not None else float(tables[0][1][0])
-    op, x0 = _initial(system, initial_state, start_speed, tables, pressure_dependent,
-                      len(names), actuators)
+    op, x0, p_2 = _initial(system, initial_state, start_speed, tables, pressure_dependent,
+                           len(names), actuators)
     if rotor_state >= 0:
         x0[rotor_state] = start_speed
-    declared = _declared_kinks(corners, feedback, initial_state is not None, t_final, h)
+    declared = pack.declared_kinks(corners, feedback, initial_state is not None, t_final, h)
     pre = 2 * longest + 8 if longest else 2
     n_lines = model.chains.n_lines
     grid = pack.grid(2 * pre + 1024, len(names), n_lines)  # a window that slides (small: no
     #                                                        page faults)
-    _fill_start(system, grid, pre, x0, op, pressure_dependent)
+    _fill_start(system, grid, pre, x0, p_2, op, pressure_dependent)
     wanted, columns, keep = _chosen(system, names, switched_cutoff, feedback is not None,
                                     model.chains.end_columns)
     n_rows = len(wanted) + len(keep) + 1 + len(system.inputs)
@@ -263,7 +264,7 @@ def _step(system, max_step):
     """(steps per delay of the shortest line, the step h in s, the longest line's delay in
     steps): h divides the shortest line's delay (its waves are read at samples) and meets
     every line's need (8 steps per delay, its fastest friction lead-lag) and ``max_step``."""
-    lines = piping.nodes(system.suction, system.discharge)[0]
+    lines = system.piping_nodes[0]
     if not lines:
         return 0, max_step, 0
     shortest = min(line.tau for _, line in lines)
@@ -290,8 +291,8 @@ def _simulate_moc(system, T, t_final, output_rate, values, reaches, friction, re
     if system.pipeline is None:
         raise ParameterError("line_model", '"moc" needs a system with a pipeline')
     if not system.single_line:
-        raise ParameterError("line_model", '"moc" runs the paper\'s single discharge line, '
-                             "not a chain")
+        raise ParameterError("line_model", '"moc" runs the paper\'s single discharge line '
+                             "to a plenum, not a chain")
     for name, value in refused.items():
         if value is not None:
             raise ParameterError(name, 'is not available with line_model="moc"')
@@ -419,25 +420,27 @@ def _start_equilibrium(system, speed, values, pressure_dependent):
 
 
 def _initial(system, initial_state, speed, tables, pressure_dependent, n_states, actuators):
-    """(operating point or None, state vector at t = 0) at the start ``speed``."""
+    """(operating point or None, state vector at t = 0, p_2) at the start ``speed``."""
     openings = [float(values[0]) for _, values, _ in tables[1:]]
     x0 = np.zeros(n_states)
     if initial_state is None or hasattr(initial_state, "m_dot"):
         op = initial_state
         if op is None:
             op = _equilibrium(system, speed, openings, pressure_dependent)
-        x0[:2] = op.m_dot, op.p_2
+        x = np.array([op.m_dot, op.p_2])
     else:
         x = np.asarray(initial_state, dtype=float)
         if x.shape != (2,) or not np.all(np.isfinite(x)) or x[1] <= 0:
             raise ParameterError("initial_state", "must be None, an OperatingPoint or "
                                  "[m_c (kg/s), p_2 (Pa > 0)]")
-        x0[:2] = x
         op = None
+    x0[0] = x[0]
+    if system.has_plenum:  # (else p_2 sets the line's steady start only)
+        x0[1] = x[1]
     for a, state in enumerate(actuators.state):
         if state >= 0:
             x0[state] = openings[a]
-    return op, x0
+    return op, x0, float(x[1])
 
 
 def _equilibrium(system, speed, openings, pressure_dependent):
@@ -455,22 +458,23 @@ def _equilibrium(system, speed, openings, pressure_dependent):
     return op
 
 
-def _fill_start(system, grid, pre, x0, op, pressure_dependent):
-    """The state at t = 0 and the constant history before it (the piping in steady flow)."""
+def _fill_start(system, grid, pre, x0, p_2, op, pressure_dependent):
+    """The state at t = 0 and the constant history before it (the piping in steady flow to
+    the plenum or throttle pressure ``p_2``)."""
     grid.T[: pre + 1] = np.arange(-pre, 1, dtype=float)
     grid.X[: pre + 1] = x0
     if not system.discharge and not system.suction:
-        grid.Y[: pre + 1, OUT_P_C] = x0[1]
+        grid.Y[: pre + 1, OUT_P_C] = p_2
         return
     names = pack.state_layout(system, 0)[0]
     m_bleed = 0.0 if op is None else op.m_bleed
-    lines, _ = piping.nodes(system.suction, system.discharge)
+    lines, _ = system.piping_nodes
     steady = piping.steady_flow(system.suction, system.discharge, m_c=x0[0], m_bleed=m_bleed,
-                                p_1=system.p_ambient, p_2=x0[1])
+                                p_1=system.p_ambient, p_2=p_2)
     p_c = steady.p_c
     for k, ((name, line), (q_i, p_j)) in enumerate(zip(lines, steady.lines, strict=True)):
         if pressure_dependent:  # the single line, at the starting p_c: its own steady drop
-            at = line.at_pressure(x0[1] if op is None else op.p_c, gamma=system.gas.gamma)
+            at = line.at_pressure(p_2 if op is None else op.p_c, gamma=system.gas.gamma)
             line, q_i = at, q_i * line.density / at.density
         states, c_i, c_j, p_i = line.steady_state(q_i, p_j)
         if pressure_dependent:
@@ -482,27 +486,6 @@ def _fill_start(system, grid, pre, x0, op, pressure_dependent):
     for volume, p in steady.volumes.items():
         grid.X[: pre + 1, names.index(f"{volume}_p")] = p
     grid.Y[: pre + 1, OUT_P_C] = p_c
-
-
-def _declared_kinks(corners, feedback, explicit_start, t_final, h):
-    """Sorted (times in step units, orders) of the kinks known before the run."""
-    times, orders = [], []
-    for points in corners.values():
-        times += list(points)
-        orders += [1] * len(points)
-    if feedback is not None and 0.0 < feedback.start_time <= t_final:
-        times.append(feedback.start_time)
-        orders.append(0)  # the command jumps
-    if explicit_start:
-        times.append(0.0)
-        orders.append(1)
-    if not times:
-        return np.zeros(0), np.zeros(0, dtype=np.int64)
-    table = {}
-    for t, order in zip(times, orders, strict=True):
-        table[t] = min(order, table.get(t, order))
-    keys = sorted(table)
-    return np.array(keys) / h, np.array([table[k] for k in keys], dtype=np.int64)
 
 
 #: Steps per call of the kernel (0.1 s at 465 ns a step, 0.4 s on a machine 3.3 times
@@ -545,7 +528,7 @@ def _chosen(system, names, switched_cutoff, controlled, end_columns):
     if system.rotor is not None:
         wanted += [ROTOR_STATE, "compressor_torque"]
     columns = [SIMULATION_OUTPUTS.index(name) for name in wanted]
-    lines = piping.nodes(system.suction, system.discharge)[0]
+    lines = system.piping_nodes[0]
     ends = ("p_i", "m_i", "p_j", "m_j")
     for signal in system.chain_signals:
         element, end = signal[:-4], signal[-3:]

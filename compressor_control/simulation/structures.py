@@ -75,9 +75,12 @@ class Chains(NamedTuple):
     volume: np.ndarray        #: the node's pressure state (-1: none)
     capacitance: np.ndarray   #: its c²/V in m⁻¹ s⁻²
     outlet: int               #: the compressor outlet's node (-1: no discharge chain)
-    plenum: int
+    plenum: int               #: the discharge chain's end: its plenum or throttle node
     inlet: int                #: the compressor inlet's node (-1: no suction chain)
     end_columns: int          #: the first column of the end signals
+    # The throttle's law where a line ends in it (no plenum), else NO_VALVE: by its type only
+    # such systems compile the throttle junction (the kernel compiles in a minute).
+    end_valve: tuple          #: a valve law
 
 
 class Model(NamedTuple):
@@ -94,6 +97,7 @@ class Model(NamedTuple):
     h: float                   #: the step in s
     rotor: RotorLaw
     rotor_state: int           #: the speed's state index; -1: the speed is input 0
+    plenum_state: int          #: p_2's state index; -1: no plenum (a line ends in the throttle)
     speed_range: tuple         #: (lowest, highest) speed in rev/min the rotor may reach
 
 

@@ -10,7 +10,13 @@ from conftest import central_jacobian
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from compressor_control import ConfigError, ParameterError, SquareRootThrottle, piecewise_linear
+from compressor_control import (
+    ConfigError,
+    ParameterError,
+    SquareRootThrottle,
+    analysis,
+    piecewise_linear,
+)
 from compressor_control.calibration.calibrate import into_surge
 from compressor_control.components import interconnect
 from compressor_control.components.delay import Delay
@@ -50,6 +56,8 @@ def test_without_a_plenum_p_2_is_an_output_not_a_state(rig):
     assert system.outputs[:4] == ["m_c", "p_c", "p_2", "m_t"]
     assert "line_p_j" in system.outputs
     assert system.linearize(system.equilibrium(N0, 0.5)).state_labels == system.states(8)
+    ax = analysis.piping_pressures_plot(system.simulate(0.5, N0, 0.5))  # both line ends
+    assert [line.get_label() for line in ax.get_lines()] == ["line_p_i", "line_p_j"]
 
 
 def test_steady_flow_is_the_plenum_rig_s_and_is_held(rig):

@@ -38,7 +38,8 @@ def _line_mode(system, speed, opening):
         raise ParameterError("features", "transient features need a rig with a pipeline")
     if not system.single_line:
         raise ParameterError("features", "transient features take the paper's single "
-                             "discharge line, not a chain (whose line mode would it be?)")
+                             "discharge line to a plenum, not a chain (whose line mode would "
+                             "it be?)")
     poles = system.poles(system.equilibrium(speed, opening), pade_order=12)
     first = system.pipeline.resonances(1)[0]
     upper = poles[poles.imag > 0]

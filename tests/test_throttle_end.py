@@ -129,9 +129,9 @@ def test_exact_frequency_response_against_an_assembly_written_here(rig):
 
 
 def test_pade_frequency_response_converges_to_the_exact_one(rig):
-    """Padé delays of order 12 against the exact e^(-jωτ) up to three quarter-wave
-    frequencies: the FRDs agree to 1e-7 of their peak (measured 5e-9; Padé 12 of ωτ < 3π/2
-    is that close to e^(-jωτ))."""
+    """Padé delays of order 12 against the exact e^(-jωτ) up to ω = 3π/τ (34 Hz, six times
+    the line's quarter-wave frequency): the FRDs agree to 1e-7 of their peak (measured
+    5e-9)."""
     system = no_plenum(rig)
     op = system.equilibrium(N0, 0.5)
     omega = np.linspace(1.0, 3.0 * math.pi / system.pipeline.tau, 200)

@@ -7,8 +7,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, settings
 
 from compressor_control.rigs import van_helvoirt_2007, van_helvoirt_2007_line
+
+#: The random-state tests' draws: 25 per test, the same every run, no deadline (a first draw
+#: compiles the kernel).
+DRAWS = settings(max_examples=25, deadline=None, derandomize=True,
+                 suppress_health_check=[HealthCheck.too_slow])
 
 
 @pytest.fixture(autouse=True)

@@ -14,7 +14,8 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from conftest import DRAWS
+from hypothesis import given
 from hypothesis import strategies as st
 
 from compressor_control import (
@@ -31,8 +32,6 @@ from compressor_control.rigs import van_helvoirt_2007
 from compressor_control.simulation.probe import derivatives
 
 SPEED = 15723.0
-DRAWS = settings(max_examples=25, deadline=None, derandomize=True,
-                 suppress_health_check=[HealthCheck.too_slow])
 THROTTLES = {
     "square root": SquareRootThrottle(gain=0.04),
     "IEC linear": IECValve(kv=1500.0, x_t=0.4, temperature=302.6),

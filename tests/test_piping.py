@@ -5,8 +5,8 @@ import math
 
 import numpy as np
 import pytest
-from conftest import central_jacobian
-from hypothesis import HealthCheck, given, settings
+from conftest import DRAWS, central_jacobian
+from hypothesis import given
 from hypothesis import strategies as st
 
 from compressor_control import ConfigError, ParameterError, analysis
@@ -20,8 +20,6 @@ from compressor_control.rigs import van_helvoirt_2007
 from compressor_control.simulation.probe import derivatives
 
 N0 = 15723.0
-DRAWS = settings(max_examples=25, deadline=None, derandomize=True,
-                 suppress_health_check=[HealthCheck.too_slow])
 
 
 @pytest.fixture(scope="module")

@@ -6,8 +6,8 @@ import math
 import control as ct
 import numpy as np
 import pytest
-from conftest import central_jacobian
-from hypothesis import HealthCheck, given, settings
+from conftest import DRAWS, central_jacobian
+from hypothesis import given
 from hypothesis import strategies as st
 
 from compressor_control import (
@@ -28,8 +28,6 @@ from compressor_control.signals import line_states
 from compressor_control.simulation.probe import derivatives
 
 N0 = 15723.0
-DRAWS = settings(max_examples=25, deadline=None, derandomize=True,
-                 suppress_health_check=[HealthCheck.too_slow])
 
 
 @pytest.fixture(scope="session")
@@ -148,7 +146,10 @@ def test_pade_frequency_response_converges_to_the_exact_one(rig):
 def test_kernel_matches_the_blocks_at_random_states(rig, m_c, p_2, opening, bleed, wave):
     """The kernel's throttle-ended line (with a bleed valve at the outlet) against the
     python-control blocks with the delays cut (the arriving waves as inputs) and the
-    Greitzer block's junctions: the same compiled laws, joined the same way (1e-12)."""
+    Greitzer block's junctions: the same compiled laws, joined the same way. Rounding only:
+    p_2 to 1e-12; ṁ_t to 1e-9 (+1e-12 kg/s: near zero flow the throttle's √Δp slope turns
+    a 1e-12 pressure difference into a larger relative one); the line rates to 1e-11 of
+    their terms' size and dṁ_c/dt to 1e-10 (each a difference of pressures ~1e5 Pa)."""
     system = no_plenum(rig, bleed=True)
     line = system.pipeline
     states, c_i, c_j, _ = line.steady_state(m_c / line.density, p_2)

@@ -211,7 +211,14 @@ def model(system, *, h, pressure_dependent, switched_cutoff, feedback, actuators
     return Model(system.law(), bool(system.discharge), chains, relay, actuators,
                  feedback if feedback is not None else no_feedback(),
                  first_controller, float(np.max(chains.delay)), h, system.rotor_law(),
-                 rotor_state, 1 if system.has_plenum else -1, speed_range(system.compressor))
+                 rotor_state, plenum_state(system), speed_range(system.compressor))
+
+
+def plenum_state(system) -> int:
+    """The index of the state ``p_2`` (the Greitzer states lead the layout); -1 without a
+    plenum."""
+    states = greitzer_states(system.has_plenum)
+    return states.index("p_2") if "p_2" in states else -1
 
 
 def pack_chains(system, h, pressure_dependent) -> Chains:

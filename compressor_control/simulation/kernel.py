@@ -61,6 +61,7 @@ from .chain_rhs import (
 from .history import MIN_GAP, interpolate, locate, stencil
 from .structures import (
     BAD_PRESSURE,
+    GRID_FULL,
     JUNCTION,
     K1_VALID,
     KEEP_DELAYS,
@@ -72,6 +73,7 @@ from .structures import (
     NEXT_ROW,
     NONFINITE,
     OK,
+    QUEUE_FULL,
     ROW_CURSOR,
     SAMPLES,
     SPEED_RANGE,
@@ -371,12 +373,21 @@ def run(m, inputs, grid, p, work, st, record, u_stop, final):
                 _slide(m, grid, p, work)
                 last = p.ints[LAST]
                 _row_to(x, grid.X, last)
+                if last + 2 >= grid.T.size:  # the kept history fills the window
+                    return GRID_FULL
             # The next end of step: the next grid point, or the next kink before it.
             nxt = math.floor(u) + 1.0
             if nxt - u < MIN_GAP:
                 nxt += 1.0
             t_kink, order, source = kinks.next_kink(p)
+            # Room in the queue for the echoes of every kink this step lands on: one call of
+            # echo (n_lines echoes) at its end, and one per kink at this very sample.
+            lines = m.chains.n_lines
+            if not kinks.room(p, lines):
+                return QUEUE_FULL
             while source >= 0 and t_kink <= u + 1e-9:  # a kink at this very sample
+                if not kinks.room(p, 2 * lines):
+                    return QUEUE_FULL
                 if grid.K[last] == 0:
                     grid.K[last] = 1
                     p.ints[KINKS] += 1

@@ -86,20 +86,29 @@ def echo(m, p, u, order):
 
 
 @njit(**KERNEL)
+def room(p, n):
+    """Whether the echo queue takes ``n`` more echoes (compacted first if need be). The
+    kernel asks before every kink it echoes and returns QUEUE_FULL if not, so that the
+    caller grows the queue: any number of pending echoes fits."""
+    tail = p.ints[TAIL]
+    if tail + n <= p.fifo_time.size:
+        return True
+    head = p.ints[HEAD]
+    for i in range(head, tail):
+        p.fifo_time[i - head] = p.fifo_time[i]
+        p.fifo_order[i - head] = p.fifo_order[i]
+    p.ints[HEAD], p.ints[TAIL] = 0, tail - head
+    return tail - head + n <= p.fifo_time.size
+
+
+@njit(**KERNEL)
 def _queue(p, t, order):
     """Insert an echo at step time t into the queue, kept sorted by time."""
     if order > MAX_KINK_ORDER:
         return OK
     tail = p.ints[TAIL]
-    if tail >= p.fifo_time.size:
-        # Compact the queue; refuse only if it is full of pending echoes.
-        head = p.ints[HEAD]
-        if head == 0:
-            return TOO_MANY_KINKS
-        for i in range(head, tail):
-            p.fifo_time[i - head] = p.fifo_time[i]
-            p.fifo_order[i - head] = p.fifo_order[i]
-        p.ints[HEAD], tail = 0, tail - head
+    if tail >= p.fifo_time.size:  # (the kernel asked for room: a guard, not a path)
+        return TOO_MANY_KINKS
     i = tail  # the queue is sorted: shift the later echoes up by one
     while i > p.ints[HEAD] and p.fifo_time[i - 1] > t:
         p.fifo_time[i] = p.fifo_time[i - 1]

@@ -274,6 +274,26 @@ def grid(capacity, n_states, n_lines=1) -> Grid:
                 np.empty((capacity, n_columns(max(n_lines, 1)))))
 
 
+def grown_grid(grid: Grid) -> Grid:
+    """``grid`` with twice the samples: the kept ones at the same rows (the kernel's cursors
+    stay valid), the new rows after them."""
+    capacity = 2 * grid.T.size
+    T, K = np.zeros(capacity), np.zeros(capacity, dtype=np.int8)
+    X, Y = np.empty((capacity, grid.X.shape[1])), np.empty((capacity, grid.Y.shape[1]))
+    for new, old in zip((T, K, X, Y), grid, strict=True):
+        new[: old.shape[0]] = old
+    return Grid(T, K, X, Y)
+
+
+def grown_queue(progress: Progress) -> Progress:
+    """``progress`` with twice the room for pending echoes (the queue's entries kept)."""
+    capacity = 2 * progress.fifo_time.size
+    fifo_time, fifo_order = np.zeros(capacity), np.zeros(capacity, dtype=np.int64)
+    fifo_time[: progress.fifo_time.size] = progress.fifo_time
+    fifo_order[: progress.fifo_order.size] = progress.fifo_order
+    return progress._replace(fifo_time=fifo_time, fifo_order=fifo_order)
+
+
 def record(times, state_columns, output_columns) -> Record:
     """Result arrays for the output ``times`` (step units): the kernel's states and output
     slots listed, one row each."""

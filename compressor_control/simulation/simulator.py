@@ -251,8 +251,9 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     result = pack.record(t / h, keep, columns)
     mode = 1 if x0[0] >= 0 else -1
     state = pack.progress(len(names), pre, mode, *declared)
-    _run(model, pack.inputs(tables), grid, state, pack.work(system, n_controller or 1),
-         pack.stages(len(names)), result, n_grid, h, progress)
+    state = _run(model, pack.inputs(tables), grid, state,
+                 pack.work(system, n_controller or 1), pack.stages(len(names)), result, n_grid,
+                 h, progress)
     response = _response(system, result, state, h, t, values, wanted,
                          [names[k] for k in keep], steps_per_delay, output_rate)
     _warn_beyond_measured(system, response)
@@ -495,13 +496,21 @@ CHUNK_STEPS = 250_000
 
 def _run(model, inputs, grid, state, work, stages, result, n_grid, h, progress):
     """Call the kernel in chunks (so that a KeyboardInterrupt stops a long run within a
-    second), with a progress bar on stderr for long runs."""
+    second), with a progress bar on stderr for long runs; grow the sample window or the echo
+    queue when the kernel asks (inputs with many corners per step). Returns the final
+    :class:`~compressor_control.simulation.structures.Progress`."""
     show = progress if progress is not None else (n_grid > 2_000_000 and sys.stderr.isatty())
     chunks = max(40 if show else 1, math.ceil(n_grid / CHUNK_STEPS))
     for k in range(chunks):
         u_stop = n_grid * (k + 1) / chunks if k + 1 < chunks else float(n_grid)
-        status = kernel.run(model, inputs, grid, state, work, stages, result, u_stop,
-                            k + 1 == chunks)
+        status = structures.GRID_FULL
+        while status in (structures.GRID_FULL, structures.QUEUE_FULL):
+            status = kernel.run(model, inputs, grid, state, work, stages, result, u_stop,
+                                k + 1 == chunks)
+            if status == structures.GRID_FULL:
+                grid = pack.grown_grid(grid)
+            elif status == structures.QUEUE_FULL:
+                state = pack.grown_queue(state)
         if status != structures.OK:
             reached = grid.T[state.ints[structures.LAST]] * h
             raise ConvergenceError(f"simulation failed at t = {reached:.6g} s: "
@@ -512,6 +521,7 @@ def _run(model, inputs, grid, state, work, stages, result, n_grid, h, progress):
             sys.stderr.flush()
     if show:
         sys.stderr.write("\n")
+    return state
 
 
 def _chosen(system, names, switched_cutoff, controlled, end_columns):

@@ -17,6 +17,9 @@ from ..signals import N_OUTPUTS
 # Status codes returned by run().
 (OK, NONFINITE, BAD_PRESSURE, SHORT_DELAY, JUNCTION, LONG_DELAY, TOO_MANY_KINKS,
  LINE_PRESSURE, SPEED_RANGE) = range(9)
+# Resumable statuses: run() stopped at a sample, before writing past the sample window
+# (GRID_FULL) or the echo queue (QUEUE_FULL); the caller grows that array and calls again.
+GRID_FULL, QUEUE_FULL = 9, 10
 
 #: The most lines a system's chains may hold (suction and discharge together).
 MAX_LINES = 8

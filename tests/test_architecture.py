@@ -11,7 +11,8 @@ PACKAGE = Path(__file__).parent.parent / "compressor_control"
 #: lower layers, of its own subpackage, or (top-level modules) top-level modules of its layer;
 #: the two subpackages of layer 4 do not import each other; the app's (5) parts may.
 LAYERS = {
-    "errors": 0, "_checks": 0, "_atomic": 0, "_figures": 0, "_jit": 0, "signals": 0,
+    "errors": 0, "_checks": 0, "_atomic": 0, "_figures": 0, "_jit": 0, "_blas": 0,
+    "signals": 0,
     "components": 1,
     "simulation": 2,
     "model": 3,

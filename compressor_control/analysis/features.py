@@ -12,6 +12,7 @@ import numpy as np
 from scipy import integrate, signal
 
 from .. import _checks, _figures
+from .._blas import one_blas_thread
 from ..errors import ConvergenceError, ParameterError
 
 __all__ = [
@@ -280,6 +281,7 @@ class SurgeFeatures:
         _checks.freeze(self, "harmonics")
 
 
+@one_blas_thread()
 def surge_features(response, output: str = "p_c", *, t_start=None,
                    harmonics: int = 5) -> SurgeFeatures:
     """Surge frequency, and the mean, peak-to-peak and harmonic amplitudes of ``output``.

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _checks
+from .._blas import one_blas_thread
 from ..errors import ConvergenceError, ParameterError
 from .features import _crossings, _output, _window
 
@@ -139,6 +140,7 @@ class DampedModes:
         return np.abs(self.amplitudes) ** 2 * growth
 
 
+@one_blas_thread()
 def damped_modes(time, values, order: int = 8) -> DampedModes:
     """Fit ``order`` damped exponentials to uniformly sampled ``values`` (the matrix pencil).
 
@@ -353,6 +355,7 @@ class _Search:
         return TransientFits(times, frequency, zeta, scatter, np.array(missed, dtype=float))
 
 
+@one_blas_thread()
 def reversal_transients(response, output: str = "p_c", *, t_start=None, window=None,
                         delay: float = 0.0, order: int = 8, band=None,
                         max_damping: float = 0.5, stability: float = 0.1

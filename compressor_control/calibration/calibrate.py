@@ -24,6 +24,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from .. import _checks
+from .._blas import one_blas_thread
 from ..analysis.periodic import periodic_features
 from ..errors import ConvergenceError, ParameterError
 from ..model.system import CompressionSystem
@@ -219,6 +220,7 @@ def _jacobian(objective, executor):
     return jac
 
 
+@one_blas_thread()
 def calibrate(system: CompressionSystem, record, *, speed: float, throttle_opening: float,
               parameters, outputs=("p_c",), t_start=None, executor=None,
               harmonics: int = 16, max_evaluations: int = 400,

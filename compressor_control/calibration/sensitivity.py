@@ -20,6 +20,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from .. import _checks
+from .._blas import one_blas_thread
 from ..errors import ConvergenceError, ParameterError
 from .parameters import get_parameter, with_parameters
 from .sweep import _run_case
@@ -47,6 +48,7 @@ def _line_mode(system, speed, opening):
     return float(abs(pole) / (2 * math.pi)), float(-pole.real / abs(pole))
 
 
+@one_blas_thread()
 def feature_values(system, *, speed: float, throttle_opening: float, features) -> dict:
     """The ``features`` (see the module) of ``system`` at one operating point.
 
@@ -130,6 +132,7 @@ class Sensitivity:
         return ax
 
 
+@one_blas_thread()
 def sensitivity(system, *, speed: float, throttle_opening: float, parameters, features,
                 step: float = 0.01, executor=None) -> Sensitivity:
     """d ln(feature)/d ln(parameter) by central differences of ``step`` (relative).
@@ -174,6 +177,7 @@ def _evaluate(job):
     return feature_values(rig, speed=speed, throttle_opening=opening, features=features)
 
 
+@one_blas_thread()
 def sobol_indices(system, *, speed: float, throttle_opening: float, bounds, features,
                   samples: int = 64, seed: int = 0, executor=None) -> dict:
     """Global first-order and total Sobol indices through SALib (an optional extra).

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _checks
+from .._blas import one_blas_thread
 from ..analysis.features import surge_features
 from ..errors import ParameterError
 from ..model.system import CompressionSystem
@@ -100,6 +101,7 @@ class SweepResult:
         return pd.DataFrame(self.rows)
 
 
+@one_blas_thread()
 def _run_case(system, case, speed, throttle_opening, t_final, t_start):
     """One case's row (module level: picklable for process pools and Dask)."""
     row = dict(case)
@@ -115,6 +117,7 @@ def _run_case(system, case, speed, throttle_opening, t_final, t_start):
     return row
 
 
+@one_blas_thread()
 def sweep(system: CompressionSystem, cases, *, speed: float, throttle_opening: float,
           t_final: float = 128.0, t_start: float = 20.0, executor: Executor | None = None,
           progress: bool = False) -> SweepResult:

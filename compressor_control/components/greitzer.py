@@ -34,8 +34,8 @@ class GreitzerLaw(NamedTuple):
     plenum: float         #: c_2²/V_2 in m⁻¹ s⁻² (dp_2/dt = plenum · Δṁ); 0 without a plenum
     p_ambient: float      #: p_1 in Pa
     compressor: MapTable  #: the map
-    throttle: tuple       #: plenum to ambient: a valve law (SquareRootLaw or IECLaw)
-    bleed: tuple          #: compressor outlet to ambient: a valve law, NO_VALVE if none
+    throttle: tuple       #: plenum to ambient: a ValveLaw (square-root or IEC kind)
+    bleed: tuple          #: compressor outlet to ambient: a ValveLaw, NO_VALVE if none
     ccv_gain: float       #: k of the close-coupled valve in series; 0 if none
 
 

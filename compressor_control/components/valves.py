@@ -14,7 +14,6 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 from numba import njit
-from numba.extending import overload
 from scipy.optimize import brentq
 
 from .. import _checks
@@ -27,34 +26,26 @@ __all__ = ["IECValve", "SquareRootThrottle"]
 #: N6 of IEC 60534-2-1 for Kv, kg/h, kPa and kg/m³, converted to kg/s and Pa.
 N6_SI = 3.16 / 3600.0 / math.sqrt(1000.0)
 
-class SquareRootLaw(NamedTuple):
-    """The square-root law's parameter, as the compiled law takes it."""
-
-    gain: float              #: k in kg/(s √Pa)
-
-
-class IECLaw(NamedTuple):
-    """An IEC 60534-2-1 valve's parameters, as the compiled law takes them."""
-
-    kv: float                #: rated Kv in m³/h
-    choked_ratio: float      #: F_γ x_T
-    flow_constant: float     #: N6/√(R T) of the inlet gas, kg/s per (m³/h · Pa)
-    equal_percentage: bool   #: trim Kv R^(y - 1) instead of Kv y
-    log_rangeability: float  #: ln R of the equal-percentage trim
+#: The kinds of valve law, told apart at run time, so that one compiled kernel serves every
+#: valve: none (a valve the system does not have: no flow), the square-root law, IEC 60534-2-1.
+NO_VALVE_KIND, SQUARE_ROOT_KIND, IEC_KIND = 0, 1, 2
 
 
-class NoValveLaw(NamedTuple):
-    """The law of a valve a system does not have: no flow."""
+class ValveLaw(NamedTuple):
+    """A valve's parameters as the compiled law takes them: its kind, then the fields that
+    kind reads (the others 0). One type for every valve, so the kernel is compiled once."""
 
-    present: bool = False
+    kind: int                       #: NO_VALVE_KIND, SQUARE_ROOT_KIND or IEC_KIND
+    gain: float = 0.0               #: square root: k in kg/(s √Pa)
+    kv: float = 0.0                 #: IEC: rated Kv in m³/h
+    choked_ratio: float = 0.0       #: IEC: F_γ x_T
+    flow_constant: float = 0.0      #: IEC: N6/√(R T) of the inlet gas, kg/s per (m³/h · Pa)
+    equal_percentage: bool = False  #: IEC: trim Kv R^(y - 1) instead of Kv y
+    log_rangeability: float = 0.0   #: IEC: ln R of the equal-percentage trim
 
 
 #: The law of a valve a system does not have.
-NO_VALVE = NoValveLaw()
-
-# The valve laws are told apart by their type, when the kernel is compiled: each system's
-# kernel holds only its own valves' laws. (Told apart at run time, the compiler evaluates
-# every law and selects the result, for every valve at every step.)
+NO_VALVE = ValveLaw(NO_VALVE_KIND)
 
 
 @njit(**LAW)
@@ -68,11 +59,7 @@ def _square_root_flow(v, p_up, p_down, opening):
 
 @njit(**LAW)
 def _iec_flow(v, p_up, p_down, opening):
-    """IEC 60534-2-1: ṁ = c Kv(y) p_hi g(x), g = Y(x) √x, x = 1 - p_lo/p_hi, c = N6/√(R T).
-
-    A function of its own (its arguments are scalars, so the call is cheap): inlined, it
-    would be evaluated speculatively beside other code.
-    """
+    """IEC 60534-2-1: ṁ = c Kv(y) p_hi g(x), g = Y(x) √x, x = 1 - p_lo/p_hi, c = N6/√(R T)."""
     trim = math.exp((opening - 1.0) * v.log_rangeability) if v.equal_percentage else opening
     kv = v.kv * trim
     dkv = kv * v.log_rangeability if v.equal_percentage else v.kv
@@ -95,50 +82,25 @@ def _iec_flow(v, p_up, p_down, opening):
 
 
 @njit(**INLINE)
-def _no_flow(v, p_up, p_down, opening):
-    return 0.0, 0.0, 0.0, 0.0
-
-
-def _call_square_root_flow(v, p_up, p_down, opening):
-    return _square_root_flow(v, p_up, p_down, opening)
-
-
-def _call_iec_flow(v, p_up, p_down, opening):
-    return _iec_flow(v, p_up, p_down, opening)
-
-
-def _call_no_flow(v, p_up, p_down, opening):
-    return _no_flow(v, p_up, p_down, opening)
-
-
-_FLOWS = {SquareRootLaw: _square_root_flow, IECLaw: _iec_flow, NoValveLaw: _no_flow}
-# The implementations the compiler is given for each law type (see valve_flow's overload).
-_COMPILED = {SquareRootLaw: _call_square_root_flow, IECLaw: _call_iec_flow,
-             NoValveLaw: _call_no_flow}
-
-
 def valve_flow(v, p_up, p_down, opening):
     """(ṁ, ∂ṁ/∂p_up, ∂ṁ/∂p_down, ∂ṁ/∂opening) of the valve with law ``v`` (kg/s,
     kg/(s Pa), kg/s), in either flow direction. The pressure derivatives are infinite at
-    zero drop (both laws go as √Δp there). Compiled callers get the law of ``v``'s type.
+    zero drop (both laws go as √Δp there).
+
+    The laws are functions of their own (scalar arguments: the call is cheap), so the branch
+    on the kind selects one call; inlined, each law would be evaluated speculatively.
     """
-    return _FLOWS[type(v)](v, p_up, p_down, opening)
+    if v.kind == SQUARE_ROOT_KIND:
+        return _square_root_flow(v, p_up, p_down, opening)
+    if v.kind == IEC_KIND:
+        return _iec_flow(v, p_up, p_down, opening)
+    return 0.0, 0.0, 0.0, 0.0
 
 
-@overload(valve_flow, inline="always")
-def _valve_flow(v, p_up, p_down, opening):
-    return _COMPILED.get(getattr(v, "instance_class", None))
-
-
-def valve_present(v) -> bool:
-    """Whether ``v`` is the law of an actual valve (known when compiled)."""
-    return not isinstance(v, NoValveLaw)
-
-
-@overload(valve_present, inline="always")
-def _valve_present(v):
-    present = getattr(v, "instance_class", None) is not NoValveLaw
-    return lambda v: present
+@njit(**INLINE)
+def valve_present(v):
+    """Whether ``v`` is the law of an actual valve."""
+    return v.kind != NO_VALVE_KIND
 
 
 @njit(**INLINE)
@@ -193,7 +155,7 @@ class _Valve:
     """The flow law of a valve from its :class:`ValveLaw` (shared by both kinds)."""
 
     def law(self):
-        """The parameters of the compiled flow law (a law type per valve kind)."""
+        """The parameters of the compiled flow law (a :class:`ValveLaw`)."""
         raise NotImplementedError
 
     def _flow(self, p_up, p_down, opening):
@@ -251,8 +213,9 @@ class SquareRootThrottle(_Valve):
         _checks.positive("gain", self.gain)
 
     def law(self):
-        """The parameters of the compiled flow law: a ``SquareRootLaw``."""
-        return SquareRootLaw(float(self.gain))
+        """The parameters of the compiled flow law: a :class:`ValveLaw` of the square-root
+        kind."""
+        return ValveLaw(SQUARE_ROOT_KIND, gain=float(self.gain))
 
     def _loss(self, m_dot, opening):
         y = _opening(opening)
@@ -356,10 +319,12 @@ class IECValve(_Valve):
         return self.gas.gamma / 1.4 * self.x_t
 
     def law(self):
-        """The parameters of the compiled flow law: an ``IECLaw``."""
-        return IECLaw(float(self.kv), self.choked_ratio,
-                      N6_SI / math.sqrt(self.gas.gas_constant * self.temperature),
-                      self.characteristic == "equal_percentage", math.log(self.rangeability))
+        """The parameters of the compiled flow law: a :class:`ValveLaw` of the IEC kind."""
+        return ValveLaw(IEC_KIND, kv=float(self.kv), choked_ratio=float(self.choked_ratio),
+                        flow_constant=N6_SI / math.sqrt(self.gas.gas_constant
+                                                        * self.temperature),
+                        equal_percentage=self.characteristic == "equal_percentage",
+                        log_rangeability=math.log(self.rangeability))
 
     def flow_coefficient(self, opening):
         """Kv(y) in m³/h of the inherent trim.

@@ -85,7 +85,7 @@ def echo(m, p, u, order):
     return OK
 
 
-@njit(**KERNEL)
+@njit(**KERNEL_INLINE)
 def room(p, n):
     """Whether the echo queue takes ``n`` more echoes (compacted first if need be). The
     kernel asks before every kink it echoes and returns QUEUE_FULL if not, so that the

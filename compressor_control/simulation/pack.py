@@ -208,10 +208,37 @@ def model(system, *, h, pressure_dependent, switched_cutoff, feedback, actuators
         relay = Relay(True, switched_cutoff.positive, switched_cutoff.negative,
                       switched_cutoff.hysteresis)
     chains = pack_chains(system, h, pressure_dependent)
-    return Model(system.law(), bool(system.discharge), chains, relay, actuators,
-                 feedback if feedback is not None else no_feedback(),
-                 first_controller, float(np.max(chains.delay)), h, system.rotor_law(),
-                 rotor_state, plenum_state(system), speed_range(system.compressor))
+    return canonical(Model(system.law(), bool(system.discharge), chains, relay, actuators,
+                           feedback if feedback is not None else no_feedback(),
+                           first_controller, float(np.max(chains.delay)), h,
+                           system.rotor_law(), rotor_state, plenum_state(system),
+                           speed_range(system.compressor)))
+
+
+def canonical(value):
+    """``value`` (a structure of named tuples, tuples, numbers and arrays) with every leaf of
+    one numba type whatever it was built from: a named tuple's fields annotated ``float``
+    as Python floats, other numbers as Python ints and bools, and arrays C-contiguous,
+    writable, float64 or int64 (bools kept). A rig read from a file (ints where floats are
+    meant), one unpickled in a worker process (arrays no longer read-only) and one built in
+    Python then hand the kernel the same types, so it is compiled once."""
+    if isinstance(value, tuple) and hasattr(value, "_fields"):
+        hints = getattr(type(value), "__annotations__", {})
+        return type(value)(*(float(item) if hints.get(name) is float else canonical(item)
+                             for name, item in zip(value._fields, value, strict=True)))
+    if isinstance(value, tuple):
+        return tuple(canonical(item) for item in value)
+    if isinstance(value, np.ndarray):
+        kind = {"f": np.float64, "i": np.int64, "u": np.int64}.get(value.dtype.kind,
+                                                                    value.dtype)
+        return np.array(value, dtype=kind, order="C", copy=True)
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value)
+    return value
 
 
 def plenum_state(system) -> int:
@@ -223,8 +250,8 @@ def plenum_state(system) -> int:
 
 def pack_chains(system, h, pressure_dependent) -> Chains:
     """The kernel's :class:`Chains`: the lines (suction first) and nodes of the system's
-    piping. The lines are a tuple, so the kernel is compiled once per number of lines (the
-    Greitzer model shares the one-line kernel); the arrays are sized for MAX_LINES."""
+    piping. The lines' tuples and arrays are sized for MAX_LINES (null lines after the
+    system's), so that one compiled kernel serves every chain and the Greitzer model."""
     lines, points = system.piping_nodes
     if len(lines) > MAX_LINES:
         raise ParameterError("pipeline", f"the chains hold {len(lines)} lines; the simulation "
@@ -238,8 +265,9 @@ def pack_chains(system, h, pressure_dependent) -> Chains:
         states.append(line_state(law, 0.0, line.omega_l * line.tau))
         first[k] = names.index(line_states(name, friction=line.friction_count)[0])
         delay[k] = line.tau / h
-    if not lines:  # the Greitzer model: a null line, so that it shares the one-line kernel
-        laws, states = [_NO_LINE], [line_state(_NO_LINE, 0.0, math.inf)]
+    null = line_state(_NO_LINE, 0.0, math.inf)
+    laws += [_NO_LINE] * (MAX_LINES - len(laws))
+    states += [null] * (MAX_LINES - len(states))
     kind = np.array([p.kind for p in points], dtype=np.int64)
     index = {point.volume: names.index(f"{point.volume}_p") for point in points
              if point.volume is not None}

@@ -67,8 +67,8 @@ class Chains(NamedTuple):
     """The piping (:mod:`compressor_control.components.piping`): its lines (suction first;
     one null line for the Greitzer model) and nodes."""
 
-    laws: tuple               #: LineLaw per line
-    states: tuple             #: LineState per line at the reference state
+    laws: tuple               #: LineLaw per line (MAX_LINES: null lines after n_lines)
+    states: tuple             #: LineState per line at the reference state (likewise)
     n_lines: int
     first: np.ndarray         #: each line's first filter state
     delay: np.ndarray         #: each line's τ/h
@@ -81,9 +81,7 @@ class Chains(NamedTuple):
     plenum: int               #: the discharge chain's end: its plenum or throttle node
     inlet: int                #: the compressor inlet's node (-1: no suction chain)
     end_columns: int          #: the first column of the end signals
-    # The throttle's law where a line ends in it (no plenum), else NO_VALVE: by its type only
-    # such systems compile the throttle junction (the kernel compiles in a minute).
-    end_valve: tuple          #: a valve law
+    end_valve: tuple          #: the throttle's ValveLaw where a line ends in it, else NO_VALVE
 
 
 class Model(NamedTuple):

@@ -306,11 +306,28 @@ def test_a_failed_paper_study_leaves_no_figures_without_their_report(tmp_path, m
     assert listing(tmp_path / "out") == []
 
 
+def test_the_kernel_is_called_in_chunks_python_sees_ctrl_c_between(monkeypatch):
+    """Ctrl-C was honoured only when the kernel returned (14.7 s late): the kernel is called
+    for at most CHUNK_STEPS steps at a time. (The latency is measured in
+    benchmarks/bench_interrupt.py, not asserted: a timed test fails on a busy machine.)"""
+    from compressor_control.simulation import kernel, simulator
+
+    stops = []
+    run = kernel.run
+
+    def recording(*args):
+        stops.append(args[7])  # u_stop, in steps
+        return run(*args)
+
+    monkeypatch.setattr(kernel, "run", recording)
+    res = van_helvoirt_2007(pipeline=True).simulate(1200.0, SPEED, 0.5, output_rate=1.0)
+    steps = 1200.0 / res.params["step"]
+    assert len(stops) == math.ceil(steps / simulator.CHUNK_STEPS) >= 3
+    assert np.all(np.diff([0.0, *stops]) <= simulator.CHUNK_STEPS + 1)
+
+
 def test_ctrl_c_stops_a_long_run_while_it_steps(tmp_path):
-    """Ctrl-C was honoured only when the kernel returned (14.7 s late). The kernel runs in
-    chunks of 0.1-0.4 s and Python sees the signal between them; this states that behaviour,
-    not a latency (a timed test fails on a busy machine): the whole run steps for about a
-    minute, so a stop within 10 s is a stop in the middle of it."""
+    """SIGINT in the middle of a run: exit 130, the message, and no results on disk."""
     import signal
     import subprocess
     import sys
@@ -329,9 +346,7 @@ def test_ctrl_c_stops_a_long_run_while_it_steps(tmp_path):
     time.sleep(3.0)
     assert process.poll() is None
     process.send_signal(signal.SIGINT)
-    sent = time.perf_counter()
-    _, err = process.communicate(timeout=30)
-    assert time.perf_counter() - sent < 10.0
+    _, err = process.communicate(timeout=120)  # a guard against a hang, not a speed
     assert process.returncode == 130
     assert err.strip() == "compressor-control: interrupted; no results written"
     assert not (tmp_path / "out").exists() or listing(tmp_path / "out") == []

@@ -75,8 +75,11 @@ def test_closed_form_gram_matrix_equals_the_explicit_one(theta):
     # The normal equations' Gram matrix from the geometric series (with its limit where
     # m θ is a multiple of 2π: θ = 2π/5 at m = 5, 10, ...) against basisᵀ·basis summed
     # sample by sample: equal to rounding. The explicit sums evaluate cos and sin at
-    # arguments up to 2Kθn ≈ 6e4 rad, each rounded to ~1e-11, so they carry ~1e-9: the sums
-    # are compared at 1e-11 of n (the largest entry), the solution at 1e-9.
+    # arguments up to 2Kθn ≈ 6e4 rad, so they are taken in extended precision (x87 long
+    # double, 2^11 finer). The closed form agrees to 1e-13 of n (the largest entry; measured
+    # 5e-15); where mθ is a multiple of 2π the sine sums are ill-conditioned: the rounding
+    # of mθ/2 (~1e-15 rad) times their derivative (~n²/2) allows n²·1e-15 more (measured
+    # 4e-9 of the allowed 9e-9). The solution is compared at 1e-9.
     n, count = 3001, 8
     y = np.random.default_rng(3).standard_normal(n)
     coefficients, rest = periodic._fit(y, theta, count)
@@ -90,7 +93,10 @@ def test_closed_form_gram_matrix_equals_the_explicit_one(theta):
         assert rest == pytest.approx(np.sum((y - basis @ expected) ** 2), rel=1e-9)
     C, S = periodic._harmonic_sums(theta, n, 2 * count)
     m = np.arange(2 * count + 1)
-    np.testing.assert_allclose(C, np.cos(np.outer(m, np.arange(n)) * theta).sum(axis=1),
-                               rtol=0, atol=1e-11 * n)
-    np.testing.assert_allclose(S, np.sin(np.outer(m, np.arange(n)) * theta).sum(axis=1),
-                               rtol=0, atol=1e-11 * n)
+    arguments = np.outer(m, np.arange(n)).astype(np.longdouble) * np.longdouble(theta)
+    aliased = np.any(np.abs(np.sin(0.5 * theta * m[1:])) < 1e-12)
+    atol = 1e-13 * n + (1e-15 * n**2 if aliased else 0.0)
+    np.testing.assert_allclose(C, np.cos(arguments).sum(axis=1).astype(float), rtol=0,
+                               atol=atol)
+    np.testing.assert_allclose(S, np.sin(arguments).sum(axis=1).astype(float), rtol=0,
+                               atol=atol)

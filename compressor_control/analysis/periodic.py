@@ -72,7 +72,8 @@ def _fit(y, theta, count):
     By the normal equations: over whole windows of many periods the basis is nearly
     orthogonal. Its Gram matrix is written out from sums of cos and sin of mθk (m <= 2K,
     closed form for uniform samples) and the harmonics come by the angle-addition
-    recurrence, so a call costs a few vector operations (no BLAS, no complex exponentials)."""
+    recurrence, so a call costs a few vector operations and two matrix-vector products (no
+    matrix-matrix product, no complex exponentials)."""
     n = y.size
     phase = theta * np.arange(n)
     basis = np.empty((n, 2 * count + 1), order="F")

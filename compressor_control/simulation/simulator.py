@@ -495,8 +495,8 @@ CHUNK_STEPS = 250_000
 
 
 def _run(model, inputs, grid, state, work, stages, result, n_grid, h, progress):
-    """Call the kernel in chunks (so that a KeyboardInterrupt stops a long run within a
-    second), with a progress bar on stderr for long runs; grow the sample window or the echo
+    """Call the kernel in chunks of at most CHUNK_STEPS steps (Python sees a Ctrl-C between
+    them), with a progress bar on stderr for long runs; grow the sample window or the echo
     queue when the kernel asks (inputs with many corners per step). Returns the final
     :class:`~compressor_control.simulation.structures.Progress`."""
     show = progress if progress is not None else (n_grid > 2_000_000 and sys.stderr.isatty())

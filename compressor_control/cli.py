@@ -6,8 +6,8 @@ and writes its CSV and NPZ results as one set (both or neither);
 ``compressor-control calibrate`` and ``sweep`` fit a rig to a record and run many cases
 (:mod:`compressor_control.calibration.commands`). Exit status 0 on success,
 1 with a one-line reason on failure, 2 for usage errors (argparse's) and invalid rig files (a
-line naming the key as written and the value given), 130 on Ctrl-C (within a second; no
-results written).
+line naming the key as written and the value given), 130 on Ctrl-C (a line saying which
+complete result sets, if any, were written before it).
 """
 
 import argparse
@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-from . import __version__
+from . import __version__, _atomic
 from .errors import ConfigError, ConvergenceError, ParameterError
 
 
@@ -63,6 +63,20 @@ def _parser():
 def main(argv=None) -> int:
     """Run the command line; returns the exit status."""
     args = _parser().parse_args(argv)
+    with _atomic.recording() as written:
+        try:
+            return _command(args)
+        except KeyboardInterrupt:
+            if not written:
+                print("compressor-control: interrupted; no results written", file=sys.stderr)
+            else:
+                folders = ", ".join(dict.fromkeys(str(f) for f in written))
+                print(f"compressor-control: interrupted; the complete results in {folders} "
+                      f"were written before it", file=sys.stderr)
+            return 130
+
+
+def _command(args) -> int:
     try:
         if args.command == "paper":
             return _paper(args)
@@ -80,9 +94,6 @@ def main(argv=None) -> int:
     except (ParameterError, ConvergenceError, OSError) as exc:
         print(f"compressor-control: error: {exc}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print("compressor-control: interrupted; no results written", file=sys.stderr)
-        return 130
 
 
 def _paper(args):

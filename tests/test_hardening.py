@@ -233,6 +233,82 @@ def test_an_interrupted_write_leaves_the_previous_set_untouched(tmp_path, monkey
     assert {name: (out / name).read_bytes() for name in listing(out)} == before
 
 
+def test_a_set_that_would_replace_a_folder_is_refused_whole(tmp_path, capsys):
+    """The second file's move failed (rig.npz a folder) and left the new rig.csv beside the
+    old results: every target is checked before the commit."""
+    from compressor_control import cli
+
+    out = tmp_path / "out"
+    config = short_rig_file(tmp_path)
+    assert cli.main(["simulate", str(config), "--out", str(out)]) == 0
+    before = (out / "rig.csv").read_bytes()
+    (out / "rig.npz").unlink()
+    (out / "rig.npz").mkdir()
+    config.write_text(config.read_text().replace("speed = 15723.0", "speed = 19512.0"))
+    assert cli.main(["simulate", str(config), "--out", str(out)]) == 1
+    assert "rig.npz is a folder" in capsys.readouterr().err
+    assert listing(out) == ["rig.csv", "rig.npz"] and (out / "rig.csv").read_bytes() == before
+
+
+KILLED_WHILE_MOVING = """
+import os, sys
+from compressor_control import _atomic, cli
+moves = []
+def replace(src, dst):
+    moves.append(dst)
+    if len(moves) == 2:
+        os._exit(9)  # SIGKILL-like: no cleanup, between the set's two moves
+    os.rename(src, dst)
+_atomic.os.replace = replace
+sys.exit(cli.main(["simulate", sys.argv[1], "--out", sys.argv[2]]))
+"""
+
+
+def test_a_set_killed_while_its_files_move_is_completed_by_the_next_reader(tmp_path):
+    """A kill between the two moves left a CSV of one run beside an NPZ of another (961 vs 81
+    samples): the set is committed by one rename, and whoever comes next finishes it."""
+    import subprocess
+    import sys
+
+    from compressor_control import _atomic, cli
+    from compressor_control.calibration import read_record
+
+    out = tmp_path / "out"
+    assert cli.main(["simulate", str(short_rig_file(tmp_path, t_final=1.0)), "--out",
+                     str(out)]) == 0
+    longer = short_rig_file(tmp_path, t_final=3.0)
+    run = subprocess.run([sys.executable, "-c", KILLED_WHILE_MOVING, str(longer), str(out)],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 9, run.stderr
+    assert _atomic.PENDING in listing(out)  # committed, not yet in place
+    csv, npz = read_record(out / "rig.csv"), read_record(out / "rig.npz")
+    assert listing(out) == ["rig.csv", "rig.npz"]
+    assert csv.time[-1] == npz.time[-1] == 3.0 and csv.time.size == npz.time.size
+
+
+def test_ctrl_c_while_a_set_commits_completes_it_and_says_so(tmp_path, monkeypatch, capsys):
+    """It completed the set but printed "no results written"."""
+    import os
+    import signal
+
+    from compressor_control import _atomic, cli
+    from compressor_control.calibration import read_record
+
+    commit = _atomic._commit
+
+    def interrupted(staging, directory):
+        os.kill(os.getpid(), signal.SIGINT)  # held back until the set is in place
+        commit(staging, directory)
+
+    monkeypatch.setattr(_atomic, "_commit", interrupted)
+    out = tmp_path / "out"
+    assert cli.main(["simulate", str(short_rig_file(tmp_path)), "--out", str(out)]) == 130
+    err = capsys.readouterr().err
+    assert f"the complete results in {out} were written" in err and "no results" not in err
+    assert listing(out) == ["rig.csv", "rig.npz"]
+    assert read_record(out / "rig.npz").time[-1] == 2.0
+
+
 def test_a_result_set_appears_whole_with_normal_permissions(tmp_path):
     import os
 

@@ -64,3 +64,84 @@ def test_bad_records_are_refused_by_name(tmp_path, text, name):
         read_record(path)
     with pytest.raises(ParameterError, match="a record is a .csv or .npz file"):
         read_record(tmp_path / "bad.txt")
+
+
+def test_a_record_read_back_writes_again_unchanged(tmp_path, response):
+    """write_record(read_record(csv)) raised AttributeError (a response without states)."""
+    first = write_record(response, tmp_path / "a" / "run")
+    again = write_record(read_record(first[0]), tmp_path / "b" / "run")
+    for path in again:
+        back = read_record(path)
+        assert list(back.output_labels) == list(response.output_labels)
+        np.testing.assert_array_equal(back.time, response.time)
+        np.testing.assert_array_equal(back.outputs, response.outputs)
+    assert again[0].read_bytes() == first[0].read_bytes()
+
+
+def test_npz_units_are_converted_like_the_csvs(tmp_path):
+    """An NPZ whose output_units said bar was read as Pa (a calibration then converged to a
+    duct 30 % long); an unknown unit was accepted."""
+    path = tmp_path / "bar.npz"
+    np.savez(path, time=[0.0, 1.0], outputs=[[1.5, 1.6], [3600.0, 7200.0]],
+             output_labels=["p_c", "m_c"], output_units=["bar", "kg/h"])
+    record = read_record(path)
+    np.testing.assert_allclose(record.outputs, [[1.5e5, 1.6e5], [1.0, 2.0]], rtol=1e-15)
+    assert record.params["units"] == {"p_c": "Pa", "m_c": "kg/s"}
+    np.savez(path, time=[0.0, 1.0], outputs=[[1.0, 2.0]], output_labels=["p_c"],
+             output_units=["furlong"])
+    with pytest.raises(ParameterError, match=r"p_c: unknown unit \[furlong\]"):
+        read_record(path)
+    np.savez(path, time=[0.0, 1.0], outputs=[[1.0, 2.0]], output_labels=["p_c"],
+             output_units=["kg/s"])
+    with pytest.raises(ParameterError, match=r"p_c: is in \[kg/s\]"):
+        read_record(path)
+
+
+SPREADSHEET = {  # the same record as spreadsheets export it
+    "utf-8-bom": ("\ufefftime [s],p_c [bar],Q [m³/h]\n0,1.5,20\n0.5,1.25,21\n", "utf-8"),
+    "utf-16": ("time [s],p_c [bar],Q [m³/h]\n0,1.5,20\n0.5,1.25,21\n", "utf-16"),
+    "latin-1": ("time [s],p_c [bar],Q [m³/h]\n0,1.5,20\n0.5,1.25,21\n", "latin-1"),
+    "semicolon": ("time [s];p_c [bar];Q [m³/h]\n0;1,5;20\n0,5;1,25;21\n", "utf-8"),
+    "tab": ("time [s]\tp_c [bar]\tQ [m³/h]\n0\t1,5\t20\n0,5\t1,25\t21\n", "utf-8"),
+    "semicolon-dot": ("time [s];p_c [bar];Q [m³/h]\n0;1.5;20\n0.5;1.25;21\n", "utf-8"),
+}
+
+
+@pytest.mark.parametrize("dialect", SPREADSHEET)
+def test_spreadsheet_dialects_read_as_the_same_record(tmp_path, dialect):
+    """A BOM gave "no time column"; semicolons "unknown unit [s];p_c [Pa]..."; latin-1 and
+    UTF-16 tracebacks."""
+    text, encoding = SPREADSHEET[dialect]
+    path = tmp_path / "excel.csv"
+    path.write_bytes(text.encode(encoding))
+    record = read_record(path)
+    np.testing.assert_array_equal(record.time, [0.0, 0.5])
+    np.testing.assert_array_equal(record.outputs[0], [1.5e5, 1.25e5])
+    np.testing.assert_allclose(record.outputs[1], [20 / 3600, 21 / 3600], rtol=1e-15)
+    assert record.params["units"] == {"p_c": "Pa", "Q": "m³/s"}
+
+
+@pytest.mark.parametrize("content, name", [
+    (b"", "not a readable NPZ"),
+    (b"PK\x03\x04truncated", "not a readable NPZ"),
+])
+def test_broken_npz_files_are_refused_by_name(tmp_path, content, name):
+    path = tmp_path / "broken.npz"
+    path.write_bytes(content)
+    with pytest.raises(ParameterError, match=f"broken.npz: is {name}"):
+        read_record(path)
+
+
+def test_a_pickled_npz_is_not_loaded(tmp_path):
+    path = tmp_path / "pickled.npz"
+    np.savez(path, time=[0.0, 1.0], outputs=[[1.0, 2.0]],
+             output_labels=np.array([{"p_c": 1}], dtype=object))
+    with pytest.raises(ParameterError, match="pickled.npz: holds pickled objects"):
+        read_record(path)
+
+
+def test_an_npz_whose_labels_do_not_match_its_rows_is_refused(tmp_path):
+    path = tmp_path / "ragged.npz"
+    np.savez(path, time=[0.0, 1.0], outputs=[[1.0, 2.0]], output_labels=["p_c", "m_c"])
+    with pytest.raises(ParameterError, match="has 2 output labels, 2 units and 1 output rows"):
+        read_record(path)

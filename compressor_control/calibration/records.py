@@ -2,11 +2,16 @@
 project's NPZ.
 
 A CSV record has a header row naming each column, optionally with its unit in brackets
-(``time [ms],p_c [bar],m_c [kg/h]``); values are converted to SI on reading (no unit: SI). The
-NPZ holds the arrays of a ``control.TimeResponseData`` with their labels and SI units, as
-``compressor-control simulate`` writes it. :func:`write_record` writes both, as one set.
+(``time [ms],p_c [bar],m_c [kg/h]``); values are converted to SI on reading (no unit: SI).
+Spreadsheet exports are read as they come: UTF-8 with or without a byte-order mark, UTF-16,
+Latin-1; comma-separated, or semicolon- or tab-separated with a decimal comma. The NPZ holds
+the arrays of a ``control.TimeResponseData`` with their labels and units (SI as written here;
+others converted like the CSV's), as ``compressor-control simulate`` writes it.
+:func:`write_record` writes both, as one set.
 """
 
+import codecs
+import zipfile
 from pathlib import Path
 
 import control as ct
@@ -61,46 +66,41 @@ def read_record(path) -> ct.TimeResponseData:
         If ``path`` does not exist.
     """
     path = Path(path)
+    _atomic.complete_pending(path.parent)  # a killed writer's committed set, finished first
     if path.suffix == ".npz":
-        with np.load(path, allow_pickle=False) as data:
-            if "time" not in data or "outputs" not in data or "output_labels" not in data:
-                raise ParameterError(str(path), "is not a record (needs time, outputs and "
-                                     "output_labels)")
-            time, outputs = data["time"], np.atleast_2d(data["outputs"])
-            labels = [str(v) for v in data["output_labels"]]
-            units = ([str(v) for v in data["output_units"]] if "output_units" in data
-                     else [_si_unit(name) for name in labels])
-        return _record(path, time, outputs, labels, units)
+        time, outputs, labels, givens = _npz_columns(path)
+        factors, units = _converted(path, labels, givens)
+        return _record(path, time, outputs * np.array(factors)[:, None], labels, units)
     if path.suffix != ".csv":
         raise ParameterError(str(path), "a record is a .csv or .npz file")
-    text = path.read_text(encoding="utf-8")
-    lines = text.splitlines()
+    lines = _text(path).splitlines()
     if not lines or not lines[0].strip():
         raise ParameterError(str(path), "is empty: a header row (time,p_c,...) is expected")
-    names, factors, units = [], [], []
-    for k, field in enumerate(lines[0].split(",")):
+    delimiter = _delimiter(lines[0])
+    names, givens = [], []
+    for k, field in enumerate(lines[0].split(delimiter)):
         name, given = _name_and_unit(field)
         if not name:
             raise ParameterError(f"{path}: column {k + 1}", "has no name")
-        factor, si = _convert(path, name, given)
         names.append(name)
-        factors.append(factor)
-        units.append(si)
+        givens.append(given)
     if len(set(names)) != len(names):
         twice = sorted({n for n in names if names.count(n) > 1})
         raise ParameterError(f"{path}: {twice[0]}", "is a column twice")
     if "time" not in names:
         raise ParameterError(str(path), f"has no time column (header: {lines[0]!r})")
+    factors, units = _converted(path, names, givens)
+    decimal_comma = delimiter != "," and any("," in line for line in lines[1:3])
     rows = []
     for number, line in enumerate(lines[1:], start=2):
         if not line.strip():
             continue
-        cells = line.split(",")
+        cells = line.split(delimiter)
         if len(cells) != len(names):
             raise ParameterError(f"{path}: row {number}", f"has {len(cells)} values for "
                                  f"{len(names)} columns")
         try:
-            rows.append([float(c) for c in cells])
+            rows.append([float(c.replace(",", ".") if decimal_comma else c) for c in cells])
         except ValueError:
             raise ParameterError(f"{path}: row {number}", f"holds a value that is not a "
                                  f"number: {line!r}") from None
@@ -111,6 +111,65 @@ def read_record(path) -> ct.TimeResponseData:
     others = [i for i in range(len(names)) if i != k]
     return _record(path, table[k], table[others], [names[i] for i in others],
                    [units[i] for i in others])
+
+
+def _text(path):
+    """A CSV file's text: UTF-8 with or without a byte-order mark (Excel's "CSV UTF-8"),
+    UTF-16 with one, else Latin-1 (Excel's "CSV" on Western systems; every byte is a
+    character there, and only the header's units are not ASCII)."""
+    raw = path.read_bytes()
+    if raw.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE)):
+        return raw.decode("utf-16")
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        return raw.decode("latin-1")
+
+
+def _delimiter(header):
+    """The header's separator: a comma, else a semicolon or a tab (spreadsheets' exports
+    where the comma is the decimal separator)."""
+    for delimiter in (",", ";", "\t"):
+        if delimiter in header:
+            return delimiter
+    return ","
+
+
+def _npz_columns(path):
+    """(time, outputs, labels, units as written) of the project's NPZ; time is in s."""
+    try:
+        with open(path, "rb") as file, np.load(file, allow_pickle=False) as data:
+            return _npz_arrays(path, data)  # (np.load leaks a file it opens and cannot read)
+    except (zipfile.BadZipFile, EOFError, KeyError) as exc:
+        raise ParameterError(str(path), f"is not a readable NPZ file (empty, truncated or "
+                             f"not a zip archive: {exc})") from None
+    except ValueError as exc:
+        if "allow_pickle" in str(exc):
+            raise ParameterError(str(path), "holds pickled objects; a record holds only "
+                                 "numbers and strings (pickles can run code, so they are "
+                                 "not loaded)") from None
+        raise ParameterError(str(path), f"is not a readable NPZ file: {exc}") from None
+
+
+def _npz_arrays(path, data):
+    if "time" not in data or "outputs" not in data or "output_labels" not in data:
+        raise ParameterError(str(path), "is not a record (needs time, outputs and "
+                             "output_labels)")
+    time = np.asarray(data["time"], dtype=float)
+    outputs = np.atleast_2d(np.asarray(data["outputs"], dtype=float))
+    labels = [str(v) for v in np.atleast_1d(data["output_labels"])]
+    givens = ([str(v) for v in np.atleast_1d(data["output_units"])]
+              if "output_units" in data else [None] * len(labels))
+    if len(givens) != len(labels) or outputs.shape[0] != len(labels):
+        raise ParameterError(str(path), f"has {len(labels)} output labels, {len(givens)} "
+                             f"units and {outputs.shape[0]} output rows")
+    return time, outputs, labels, givens
+
+
+def _converted(path, names, givens):
+    """(factors to SI, SI units) of a record's columns: one unit path for CSV and NPZ."""
+    pairs = [_convert(path, name, given) for name, given in zip(names, givens, strict=True)]
+    return [f for f, _ in pairs], [u for _, u in pairs]
 
 
 def write_record(response, path, *, csv: bool = True, npz: bool = True) -> list:
@@ -148,11 +207,12 @@ def write_record(response, path, *, csv: bool = True, npz: bool = True) -> list:
         if npz:
             arrays = {"time": response.time, "outputs": outputs, "output_labels": labels,
                       "output_units": [_si_unit(n) for n in labels]}
-            if response.states is not None and len(response.state_labels):
+            # nstates/ninputs first: python-control's .states fails on a response without
+            if response.nstates and len(response.state_labels):
                 arrays.update(states=np.asarray(response.states),
                               state_labels=list(response.state_labels),
                               state_units=[_si_unit(n) for n in response.state_labels])
-            if response.inputs is not None and len(response.input_labels):
+            if response.ninputs and len(response.input_labels):
                 arrays.update(inputs=np.atleast_2d(np.asarray(response.inputs)),
                               input_labels=list(response.input_labels),
                               input_units=[_si_unit(n) for n in response.input_labels])

@@ -14,6 +14,7 @@ from types import MappingProxyType
 import control as ct
 import numpy as np
 
+from .. import _atomic
 from .. import surge_control as sc
 from ..components.actuators import Actuator
 from ..components.characteristic import CompressorMap
@@ -100,9 +101,10 @@ def read_config(path) -> dict:
         The rig file.
     """
     path = Path(path)
+    _atomic.complete_pending(path.parent)  # a killed save_rig's set, finished first
     raw = path.read_bytes()
     try:
-        text = raw.decode("utf-8")
+        text = raw.decode("utf-8-sig")  # a byte-order mark (Windows editors) is not content
     except UnicodeDecodeError as exc:
         raise ConfigError(str(path), f"is not UTF-8 text (byte {raw[exc.start]:#04x} at "
                                      f"position {exc.start})") from exc

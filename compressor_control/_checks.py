@@ -7,6 +7,22 @@ import numpy as np
 
 from .errors import ParameterError
 
+#: The most memory one call may allocate for its results or its tables: above it the call
+#: is refused before it allocates (4 GiB: at 256 Hz about 16 hours of a coupled rig's 14
+#: signals).
+MAX_BYTES = 4 * 1024**3
+
+
+#: The most frequencies one frequency response may take (each costs the system's matrices).
+MAX_FREQUENCIES = 1_000_000
+
+
+def within_memory(name: str, need: float, what: str) -> None:
+    """Refuse, naming ``name``, a call whose ``what`` would take ``need`` bytes > MAX_BYTES."""
+    if need > MAX_BYTES:
+        raise ParameterError(name, f"{what} would take {need / 1024**3:.3g} GiB, more than "
+                                   f"MAX_BYTES = 4 GiB")
+
 
 def real(name: str, value) -> float:
     """Return ``value`` as a finite float, or raise naming ``name``."""
@@ -71,19 +87,55 @@ def instance(name: str, value, kind):
     return value
 
 
+def numbers_array(name: str, value) -> np.ndarray:
+    """A float64 copy of ``value``, an array (or nested sequence) of real numbers; strings
+    ('0.5' is not parsed), booleans, complex numbers, None and ragged rows are refused."""
+    try:
+        arr = np.asarray(value)
+    except ValueError:
+        raise ParameterError(name, "must be an array of numbers with rows of equal length "
+                             f"(it is ragged): {_short(value)}") from None
+    if arr.dtype.kind not in "iuf":
+        kind = {"U": "strings", "S": "bytes", "b": "booleans", "c": "complex numbers",
+                "O": "something other than numbers"}.get(arr.dtype.kind, f"{arr.dtype}")
+        raise ParameterError(name, f"must be an array of real numbers, got {kind}: "
+                             f"{_short(value)}")
+    return np.array(arr, dtype=float)
+
+
+def finite_values(name: str, value) -> np.ndarray:
+    """``value`` (a number or an array of them) as a float array of its shape, every entry
+    finite: NaN or inf arguments are refused where they enter, not returned as NaN."""
+    arr = numbers_array(name, value)
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(name, f"must be finite, got {_short(value)}")
+    return arr
+
+
+def _short(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
 def frozen_array(name: str, value, *, ndim: int | None = None, finite: bool = True):
     """A read-only float copy of ``value`` (finite unless told), so that a frozen object
     that holds it cannot be changed through it."""
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(name, f"must be an array of numbers, got {value!r}") from exc
+    arr = numbers_array(name, value)
     if ndim is not None and arr.ndim != ndim:
         raise ParameterError(name, f"must be a {ndim}-D array, got shape {arr.shape}")
     if finite and not np.all(np.isfinite(arr)):
         raise ParameterError(name, "must be finite")
     arr.setflags(write=False)
     return arr
+
+
+def read_only(value):
+    """A read-only copy of ``value`` if it is an array; other values as given (numbers,
+    strings and the package's inputs and controllers are immutable)."""
+    if isinstance(value, np.ndarray):
+        value = value.copy()
+        value.setflags(write=False)
+    return value
 
 
 def freeze(obj, *names) -> None:
@@ -105,7 +157,10 @@ def fraction(name: str, value) -> float:
 
 def frequencies(name: str, omega):
     """Return ``omega`` as a 1-D float array of finite, non-negative, increasing rad/s."""
-    arr = np.atleast_1d(np.asarray(omega, dtype=float))
+    arr = np.atleast_1d(numbers_array(name, omega))
+    if arr.size > MAX_FREQUENCIES:
+        raise ParameterError(name, f"{arr.size:.3g} frequencies, more than MAX_FREQUENCIES "
+                             f"= {MAX_FREQUENCIES:.0e}")
     if arr.ndim != 1 or arr.size == 0:
         raise ParameterError(name, "must be a non-empty 1-D array of angular frequencies")
     if not np.all(np.isfinite(arr)) or np.any(arr < 0):

@@ -182,7 +182,8 @@ def _figures(out, runs, lines, greitzer, coupled, t_start):
         if r.model == MODELS[0]:
             ax.plot(*_equilibrium_point(greitzer, r), "kx")
     ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0))  # off the map
-    ax.set_title("Reconstructed map, load lines and surge lines (x: simulated surge points)")
+    ax.set_title("Reconstructed map, load lines and surge lines (x: the runs' operating "
+                 "points)")
     ax.figure.savefig(out / "surge_line.png", dpi=110)
     plt.close(ax.figure)
     omega = np.logspace(-1, np.log10(300.0), 600)

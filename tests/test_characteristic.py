@@ -182,3 +182,19 @@ def test_two_line_map_is_linear_in_speed_between_scaled_lines():
     expected = ((1 - w) * r0**2 * cmap.pressure_rise(m / r0, 15000.0)
                 + w * r1**2 * cmap.pressure_rise(m / r1, 18000.0))
     assert cmap.pressure_rise(m, speed) == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize("speed", [5000.0, 40000.0])
+def test_fan_law_extrapolation_far_beyond_the_map_warns(speed):
+    """An equilibrium at 5,000 or 40,000 rev/min on a 13,783-20,855 map gave a number and no
+    warning; within 20 % of the measured speeds the scaling stays silent (above)."""
+    import dataclasses
+
+    from compressor_control import ApproximationWarning
+    from compressor_control.rigs import van_helvoirt_2007
+
+    rig = van_helvoirt_2007(pipeline=False)
+    rig = dataclasses.replace(rig, compressor=dataclasses.replace(rig.compressor,
+                                                                  extrapolate=True))
+    with pytest.warns(ApproximationWarning, match="more than 20% beyond the measured speeds"):
+        rig.compressor.pressure_rise(3.0 * speed / 15723.0, speed)

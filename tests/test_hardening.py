@@ -140,6 +140,39 @@ def test_frozen_objects_cannot_be_changed_through_what_they_hold():
     assert bleed.actuator("bleed_opening").time_constant == 0.02
 
 
+def test_inputs_controllers_and_run_settings_are_copies_nobody_can_edit():
+    """pl.values could be rebound; a FeedbackController kept the caller's StateSpace (editing
+    K.C afterwards changed the closed loop) and exposed it; RunSettings.options held
+    writable arrays."""
+    import control as ct
+
+    from compressor_control import piecewise_linear
+    from compressor_control import surge_control as sc
+    from compressor_control.config.load import RunSettings
+
+    times = np.array([0.0, 1.0])
+    pl = piecewise_linear(times, [0.5, 0.4])
+    times[1] = 5.0  # the caller's array is theirs
+    assert pl.times[1] == 1.0
+    with pytest.raises(AttributeError, match="immutable"):
+        pl.values = np.array([0.1, 0.2])
+    with pytest.raises(ValueError, match="read-only"):
+        pl.values[0] = 0.1
+    K = ct.ss([[-1.0]], [[1.0]], [[2e-5]], [[0.0]], inputs=["p_2"], outputs=["bleed_opening"])
+    ctrl = sc.FeedbackController(K, setpoint={"p_2": 1.5e5})
+    K.C[0, 0] = 1.0
+    assert ctrl.system.C[0, 0] == 2e-5
+    for matrix in (ctrl.system.A, ctrl.system.B, ctrl.system.C, ctrl.system.D):
+        with pytest.raises(ValueError, match="read-only"):
+            matrix[0, 0] = 1e3
+    state = np.array([1.0, 2.0])
+    run = RunSettings(1.0, SPEED, pl, {"initial_state": state})
+    state[0] = 9.0
+    assert run.options["initial_state"][0] == 1.0
+    with pytest.raises(ValueError, match="read-only"):
+        run.options["initial_state"][0] = 3.0
+
+
 @pytest.mark.parametrize(("build", "name"), [
     (lambda: __import__("compressor_control").IECValve(kv=1.0, characteristic=["linear"]),
      "characteristic"),
@@ -191,6 +224,24 @@ def test_runs_too_big_for_memory_are_refused_before_they_start(t_final, options,
     rig = van_helvoirt_2007(pipeline=True)
     with pytest.raises(ParameterError, match=f"^{name}:.*MAX_"):
         rig.simulate(t_final, SPEED, lambda t: 0.5 + 0.0 * t, **options)
+
+
+@pytest.mark.parametrize("run", [
+    lambda rig: rig.simulate(1.0, SPEED, 0.5, line_model="moc", reaches=10**6),
+    lambda rig: __import__("compressor_control.simulation.moc", fromlist=["x"]).simulate_line(
+        rig.pipeline, 10.0, reaches=10**5,
+        inlet=__import__("compressor_control.simulation.moc", fromlist=["x"]).Boundary(
+            "flow", 0.01),
+        outlet=__import__("compressor_control.simulation.moc", fromlist=["x"]).Boundary(
+            "pressure", 2e5)),
+])
+def test_moc_runs_too_big_to_finish_are_refused_before_they_start(run):
+    """reaches=10**6 ran for hours (> 120 s seen): 2.3e7 steps of a million nodes."""
+    from compressor_control.simulation.moc import MAX_NODE_STEPS
+
+    with pytest.raises(ParameterError, match=r"^reaches:.*MAX_NODE_STEPS"):
+        run(van_helvoirt_2007(pipeline=True))
+    assert MAX_NODE_STEPS == 2 * 10**9  # as documented
 
 
 # -- results on disk ---------------------------------------------------------------------------
@@ -254,12 +305,14 @@ KILLED_WHILE_MOVING = """
 import os, sys
 from compressor_control import _atomic, cli
 moves = []
+rename = os.rename
 def replace(src, dst):
-    moves.append(dst)
-    if len(moves) == 2:
-        os._exit(9)  # SIGKILL-like: no cleanup, between the set's two moves
-    os.rename(src, dst)
-_atomic.os.replace = replace
+    if os.path.dirname(os.fspath(dst)) == sys.argv[2]:  # not numba's cache files
+        moves.append(dst)
+        if len(moves) == 2:
+            os._exit(9)  # SIGKILL-like: no cleanup, between the set's two moves
+    rename(src, dst)
+os.replace = replace
 sys.exit(cli.main(["simulate", sys.argv[1], "--out", sys.argv[2]]))
 """
 
@@ -511,3 +564,83 @@ def test_a_bad_rig_file_exits_2_with_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert "throttle.type" in err and "['iec']" in err and "\n" not in err
 
+
+
+# -- NaN in, NaN out; sizes that cannot fit; wrong types (#27 items 6, 7, 9) ------------------
+
+@pytest.mark.parametrize(("call", "name"), [
+    (lambda rig: rig.pipeline.steady_state(math.nan, 2e5), "q_i"),
+    (lambda rig: rig.pipeline.steady_state(1.0, math.inf), "p_j"),
+    (lambda rig: __import__("compressor_control").Actuator(time_constant=0.1).derivative(
+        math.nan, 0.5), "command"),
+    (lambda rig: __import__("compressor_control").SquareRootThrottle(gain=3.0).pressure_drop(
+        [1.0, math.nan], 0.5), "m_dot"),
+    (lambda rig: rig.line_drop(math.nan), "m_dot"),
+    (lambda rig: rig.line_drop("1.0"), "m_dot"),
+])
+def test_non_finite_arguments_are_refused_where_they_enter(call, name):
+    """They came back as NaN."""
+    with pytest.raises(ParameterError, match=f"^{name}: "):
+        call(van_helvoirt_2007(pipeline=True))
+
+
+def test_features_of_a_response_with_a_nan_sample_are_refused():
+    """surge_frequency and power_spectrum returned NaN."""
+    import control as ct
+
+    from compressor_control.analysis import power_spectrum, surge_frequency
+
+    t = np.linspace(0.0, 10.0, 2561)
+    m = 3.0 + np.sin(2 * np.pi * 0.5 * t)
+    y = np.vstack([m, 1.5e5 + 1e3 * np.sin(2 * np.pi * 0.5 * t)])
+    y[1, 1000] = math.nan
+    y[0, 1200] = math.nan
+    response = ct.TimeResponseData(t, y, output_labels=["m_c", "p_c"], issiso=False)
+    with pytest.raises(ParameterError, match=r"^response: p_c has a missing .*t = 3.90625 s"):
+        power_spectrum(response)
+    with pytest.raises(ParameterError, match=r"^response: m_c has a missing .*sample 1200"):
+        surge_frequency(response)
+
+
+@pytest.mark.parametrize(("call", "name", "limit"), [
+    (lambda rig: rig.pipeline.frequency_response(np.linspace(0.0, 1e3, 10**7)), "omega",
+     "MAX_FREQUENCIES"),
+    (lambda rig: rig.pipeline.resonances(10**9), "count", "MAX_FREQUENCIES"),
+    (lambda rig: rig.pipeline.simulate(1e9, 0.01, 2e5), "t_final", "MAX_BYTES"),
+    (lambda rig: __import__("compressor_control.calibration", fromlist=["x"]).grid(
+        {"duct_length": range(10**5), "plenum_volume": range(10**5)}), "axes", "MAX_CASES"),
+])
+def test_sizes_that_cannot_fit_are_refused_by_name_before_allocating(call, name, limit):
+    with pytest.raises(ParameterError, match=f"^{name}: .*{limit}"):
+        call(van_helvoirt_2007(pipeline=True))
+
+
+@pytest.mark.parametrize(("executor", "message"), [
+    ("threads", "executor: must be a Executor"),
+    ("shut down", "executor: cannot take the cases"),
+])
+def test_a_sweep_without_a_working_executor_is_refused_by_name(executor, message):
+    from concurrent.futures import ThreadPoolExecutor
+
+    from compressor_control.calibration import sweep
+
+    if executor == "shut down":
+        executor = ThreadPoolExecutor(1)
+        executor.shutdown()
+    with pytest.raises(ParameterError, match=message):
+        sweep(van_helvoirt_2007(pipeline=True), [{"duct_length": 10.0}], speed=SPEED,
+              throttle_opening=0.25, t_final=2.0, t_start=1.0, executor=executor)
+
+
+def test_strings_are_not_numbers():
+    """'0.5' was parsed as 0.5 (piecewise_linear(['0', '1'], ...), frequencies 'abc')."""
+    from compressor_control import piecewise_linear
+
+    rig = van_helvoirt_2007(pipeline=True)
+    for call, name in [(lambda: piecewise_linear(["0", "1"], [0.5, 0.4]), "times"),
+                       (lambda: piecewise_linear([0, 1], ["a", "b"]), "values"),
+                       (lambda: piecewise_linear([[0, 1], [2]], [0.5, 0.4]), "times"),
+                       (lambda: rig.pipeline.frequency_response("abc"), "omega"),
+                       (lambda: rig.pipeline.frequency_response([1.0, 2j]), "omega")]:
+        with pytest.raises(ParameterError, match=f"^{name}: must be an array"):
+            call()

@@ -14,6 +14,7 @@ from scipy import integrate, signal
 from .. import _checks, _figures
 from .._blas import one_blas_thread
 from ..errors import ConvergenceError, ParameterError
+from ..signals import UNITS
 
 __all__ = [
     "FlowReversals",
@@ -35,7 +36,14 @@ def _output(response, name):
         raise ParameterError("output", f"{name!r} is not an output of the response ({labels})")
     outputs = np.asarray(response.outputs)
     outputs = outputs[None, :] if outputs.ndim == 1 else outputs  # a SISO response
-    return np.asarray(response.time, dtype=float), outputs[labels.index(name)]
+    t = _checks.numbers_array("response.time", response.time)
+    y = _checks.numbers_array(f"response output {name!r}", outputs[labels.index(name)])
+    for label, values in (("time", t), (name, y)):  # a NaN would give NaN features
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            raise ParameterError("response", f"{label} has a missing or non-finite sample "
+                                 f"(sample {bad[0]}, t = {t[bad[0]]:g} s)")
+    return t, y
 
 
 def _window(t, y, t_start):
@@ -109,7 +117,8 @@ class PowerSpectrum:
         keep = (self.frequency > 0) & (self.frequency <= f_max)
         ax.plot(self.frequency[keep], 10 * np.log10(self.density[keep]), **kwargs)
         ax.set_xlabel("frequency (Hz)")
-        ax.set_ylabel(f"PSD of {self.output} (dB/Hz)")
+        unit = UNITS.get(self.output, "unit")
+        ax.set_ylabel(f"PSD of {self.output} (dB re 1 {unit}²/Hz)")
         ax.set_xlim(0, f_max)
         return ax
 

@@ -296,9 +296,11 @@ def calibrate(system: CompressionSystem, record, *, speed: float, throttle_openi
             cache.clear()
             cache[key] = objective(u)
             runs[0] += 1 + len(names)  # this run and the Jacobian's that follow it
-            if progress:
-                print(f"\r{runs[0]} model runs, cost {0.5 * cache[key] @ cache[key]:.4g}",
-                      end="", file=sys.stderr, flush=True)
+            if progress:  # rewritten in place on a terminal; a line each in a log
+                line = f"{runs[0]} model runs, cost {0.5 * cache[key] @ cache[key]:.4g}"
+                terminal = sys.stderr.isatty()
+                print(f"\r{line}" if terminal else line, end="" if terminal else "\n",
+                      file=sys.stderr, flush=True)
         return cache[key]
 
     differences = _jacobian(objective, executor)

@@ -8,6 +8,7 @@ cases. A case that fails is reported (its row holds the error), never dropped.
 """
 
 import itertools
+import math
 import os
 import sys
 import time
@@ -25,8 +26,10 @@ from ..model.system import CompressionSystem
 from .calibrate import into_surge
 from .parameters import get_parameter, with_parameters
 
-__all__ = ["FEATURES", "SweepResult", "grid", "sweep"]
+__all__ = ["FEATURES", "MAX_CASES", "SweepResult", "grid", "sweep"]
 
+#: The most cases one sweep may hold (each a simulation of seconds to minutes).
+MAX_CASES = 1_000_000
 #: The features of each case, in the table's order (Hz, Pa, Pa, Pa).
 FEATURES = ("surge_frequency", "p_c_mean", "p_c_peak_to_peak", "p_c_first_harmonic")
 
@@ -51,8 +54,35 @@ def grid(axes: Mapping) -> list:
         if isinstance(axes[name], str) or not isinstance(axes[name], Sequence | np.ndarray) \
                 or len(axes[name]) == 0:
             raise ParameterError("axes", f"{name!r}: needs a non-empty sequence of values")
-    return [dict(zip(names, (float(v) for v in values), strict=True))
-            for values in itertools.product(*(axes[n] for n in names))]
+    cases = math.prod(len(axes[n]) for n in names)
+    if cases > MAX_CASES:
+        raise ParameterError("axes", f"the grid has {cases:.3g} cases, more than MAX_CASES = "
+                             f"{MAX_CASES:.0e}")
+    values = {n: _checks.finite_values(f"axes[{n!r}]", axes[n]).tolist() for n in names}
+    return [dict(zip(names, combination, strict=True))
+            for combination in itertools.product(*(values[n] for n in names))]
+
+
+def _submit(pool, *args):
+    try:
+        return pool.submit(_run_case, *args)
+    except RuntimeError as exc:  # concurrent.futures' "cannot schedule ... after shutdown"
+        raise ParameterError("executor", f"cannot take the cases: {exc}") from None
+
+
+def _progress(total):
+    """A progress reporter: one line rewritten on a terminal, a line per tenth in a log."""
+    terminal = sys.stderr.isatty()
+    step = max(1, total // 10)
+
+    def report(done):
+        if terminal:
+            print(f"\r{done}/{total} cases", end="\n" if done == total else "",
+                  file=sys.stderr, flush=True)
+        elif done % step == 0 or done == total:
+            print(f"{done}/{total} cases", file=sys.stderr, flush=True)
+
+    return report
 
 
 @dataclass(frozen=True, eq=False)
@@ -162,19 +192,27 @@ def sweep(system: CompressionSystem, cases, *, speed: float, throttle_opening: f
         for name in case:
             get_parameter(system, name, throttle_opening)
     own = executor is None
+    if not own:
+        _checks.instance("executor", executor, Executor)
     pool = ThreadPoolExecutor(os.cpu_count() or 1) if own else executor
     start = time.perf_counter()
+    futures = {}
     try:
-        futures = {pool.submit(_run_case, system, dict(case), speed, throttle_opening,
-                               t_final, t_start): k for k, case in enumerate(cases)}
+        for k, case in enumerate(cases):
+            futures[_submit(pool, system, dict(case), speed, throttle_opening, t_final,
+                            t_start)] = k
         rows = [None] * len(cases)
+        report = _progress(len(cases)) if progress else None
         for done, future in enumerate(as_completed(futures), 1):
             rows[futures[future]] = future.result()
-            if progress:
-                print(f"\r{done}/{len(cases)} cases", end="", file=sys.stderr, flush=True)
-        if progress:
-            print(file=sys.stderr)
-    finally:
+            if report:
+                report(done)
+    except BaseException:  # Ctrl-C or a failed submit: no case still waiting is started
+        for future in futures:
+            future.cancel()
         if own:
-            pool.shutdown()
+            pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    if own:
+        pool.shutdown()
     return SweepResult([dict(c) for c in cases], rows, time.perf_counter() - start)

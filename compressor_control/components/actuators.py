@@ -110,8 +110,8 @@ class Actuator:
         """
         if not self.is_dynamic:
             raise ParameterError("time_constant", "an instantaneous actuator has no state")
-        u, x = np.broadcast_arrays(np.asarray(command, dtype=float),
-                                   np.asarray(position, dtype=float))
+        u, x = np.broadcast_arrays(_checks.finite_values("command", command),
+                                   _checks.finite_values("position", position))
         out = np.empty(u.size)
         _actuator_rates(self.law(), np.ascontiguousarray(u).ravel(),
                         np.ascontiguousarray(x).ravel(), out)

@@ -34,7 +34,11 @@ from .. import _checks
 from ..errors import ApproximationWarning, ParameterError
 from .map_law import MapTable, map_points, map_table, map_weights, speed_line_points
 
-__all__ = ["CompressorMap", "SpeedLine"]
+__all__ = ["EXTRAPOLATION_MARGIN", "CompressorMap", "SpeedLine"]
+
+#: How far beyond its measured speeds (relative) a map scaled by the fan laws
+#: (``extrapolate=True``) is used without an ApproximationWarning.
+EXTRAPOLATION_MARGIN = 0.2
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
@@ -244,8 +248,9 @@ class CompressorMap:
         At distinct speeds (sorted on construction).
     extrapolate : bool, default False
         Outside the speed range, scale the nearest line by the fan laws instead
-        of raising. A single-line map (for example :meth:`moore_greitzer`)
-        always scales that way.
+        of raising; more than :data:`EXTRAPOLATION_MARGIN` (20 %) beyond the measured
+        speeds with an :class:`ApproximationWarning`. A single-line map (for example
+        :meth:`moore_greitzer`) always scales that way.
 
     Examples
     --------
@@ -454,11 +459,18 @@ class CompressorMap:
 
     def _check_speed(self, speed):
         speed = _checks.positive("speed", speed)
-        if not self.extrapolate and len(self.lines) > 1 and not (
-                self.lines[0].speed <= speed <= self.lines[-1].speed):
+        low, high = self.lines[0].speed, self.lines[-1].speed
+        if len(self.lines) == 1 or low <= speed <= high:
+            return speed
+        if not self.extrapolate:
             raise ParameterError("speed", f"{speed:g} rev/min is outside the measured speeds "
-                                 f"{self.lines[0].speed:g}-{self.lines[-1].speed:g} rev/min "
+                                 f"{low:g}-{high:g} rev/min "
                                  "(CompressorMap(..., extrapolate=True) scales the nearest line)")
+        if not (1.0 - EXTRAPOLATION_MARGIN) * low <= speed <= (1.0 + EXTRAPOLATION_MARGIN) * high:
+            warnings.warn(ApproximationWarning(
+                f"speed {speed:g} rev/min is more than {EXTRAPOLATION_MARGIN:.0%} beyond the "
+                f"measured speeds {low:g}-{high:g} rev/min: the fan-law scaling of the nearest "
+                f"line is an extrapolation there"), stacklevel=4)
         return speed
 
     def _weights(self, speed):

@@ -487,6 +487,7 @@ class TransmissionLine:
             (without a low-pass its states hold the arriving wave), the waves c_i and c_j
             leaving the ends, and p_i.
         """
+        q_i, p_j = _checks.real("q_i", q_i), _checks.real("p_j", p_j)
         A, B, C, D = self._body_matrices()
         n = A.shape[0]
         # Unknowns [x, c_i, c_j]; inputs [q_i, p_j, c_j_delayed, c_i_delayed] with the delayed
@@ -544,6 +545,10 @@ class TransmissionLine:
         """
         count = _checks.integer("count", count, 1)
         _checks.choice("model", model, {"krus", "exact"})
+        if 800 * count + 401 > _checks.MAX_FREQUENCIES:  # the search grid's points
+            raise ParameterError("count", f"{count} peaks need {800 * count + 401:.3g} "
+                                 f"grid points, more than MAX_FREQUENCIES = "
+                                 f"{_checks.MAX_FREQUENCIES:.0e}")
         omega = np.linspace(0.0, (2 * count + 1) * np.pi / self.tau, 800 * count + 401)
         mag = np.abs(self.input_impedance(omega, model))
         peaks = np.flatnonzero((mag[1:-1] > mag[:-2]) & (mag[1:-1] >= mag[2:])) + 1

@@ -90,6 +90,8 @@ def line_response(line, t_final, q_i, p_j, *, timepts=None, steps_per_delay=64):
             raise ParameterError("timepts", "must be increasing times, at least two")
     h = line.tau / n_delay
     n_steps = math.ceil(t_final / h - 1e-9)
+    # half-step times and inputs, four waves and the outputs: about 80 bytes a step
+    _checks.within_memory("t_final", 80.0 * n_steps, f"{n_steps:.3g} steps of the line")
     halves = 0.5 * h * np.arange(2 * n_steps + 1)
     q = _samples("q_i", q_i, halves, timepts, t_final)
     p = _samples("p_j", p_j, halves, timepts, t_final)

@@ -34,7 +34,6 @@ models take them from :func:`nodes`.
 from dataclasses import dataclass
 from typing import NamedTuple
 
-import numpy as np
 from numba import njit
 
 from .. import _checks
@@ -268,7 +267,7 @@ def steady_drop(elements: tuple, m_dot):
     m_dot : float or array_like
         The mass flow through it in kg/s.
     """
-    m_dot = np.asarray(m_dot, dtype=float)
+    m_dot = _checks.finite_values("m_dot", m_dot)
     total = 0.0 * m_dot
     for element in elements:
         if isinstance(element, TransmissionLine):

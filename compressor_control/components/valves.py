@@ -127,14 +127,14 @@ def _series_losses(gain, m_dot, opening, out):
 
 def _opening(opening):
     """Validate a valve opening in [0, 1] (scalar or array)."""
-    y = np.asarray(opening, dtype=float)
+    y = _checks.numbers_array("opening", opening)
     if not np.all(np.isfinite(y)) or np.any(y < 0.0) or np.any(y > 1.0):
         raise ParameterError("opening", f"must lie in [0, 1], got {opening!r}")
     return y
 
 
 def _pressures(p_up, p_down):
-    up, down = np.asarray(p_up, dtype=float), np.asarray(p_down, dtype=float)
+    up, down = _checks.numbers_array("p_up", p_up), _checks.numbers_array("p_down", p_down)
     if not (np.all(np.isfinite(up)) and np.all(up > 0)):
         raise ParameterError("p_up", f"must be finite and > 0 Pa, got {p_up!r}")
     if not (np.all(np.isfinite(down)) and np.all(down > 0)):
@@ -221,7 +221,8 @@ class SquareRootThrottle(_Valve):
         y = _opening(opening)
         if np.any(y <= 0.0):
             raise ParameterError("opening", "a valve in series needs an opening > 0")
-        return _apply(_series_losses, 3, float(self.gain), m_dot, y)
+        return _apply(_series_losses, 3, float(self.gain),
+                      _checks.finite_values("m_dot", m_dot), y)
 
     def pressure_drop(self, m_dot, opening):
         """Δp = sign(ṁ) (ṁ/(k y))² in Pa that passes ``m_dot`` (kg/s): the valve as a loss.

@@ -14,7 +14,7 @@ from types import MappingProxyType
 import control as ct
 import numpy as np
 
-from .. import _atomic
+from .. import _atomic, _checks
 from .. import surge_control as sc
 from ..components.actuators import Actuator
 from ..components.characteristic import CompressorMap
@@ -66,7 +66,8 @@ class RunSettings:
     options: Mapping
 
     def __post_init__(self):
-        object.__setattr__(self, "options", MappingProxyType(dict(self.options)))
+        options = {key: _checks.read_only(value) for key, value in dict(self.options).items()}
+        object.__setattr__(self, "options", MappingProxyType(options))
 
 
 def load_config(path) -> tuple[CompressionSystem, RunSettings]:

@@ -46,6 +46,20 @@ __all__ = ["Boundary", "simulate_line", "simulate_system"]
 
 #: The most steps a run may take.
 MAX_STEPS = 50_000_000
+#: The most node updates (steps x nodes) a run may take: each costs about 35 ns on a 2-core
+#: machine (numpy over the nodes, plus about 80 µs per step), so this is a few minutes' run.
+MAX_NODE_STEPS = 2_000_000_000
+
+
+def _refuse_too_big(steps, reaches, dt):
+    """Refuse a run over MAX_STEPS or MAX_NODE_STEPS by name, before anything is allocated."""
+    if steps > MAX_STEPS:
+        raise ParameterError("reaches", f"{steps:.3g} steps of {dt:.3g} s, more than "
+                             f"MAX_STEPS = {MAX_STEPS:.0e}: fewer reaches or a shorter run")
+    if steps * (reaches + 1) > MAX_NODE_STEPS:
+        raise ParameterError("reaches", f"{steps:.3g} steps of {reaches + 1} nodes, more "
+                             f"than MAX_NODE_STEPS = {MAX_NODE_STEPS:.0e} node updates: "
+                             "fewer reaches or a shorter run")
 
 
 @dataclass(frozen=True)
@@ -137,9 +151,7 @@ def simulate_line(line: TransmissionLine, t_final: float, *, inlet: Boundary,
     dx = line.length / reaches
     dt = courant * dx / line.speed_of_sound
     steps = int(np.ceil(t_final / dt - 1e-9))
-    if steps > MAX_STEPS:
-        raise ParameterError("reaches", f"{steps:.3g} steps of {dt:.3g} s, more than "
-                             f"MAX_STEPS = {MAX_STEPS:.0e}: fewer reaches or a shorter run")
+    _refuse_too_big(steps, reaches, dt)
     z = line.Z0
 
     def slope(q):
@@ -341,8 +353,7 @@ def simulate_system(system, times, values, *, reaches: int = 32, friction=None):
     dx = line.length / reaches
     dt = dx / line.speed_of_sound
     steps = int(np.ceil(times[-1] / dt - 1e-9))
-    if steps > MAX_STEPS:
-        raise ParameterError("reaches", f"{steps:.3g} steps, more than MAX_STEPS")
+    _refuse_too_big(steps, reaches, dt)
     law = system.law()
     weights = np.empty((2, len(system.compressor.lines)))
     held = [None]

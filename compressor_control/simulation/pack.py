@@ -56,9 +56,11 @@ class PiecewiseLinear:
         The input's values at those times.
     """
 
+    __slots__ = ("times", "values")
+
     def __init__(self, times: Sequence[float], values: Sequence[float]):
-        t = np.asarray(times, dtype=float)
-        v = np.asarray(values, dtype=float)
+        t = _checks.numbers_array("times", times)  # a copy: the caller's array stays theirs
+        v = _checks.numbers_array("values", values)
         if t.ndim != 1 or t.size < 1 or t.shape != v.shape:
             raise ParameterError("times", "times and values must be 1-D sequences of equal, "
                                  "non-zero length")
@@ -66,9 +68,19 @@ class PiecewiseLinear:
             raise ParameterError("times", "times and values must be finite")
         if np.any(np.diff(t) <= 0):
             raise ParameterError("times", "must be strictly increasing")
-        self.times, self.values = t, v
-        for array in (self.times, self.values):
+        for name, array in (("times", t), ("values", v)):
             array.setflags(write=False)
+            object.__setattr__(self, name, array)
+
+    def __setattr__(self, name, value):
+        raise AttributeError(f"PiecewiseLinear is immutable; make a new one instead of "
+                             f"setting {name!r}")
+
+    def __delattr__(self, name):
+        raise AttributeError(f"PiecewiseLinear is immutable; {name!r} cannot be deleted")
+
+    def __reduce__(self):  # pickling (worker processes) without __setattr__
+        return (PiecewiseLinear, (self.times, self.values))
 
     @property
     def breakpoints(self) -> np.ndarray:

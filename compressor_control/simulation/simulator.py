@@ -47,9 +47,8 @@ from . import kernel, moc, pack, structures
 __all__ = ["simulate"]
 
 #: The most memory a run may take for its tabulated inputs, or for its records with
-#: python-control's copy of them: above it simulate() refuses the run before it starts
-#: (4 GiB: at 256 Hz about 16 hours of a coupled rig's 14 signals).
-MAX_BYTES = 4 * 1024**3
+#: python-control's copy of them (one limit for the package: ``_checks.MAX_BYTES``).
+MAX_BYTES = _checks.MAX_BYTES
 #: The most steps a run may take (minutes of computing).
 MAX_STEPS = 1_000_000_000
 _DEFAULT_MAX_STEP, _DEFAULT_OUTPUT_RATE = 2e-3, 256.0
@@ -326,19 +325,15 @@ def _check_steps(n_grid, n_tabulated, max_step):
     if n_grid > MAX_STEPS:
         raise ParameterError(name, f"the run would take {n_grid:.3g} steps, more than "
                                    f"MAX_STEPS = {MAX_STEPS:.0e}")
-    need = n_tabulated * (2 * n_grid + 1) * 17
-    if need > MAX_BYTES:
-        raise ParameterError(name, f"the inputs given as functions, tabulated at "
-                                   f"{2 * n_grid:.3g} half steps, would take "
-                                   f"{need / 1024**3:.1f} GiB, more than MAX_BYTES = 4 GiB")
+    _checks.within_memory(name, n_tabulated * (2 * n_grid + 1) * 17,
+                          f"the inputs given as functions, tabulated at {2 * n_grid:.3g} "
+                          f"half steps,")
 
 
 def _check_record(n_samples, n_rows, name):
     """Refuse a record that would not fit: the kernel's rows and python-control's copy."""
-    need = 2 * n_samples * n_rows * 8
-    if need > MAX_BYTES:
-        raise ParameterError(name, f"{n_samples:.3g} samples of {n_rows} signals would take "
-                                   f"{need / 1024**3:.1f} GiB, more than MAX_BYTES = 4 GiB")
+    _checks.within_memory(name, 2 * n_samples * n_rows * 8,
+                          f"{n_samples:.3g} samples of {n_rows} signals")
 
 
 def _output_times(T, t_final, output_rate, n_rows):

@@ -149,8 +149,9 @@ class LoopAnalysis:
 
 
 def default_omega(system):
-    """0 to 40/τ of the shortest line (or 400 rad/s without one), 6000 points: fine enough
-    for the Nyquist count.
+    """1e-3 to 40/τ of the shortest line (or 400 rad/s without one), 6000 log-spaced points:
+    fine enough for the Nyquist count (whose contour adds ω = 0 itself). Without ω = 0, so
+    that FRD arithmetic with an integrator (``-C_PI * frd``) and ``nyquist_plot`` work.
 
     Parameters
     ----------
@@ -158,7 +159,7 @@ def default_omega(system):
         The model.
     """
     top = 40.0 / min(system.delays) if system.delays else 400.0
-    return np.concatenate([[0.0], np.logspace(-3, np.log10(top), 6000)])
+    return np.logspace(-3, np.log10(top), 6000)
 
 
 def analyse_loop(system, op, controller, *, omega=None, pade_order=8,
@@ -393,7 +394,7 @@ def root_locus(system, op, controller=None, *, actuator=None, measurement=None, 
     G, K, _ = _gain_loop(system, op, controller, actuator, measurement, pade_order)
     loop = ct.series(K, G)
     if gains is None:
-        omega = default_omega(system)[1:]
+        omega = default_omega(system)
         peak = np.max(np.abs(loop(1j * omega, squeeze=True)))
         gains = np.concatenate([[0.0], np.geomspace(1e-2, 1e2, 300) / peak])
     gains = _gains(gains)

@@ -110,6 +110,12 @@ def _paper(args):
     return 0
 
 
+def _run_keys():
+    from .config.schema import SCHEMA
+
+    return {key.name for section in SCHEMA if section.name == "run" for key in section.keys}
+
+
 def _check(args):
     from .config import load_config
     from .config.check import check_report
@@ -128,8 +134,13 @@ def _simulate(args):
 
     system, run = load_config(args.config)
     print(f"simulating {args.config.name}: {run.t_final:g} s", flush=True)
-    res = system.simulate(run.t_final, run.speed, run.throttle_opening, progress=args.progress,
-                          **run.options)
+    try:
+        res = system.simulate(run.t_final, run.speed, run.throttle_opening,
+                              progress=args.progress, **run.options)
+    except ParameterError as exc:  # a [run] value simulate refuses is the rig file's error
+        if exc.name in _run_keys():
+            raise ConfigError(f"run.{exc.name}", exc.message) from None
+        raise
     stem = args.config.stem
     write_record(res, args.out / stem)  # the CSV and the NPZ appear together
     print(f"wrote {args.out / (stem + '.csv')} and {args.out / (stem + '.npz')} "

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from compressor_control import ParameterError
+from compressor_control import ConfigError, ParameterError
 from compressor_control.components.delay import MAX_ORDER, pade_ss, pade_tf
 from compressor_control.rigs import van_helvoirt_2007, van_helvoirt_2007_line
 
@@ -644,3 +644,38 @@ def test_strings_are_not_numbers():
                        (lambda: rig.pipeline.frequency_response([1.0, 2j]), "omega")]:
         with pytest.raises(ParameterError, match=f"^{name}: must be an array"):
             call()
+
+
+ROW = "[13783.0, 3.097057, 44729.930]"
+
+
+@pytest.mark.parametrize(("old", "new", "key"), [
+    (ROW, '[13783.0, "3.097057", 44729.930]', "compressor.points"),
+    ("time = [0.0, 2.0]", 'time = [0.0, "2"]', "run.throttle_opening"),
+    ("t_final = 2.0", "t_final = " + "9" * 400, "run.t_final"),  # short_rig_file's 2 s
+])
+def test_rig_file_strings_and_huge_integers_are_refused_by_key(tmp_path, old, new, key):
+    """A string in a map row or a schedule was parsed as a number; a 400-digit integer gave
+    an OverflowError traceback."""
+    from compressor_control.config import load_config
+
+    with pytest.raises(ConfigError, match=f"^{key}: expected"):
+        load_config(short_rig_file(tmp_path, **{old: new}))
+
+
+def test_a_run_simulate_refuses_is_the_rig_files_error(tmp_path, capsys):
+    """t_final = 1e12 exited 1 without the file's name; it is a usage error of the file."""
+    from compressor_control import cli
+
+    config = short_rig_file(tmp_path, t_final=1e12)
+    assert cli.main(["simulate", str(config), "--out", str(tmp_path / "out")]) == 2
+    assert f"{config}: run.t_final: the run would take" in capsys.readouterr().err
+
+
+def test_a_rig_file_with_a_byte_order_mark_loads(tmp_path):
+    from compressor_control.config import load_config
+
+    path = short_rig_file(tmp_path)
+    path.write_bytes(b"\xef\xbb\xbf" + path.read_bytes())
+    _, run = load_config(path)
+    assert run.t_final == 2.0

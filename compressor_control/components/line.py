@@ -546,9 +546,8 @@ class TransmissionLine:
         count = _checks.integer("count", count, 1)
         _checks.choice("model", model, {"krus", "exact"})
         if 800 * count + 401 > _checks.MAX_FREQUENCIES:  # the search grid's points
-            raise ParameterError("count", f"{count} peaks need {800 * count + 401:.3g} "
-                                 f"grid points, more than MAX_FREQUENCIES = "
-                                 f"{_checks.MAX_FREQUENCIES:.0e}")
+            raise ParameterError("count", f"{count} peaks need more grid points than "
+                                 f"MAX_FREQUENCIES = {_checks.MAX_FREQUENCIES:.0e}")
         omega = np.linspace(0.0, (2 * count + 1) * np.pi / self.tau, 800 * count + 401)
         mag = np.abs(self.input_impedance(omega, model))
         peaks = np.flatnonzero((mag[1:-1] > mag[:-2]) & (mag[1:-1] >= mag[2:])) + 1

@@ -263,6 +263,9 @@ def _number(value, name, kind):
     if kind == "positive_or_inf" and value == "inf":
         return math.inf
     finite = kind != "positive_or_inf" or not (isinstance(value, float) and value == math.inf)
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 2**1023:
+        raise ConfigError(name, f"expected a finite number, got an integer of "
+                          f"{len(str(abs(value)))} digits (no float holds it)")
     if isinstance(value, bool) or not isinstance(value, int | float) or (
             finite and not math.isfinite(value)):
         expected = 'a number > 0 or "inf"' if kind == "positive_or_inf" else "a finite number"
@@ -277,11 +280,15 @@ def _number(value, name, kind):
     return value
 
 
-def _array(value, name, expected, *, columns=None):
+def _numbers(value, name, expected):  # strings ("3.1" too), booleans, ragged rows refused
     try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
+        return _checks.numbers_array(name, value)
+    except ParameterError:
         raise ConfigError(name, f"expected {expected}, got {_shown(value)}") from None
+
+
+def _array(value, name, expected, *, columns=None):
+    arr = _numbers(value, name, expected)
     if isinstance(value, bool) or not isinstance(value, list) or (
             columns is not None and (arr.ndim != 2 or arr.shape[1] != columns)) or (
             not np.all(np.isfinite(arr))):
@@ -308,12 +315,9 @@ def _schedule(value, name, quantity="opening"):
     if extra:
         raise ConfigError(f"{name}.{extra[0]}", f"unknown key; expected one of "
                           f"{sorted(['time', quantity])}")
-    try:
-        times = np.asarray(value["time"], dtype=float)
-        values = np.asarray(value[quantity], dtype=float)
-    except (KeyError, TypeError, ValueError) as exc:
-        raise ConfigError(name, f"expected {{time = [...], {quantity} = [...]}} of numbers, "
-                          f"got {_shown(value)}") from exc
+    expected = f"{{time = [...], {quantity} = [...]}} of numbers"
+    times, values = (_numbers(value.get(key, f"no {key}"), name, expected)
+                     for key in ("time", quantity))
     if times.shape != values.shape or times.ndim != 1 or times.size == 0 or np.any(
             np.diff(times) <= 0) or not np.all(np.isfinite(times)):
         raise ConfigError(name, f"time and {quantity} must be equal-length lists with "

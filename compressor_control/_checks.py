@@ -83,7 +83,8 @@ def boolean(name: str, value) -> bool:
 def instance(name: str, value, kind):
     """Return ``value`` if it is a ``kind``."""
     if not isinstance(value, kind):
-        raise ParameterError(name, f"must be a {kind.__name__}, got {value!r}")
+        article = "an" if kind.__name__[0] in "AEIOU" else "a"
+        raise ParameterError(name, f"must be {article} {kind.__name__}, got {value!r:.80}")
     return value
 
 
@@ -110,6 +111,18 @@ def finite_values(name: str, value) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise ParameterError(name, f"must be finite, got {_short(value)}")
     return arr
+
+
+def broadcast(**named) -> list:
+    """The arrays of numbers ``named`` broadcast to one shape (float64 copies), or a
+    ParameterError naming the arguments whose shapes do not match."""
+    arrays = {name: numbers_array(name, value) for name, value in named.items()}
+    try:
+        return list(np.broadcast_arrays(*arrays.values()))
+    except ValueError:
+        shapes = ", ".join(f"{name} {arr.shape}" for name, arr in arrays.items())
+        raise ParameterError(next(iter(arrays)), f"the arguments' shapes do not match "
+                             f"(nor broadcast): {shapes}") from None
 
 
 def _short(value) -> str:

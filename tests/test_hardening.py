@@ -616,7 +616,7 @@ def test_sizes_that_cannot_fit_are_refused_by_name_before_allocating(call, name,
 
 
 @pytest.mark.parametrize(("executor", "message"), [
-    ("threads", "executor: must be a Executor"),
+    ("threads", "executor: must be an Executor"),
     ("shut down", "executor: cannot take the cases"),
 ])
 def test_a_sweep_without_a_working_executor_is_refused_by_name(executor, message):
@@ -679,3 +679,39 @@ def test_a_rig_file_with_a_byte_order_mark_loads(tmp_path):
     path.write_bytes(b"\xef\xbb\xbf" + path.read_bytes())
     _, run = load_config(path)
     assert run.t_final == 2.0
+
+
+def _rig_and_op():
+    rig = van_helvoirt_2007(pipeline=True)
+    return rig, rig.equilibrium(SPEED, 0.5)
+
+
+@pytest.mark.parametrize(("call", "name"), [
+    (lambda rig, op: rig.linearize(None), "op"),
+    (lambda rig, op: rig.steady_state("op"), "op"),
+    (lambda rig, op: rig.frequency_response("op", [1.0]), "op"),
+    (lambda rig, op: rig.simulate(1.0, SPEED, lambda t: None), "throttle_opening"),
+    (lambda rig, op: rig.simulate(1.0, SPEED, lambda t: "0.5"), "throttle_opening"),
+    (lambda rig, op: rig.simulate(1.0, SPEED, lambda t: [0.5, 0.4]), "throttle_opening"),
+    (lambda rig, op: rig.simulate(1.0, SPEED, lambda t: 0.5 + 1j), "throttle_opening"),
+    (lambda rig, op: rig.simulate(1.0, lambda t: None, 0.5), "speed"),
+    (lambda rig, op: rig.simulate(1.0, SPEED, 0.5, initial_state="eq"), "initial_state"),
+    (lambda rig, op: rig.simulate(1.0, SPEED, 0.5, initial_state={"m_c": 1.0}),
+     "initial_state"),
+    (lambda rig, op: rig.simulate(["0", "1"], SPEED, 0.5), "t_final"),
+    (lambda rig, op: rig.surge_line("15723"), "speeds"),
+    (lambda rig, op: rig.actuator("bogus"), "name"),
+    (lambda rig, op: __import__("compressor_control").surge_control.proportional(
+        1e-4, measurement="p_2", actuator="bogus", setpoint=1.5e5, bias=0.1), "actuator"),
+    (lambda rig, op: __import__("compressor_control").CompressorMap.from_points(
+        [[13783.0, 3.0, 4e4], [13783.0, 3.5]], shutoff_pressure={13783.0: 3e4}), "points"),
+    (lambda rig, op: __import__("compressor_control").IECValve(kv=300.0, x_t=0.7).mass_flow(
+        [2e5, 2.1e5], [1e5, 1e5, 1e5], 0.5), "p_up"),
+    (lambda rig, op: rig.compressor.pressure_rise("3.0", SPEED), "m_dot"),
+])
+def test_wrong_types_and_shapes_are_refused_by_name(call, name):
+    """They reached numpy or python-control (AttributeError, TypeError, a broadcast
+    ValueError), or a string was read as a number."""
+    rig, op = _rig_and_op()
+    with pytest.raises(ParameterError, match=f"^{name}: "):
+        call(rig, op)

@@ -10,6 +10,7 @@ from collections.abc import Mapping
 import matplotlib.pyplot as plt
 import numpy as np
 
+from .. import _checks
 from ..components.line import TransmissionLine
 from ..errors import ParameterError
 from ..signals import unit
@@ -93,7 +94,7 @@ def compressor_map_plot(cmap, *, speeds=None, m_range=None, ax=None, show_points
     """
     if ax is None:
         _, ax = plt.subplots(figsize=(8.0, 5.0), layout="constrained")
-    speeds = cmap.speeds if speeds is None else np.asarray(speeds, dtype=float)
+    speeds = cmap.speeds if speeds is None else _checks.numbers_array("speeds", speeds)
     finite = [line.max_flow for line in cmap.lines if np.isfinite(line.max_flow)]
     top = max(finite) if finite else 2.0 * max(line.peak_flow for line in cmap.lines)
     lo, hi = (-0.3 * top, 1.1 * top) if m_range is None else m_range

@@ -106,8 +106,8 @@ class SpeedLine:
             has no peak at or left of the smallest measured flow.
         """
         speed = _checks.positive("speed", speed)
-        m = np.asarray(m_dot, dtype=float)
-        dp = np.asarray(pressure_rise, dtype=float)
+        m = _checks.numbers_array("m_dot", m_dot)
+        dp = _checks.numbers_array("pressure_rise", pressure_rise)
         degree = _checks.integer("degree", degree, 2)
         if m.ndim != 1 or m.shape != dp.shape:
             raise ParameterError("points", f"speed {speed:g}: m_dot and pressure_rise must be "
@@ -214,7 +214,7 @@ class SpeedLine:
         return self._evaluate(m_dot)[1]
 
     def _evaluate(self, m_dot):
-        m = np.asarray(m_dot, dtype=float)
+        m = _checks.numbers_array("m_dot", m_dot)
         if not np.all(np.isfinite(m)):
             raise ParameterError("m_dot", "must be finite")
         out = np.empty((2, m.size))
@@ -304,7 +304,7 @@ class CompressorMap:
             k_r of the reverse-flow branch per line in Pa/(kg/s)² (see :meth:`SpeedLine.fit`);
             lines not in it take the default.
         """
-        arr = np.asarray(points, dtype=float)
+        arr = _checks.numbers_array("points", points)
         reverse = {} if reverse_coefficient is None else reverse_coefficient
         if not isinstance(reverse, Mapping):
             raise ParameterError("reverse_coefficient", f"must map speeds to k_r, got "
@@ -481,7 +481,7 @@ class CompressorMap:
 
     def _evaluate(self, m_dot, speed, *, derivative):
         which = {None: 0, "flow": 1, "speed": 2}[derivative]
-        m, n = np.broadcast_arrays(np.asarray(m_dot, dtype=float), np.asarray(speed, dtype=float))
+        m, n = _checks.broadcast(m_dot=m_dot, speed=speed)
         if np.any(~np.isfinite(m)):
             raise ParameterError("m_dot", "must be finite")
         for value in np.unique(n):

@@ -66,7 +66,7 @@ def _samples(name, value, times, timepts, t_final):
     else:
         if timepts is None:
             raise ParameterError(name, "an array of samples needs timepts")
-        values = np.asarray(value, dtype=float)
+        values = _checks.numbers_array(name, value)
         if values.shape != timepts.shape:
             raise ParameterError(name, f"has {values.size} samples for {timepts.size} timepts")
         if t_final > timepts[-1] * (1 + 1e-12):
@@ -85,7 +85,7 @@ def line_response(line, t_final, q_i, p_j, *, timepts=None, steps_per_delay=64):
         raise ParameterError("steps_per_delay", f"{n_delay} steps per delay leave the fastest "
                              f"friction filter unstable: at least {line.min_steps_per_delay}")
     if timepts is not None:
-        timepts = np.asarray(timepts, dtype=float)
+        timepts = _checks.numbers_array("timepts", timepts)
         if timepts.ndim != 1 or timepts.size < 2 or not np.all(np.diff(timepts) > 0):
             raise ParameterError("timepts", "must be increasing times, at least two")
     h = line.tau / n_delay

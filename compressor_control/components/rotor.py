@@ -171,10 +171,11 @@ class Rotor:
             r_2 in m where the rotor has none of its own.
         """
         law = self.law(tip_radius)
-        m, n = np.broadcast_arrays(np.asarray(m_dot, dtype=float),
-                                   np.asarray(speed, dtype=float))
+        m, n = _checks.broadcast(m_dot=m_dot, speed=speed)
         if not (np.all(np.isfinite(m)) and np.all(np.isfinite(n))):
             raise ParameterError("m_dot", "flows and speeds must be finite")
+        if np.any(n <= 0.0):
+            raise ParameterError("speed", f"must be > 0 rev/min, got {speed!r}")
         out = np.array([compressor_torque(law, a, b)[0] for a, b in zip(m.ravel(), n.ravel(),
                                                                         strict=True)])
         return float(out[0]) if m.ndim == 0 else out.reshape(m.shape)

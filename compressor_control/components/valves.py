@@ -142,9 +142,10 @@ def _pressures(p_up, p_down):
     return up, down
 
 
-def _apply(kernel, rows, first, *args):
-    """Run a compiled array law over broadcast arguments; floats for scalar arguments."""
-    arrays = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in args))
+def _apply(kernel, rows, first, **args):
+    """Run a compiled array law over the broadcast arguments (in the kernel's order, named
+    for messages); floats for scalar arguments."""
+    arrays = _checks.broadcast(**args)
     shape = arrays[0].shape
     out = np.empty((rows, arrays[0].size))
     kernel(first, *(np.ascontiguousarray(a).ravel() for a in arrays), out)
@@ -160,7 +161,8 @@ class _Valve:
 
     def _flow(self, p_up, p_down, opening):
         up, down = _pressures(p_up, p_down)
-        return _apply(_valve_flows, 4, self.law(), up, down, _opening(opening))
+        return _apply(_valve_flows, 4, self.law(), p_up=up, p_down=down,
+                      opening=_opening(opening))
 
     def mass_flow(self, p_up, p_down, opening):
         """Mass flow in kg/s from ``p_up`` to ``p_down`` (Pa) at ``opening`` in [0, 1].
@@ -222,7 +224,7 @@ class SquareRootThrottle(_Valve):
         if np.any(y <= 0.0):
             raise ParameterError("opening", "a valve in series needs an opening > 0")
         return _apply(_series_losses, 3, float(self.gain),
-                      _checks.finite_values("m_dot", m_dot), y)
+                      m_dot=_checks.finite_values("m_dot", m_dot), opening=y)
 
     def pressure_drop(self, m_dot, opening):
         """Δp = sign(ṁ) (ṁ/(k y))² in Pa that passes ``m_dot`` (kg/s): the valve as a loss.

@@ -25,6 +25,7 @@ from ..components.valves import valve_flow
 from ..errors import ApproximationWarning, ParameterError
 from ..signals import ROTOR_STATE, greitzer_states
 from . import chains
+from .operating_point import OperatingPoint
 
 __all__ = ["frequency_response", "linear_blocks", "linearize", "transfer_matrix"]
 
@@ -39,6 +40,7 @@ def linear_blocks(system, op):
     op : OperatingPoint
         The equilibrium to linearise at.
     """
+    _checks.instance("op", op, OperatingPoint)
     law = system.law()
     p1 = law.p_ambient
     speed = system.compressor._check_speed(op.speed)

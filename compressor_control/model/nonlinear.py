@@ -19,6 +19,7 @@ from ..components.rotor import rotor_rate
 from ..errors import ConvergenceError
 from ..signals import ROTOR_STATE, greitzer_states
 from . import chains
+from .operating_point import OperatingPoint
 
 __all__ = ["greitzer_block", "nonlinear_system", "rotor_block", "steady_state"]
 
@@ -279,6 +280,7 @@ def steady_state(system, op, pade_order: int = 8) -> np.ndarray:
     pade_order : int, default 8
         Padé order of the line's delays.
     """
+    _checks.instance("op", op, OperatingPoint)
     parts = [np.array([op.m_dot, op.p_2] if system.has_plenum else [op.m_dot])]
     if not system.single_line and (system.discharge or system.suction):
         chain, d = _chain_block(system, pade_order)

@@ -124,11 +124,12 @@ def surge_line(system, speeds, *, pade_order: int = 8, openings=None) -> SurgeLi
         If the equilibrium is unstable already at the largest opening, or
         stays stable down to the smallest.
     """
-    speeds = np.atleast_1d(np.asarray(speeds, dtype=float))
+    speeds = np.atleast_1d(_checks.numbers_array("speeds", speeds))
     if speeds.ndim != 1 or speeds.size == 0:
         raise ParameterError("speeds", "must be a non-empty 1-D array of speeds in rev/min")
     checked_order(pade_order)
-    grid = np.linspace(1.0, 0.02, 60) if openings is None else np.asarray(openings, dtype=float)
+    grid = (np.linspace(1.0, 0.02, 60) if openings is None
+            else _checks.numbers_array("openings", openings))
     if grid.ndim != 1 or grid.size < 2 or np.any(np.diff(grid) >= 0):
         raise ParameterError("openings", "must be a strictly decreasing 1-D grid")
     rows = []

@@ -277,6 +277,7 @@ class CompressionSystem:
         name : str
             A valve input (``"throttle_opening"``, ``"bleed_opening"``, ``"ccv_opening"``).
         """
+        _checks.choice("name", name, VALVE_INPUTS)
         return self.actuators.get(name, Actuator())
 
     def law(self) -> GreitzerLaw:

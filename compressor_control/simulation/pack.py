@@ -6,6 +6,7 @@ module lays them out by name, tabulates the inputs and allocates the samples.
 """
 
 import math
+import numbers
 from collections.abc import Sequence
 
 import numpy as np
@@ -174,14 +175,24 @@ def inputs(tables) -> Inputs:
 def _evaluate(name, value, t):
     """A function of time sampled at ``t`` (vectorised if it allows), checked finite."""
     try:
-        samples = np.asarray(value(t), dtype=float)
-    except (TypeError, ValueError):
+        samples = _checks.numbers_array(name, value(t))
+    except (TypeError, ValueError):  # not vectorised (ParameterError: not numbers either)
         samples = None
     if samples is None or samples.shape != t.shape:
-        samples = np.array([float(value(ti)) for ti in t])
+        samples = np.array([_returned(name, value, ti) for ti in t])
     if not np.all(np.isfinite(samples)):
         raise ParameterError(name, "must be finite at every time")
     return samples
+
+
+def _returned(name, value, t):
+    """The real number the function ``value`` returns at time ``t``, or a ParameterError."""
+    result = value(t)
+    result = result.item() if isinstance(result, np.ndarray) and result.ndim == 0 else result
+    if isinstance(result, bool | np.bool_) or not isinstance(result, numbers.Real):
+        raise ParameterError(name, f"a function of time must return a real number; at "
+                             f"t = {t:g} s it returned {result!r}")
+    return float(result)
 
 
 def state_layout(system, n_controller: int):

@@ -360,10 +360,10 @@ def _time_grid(t_final):
     if np.ndim(t_final) == 0:
         return None
     try:
-        T = np.array(t_final, dtype=float)
-    except (TypeError, ValueError):
+        T = _checks.numbers_array("t_final", t_final)
+    except ParameterError:  # strings ('0', '1') are not times
         raise ParameterError("t_final", "must be an end time in s or a 1-D array of times "
-                             "T") from None
+                             f"T, got {t_final!r:.80}") from None
     if T.ndim != 1 or T.size < 2 or not np.all(np.isfinite(T)):
         raise ParameterError("t_final", "as times T: must be a 1-D array of at least 2 finite "
                              "times in s")
@@ -382,10 +382,10 @@ def _sampled(name, value, T):
         raise ParameterError(name, "samples need their times: give T (an array of times in "
                              "s) as t_final, or a constant or a function of time")
     try:
-        samples = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
+        samples = _checks.numbers_array(name, value)
+    except ParameterError:
         raise ParameterError(name, "must be a number, a function of time or samples at "
-                             "the times T") from None
+                             f"the times T, got {value!r:.80}") from None
     if samples.shape != T.shape:
         raise ParameterError(name, f"has samples of shape {samples.shape}; the times T "
                              f"have {T.shape}")
@@ -425,10 +425,13 @@ def _initial(system, initial_state, speed, tables, pressure_dependent, n_states,
             op = _equilibrium(system, speed, openings, pressure_dependent)
         x = np.array([op.m_dot, op.p_2])
     else:
-        x = np.asarray(initial_state, dtype=float)
+        try:
+            x = _checks.numbers_array("initial_state", initial_state)
+        except ParameterError:  # 'eq', a dict
+            x = np.zeros(0)
         if x.shape != (2,) or not np.all(np.isfinite(x)) or x[1] <= 0:
-            raise ParameterError("initial_state", "must be None, an OperatingPoint or "
-                                 "[m_c (kg/s), p_2 (Pa > 0)]")
+            raise ParameterError("initial_state", f"must be None, an OperatingPoint or "
+                                 f"[m_c (kg/s), p_2 (Pa > 0)], got {initial_state!r:.80}")
         op = None
     x0[0] = x[0]
     if system.has_plenum:  # (else p_2 sets the line's steady start only)

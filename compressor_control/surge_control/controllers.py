@@ -81,7 +81,7 @@ class SurgeControlLine:
         pressure_rise : float or array_like
             Δp_c = p_c - p_1 in Pa.
         """
-        dp = np.asarray(pressure_rise, dtype=float)
+        dp = _checks.numbers_array("pressure_rise", pressure_rise)
         out = np.empty(dp.size)
         _control_line_flows(self._law(), np.ascontiguousarray(dp).ravel(), out)
         return float(out[0]) if dp.ndim == 0 else out.reshape(dp.shape)
@@ -145,6 +145,9 @@ class FeedbackController:
         sys = _read_only_copy(sys)  # the caller's system edited later changes nothing here
         if sys.noutputs != 1:
             raise ParameterError("system", "must have exactly one output (the valve command)")
+        if sys.output_labels[0] not in VALVE_INPUTS:
+            raise ParameterError("actuator", f"{sys.output_labels[0]!r} is not a valve input "
+                                 f"(the controller's output): one of {list(VALVE_INPUTS)}")
         unknown = [name for name in sys.input_labels if name not in MEASUREMENTS]
         if unknown:
             raise ParameterError("system", f"inputs {unknown} are not measurements "

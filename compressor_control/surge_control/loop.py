@@ -446,7 +446,8 @@ def closed_loop_surge_opening(system, speed, controller, *, openings=None, pade_
         False when the loop stays stable down to the last opening of the grid,
         which is then returned.
     """
-    grid = np.linspace(0.5, 0.02, 60) if openings is None else np.asarray(openings, dtype=float)
+    grid = (np.linspace(0.5, 0.02, 60) if openings is None
+            else _checks.numbers_array("openings", openings))
     valve = controller.actuator
     kwargs = {} if valve == "throttle_opening" else {valve: controller.bias}
     K = controller.system

@@ -11,6 +11,7 @@ complete result sets, if any, were written before it).
 """
 
 import argparse
+import contextlib
 import sys
 import time
 from pathlib import Path
@@ -110,10 +111,18 @@ def _paper(args):
     return 0
 
 
-def _run_keys():
+@contextlib.contextmanager
+def _run_settings_errors():
+    """A [run] value that simulate refuses is an error of the rig file, named as its key."""
     from .config.schema import SCHEMA
 
-    return {key.name for section in SCHEMA if section.name == "run" for key in section.keys}
+    try:
+        yield
+    except ParameterError as exc:
+        keys = {key.name for section in SCHEMA if section.name == "run" for key in section.keys}
+        if exc.name in keys:
+            raise ConfigError(f"run.{exc.name}", exc.message) from None
+        raise
 
 
 def _check(args):
@@ -121,9 +130,13 @@ def _check(args):
     from .config.check import check_report
 
     system, run = load_config(args.config)
+    with _run_settings_errors():  # everything simulate would refuse, without the run
+        plan = system.simulate(run.t_final, run.speed, run.throttle_opening, dry_run=True,
+                               **run.options)
     print(f"{args.config}: valid")
     for line in check_report(system, run):
         print(f"  {line}")
+    print(f"  run: {plan.steps:,} steps of {plan.step:.4g} s, {plan.samples:,} output samples")
     return 0
 
 
@@ -134,13 +147,9 @@ def _simulate(args):
 
     system, run = load_config(args.config)
     print(f"simulating {args.config.name}: {run.t_final:g} s", flush=True)
-    try:
+    with _run_settings_errors():
         res = system.simulate(run.t_final, run.speed, run.throttle_opening,
                               progress=args.progress, **run.options)
-    except ParameterError as exc:  # a [run] value simulate refuses is the rig file's error
-        if exc.name in _run_keys():
-            raise ConfigError(f"run.{exc.name}", exc.message) from None
-        raise
     stem = args.config.stem
     write_record(res, args.out / stem)  # the CSV and the NPZ appear together
     print(f"wrote {args.out / (stem + '.csv')} and {args.out / (stem + '.npz')} "

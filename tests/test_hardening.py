@@ -715,3 +715,26 @@ def test_wrong_types_and_shapes_are_refused_by_name(call, name):
     rig, op = _rig_and_op()
     with pytest.raises(ParameterError, match=f"^{name}: "):
         call(rig, op)
+
+
+@pytest.mark.parametrize(("old", "new", "key"), [
+    ("t_final = 2.0", "t_final = 1e12", "run.t_final"),
+    ("output_rate = 256.0", "output_rate = 1e12", "run.output_rate"),
+])
+def test_check_finds_what_simulate_would_refuse(tmp_path, capsys, old, new, key):
+    """check exited 0 on a t_final or an output_rate that simulate then refused."""
+    from compressor_control import cli
+
+    config = short_rig_file(tmp_path, **{old: new})
+    assert cli.main(["check", str(config)]) == 2
+    assert f"{config}: {key}: " in capsys.readouterr().err
+
+
+def test_a_dry_run_plans_what_the_run_takes():
+    rig = van_helvoirt_2007(pipeline=True)
+    plan = rig.simulate(2.0, SPEED, 0.5, dry_run=True)
+    res = rig.simulate(2.0, SPEED, 0.5)
+    assert plan.samples == res.time.size and plan.step == res.params["step"]
+    assert plan.steps == math.ceil(2.0 / plan.step - 1e-9)
+    moc = rig.simulate(2.0, SPEED, 0.5, line_model="moc", reaches=16, dry_run=True)
+    assert moc.step == pytest.approx(rig.pipeline.tau / 16, rel=1e-12)

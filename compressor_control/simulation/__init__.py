@@ -5,6 +5,7 @@
 """
 
 from .pack import PiecewiseLinear, piecewise_linear
-from .simulator import MAX_BYTES, MAX_STEPS, simulate
+from .simulator import MAX_BYTES, MAX_STEPS, RunPlan, simulate
 
-__all__ = ["MAX_BYTES", "MAX_STEPS", "PiecewiseLinear", "piecewise_linear", "simulate"]
+__all__ = ["MAX_BYTES", "MAX_STEPS", "PiecewiseLinear", "RunPlan", "piecewise_linear",
+           "simulate"]

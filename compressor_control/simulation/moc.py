@@ -312,6 +312,16 @@ def _initial(line, inlet, outlet, reaches, initial_state, slope):
     return p, q
 
 
+def system_run_size(line, t_final, reaches):
+    """(steps, step in s) of :func:`simulate_system` on ``line`` to ``t_final`` (s), a run
+    too big refused by name."""
+    reaches = _checks.integer("reaches", reaches, 1)
+    dt = line.length / reaches / line.speed_of_sound
+    steps = int(np.ceil(t_final / dt - 1e-9))
+    _refuse_too_big(steps, reaches, dt)
+    return steps, dt
+
+
 def simulate_system(system, times, values, *, reaches: int = 32, friction=None):
     """The compression system with its line solved by the method of characteristics.
 
@@ -347,13 +357,10 @@ def simulate_system(system, times, values, *, reaches: int = 32, friction=None):
         If the outlet junction does not converge or p_2 falls to zero.
     """
     line = system.pipeline
-    reaches = _checks.integer("reaches", reaches, 1)
+    steps, dt = system_run_size(line, times[-1], reaches)
     friction = _friction(friction, line)
     rho, z = line.density, line.Z0
     dx = line.length / reaches
-    dt = dx / line.speed_of_sound
-    steps = int(np.ceil(times[-1] / dt - 1e-9))
-    _refuse_too_big(steps, reaches, dt)
     law = system.law()
     weights = np.empty((2, len(system.compressor.lines)))
     held = [None]

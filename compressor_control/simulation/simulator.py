@@ -24,6 +24,7 @@ threads; ``docs/performance.md`` records its speed.
 import math
 import sys
 from dataclasses import replace
+from typing import NamedTuple
 
 import control as ct
 import numpy as np
@@ -44,7 +45,7 @@ from ..signals import (
 )
 from . import kernel, moc, pack, structures
 
-__all__ = ["simulate"]
+__all__ = ["RunPlan", "simulate"]
 
 #: The most memory a run may take for its tabulated inputs, or for its records with
 #: python-control's copy of them (one limit for the package: ``_checks.MAX_BYTES``).
@@ -66,12 +67,30 @@ _STATUS = {
 }
 
 
+class RunPlan(NamedTuple):
+    """What a run would take, from ``simulate(..., dry_run=True)``.
+
+    Parameters
+    ----------
+    steps : int
+        Integration steps.
+    step : float
+        The step in s.
+    samples : int
+        Output samples.
+    """
+
+    steps: int
+    step: float
+    samples: int
+
+
 def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv_opening=1.0,
              controller=None, initial_state=None, output_rate=None,
              max_step=_DEFAULT_MAX_STEP,
              pressure_dependent=False, switched_cutoff=None,
              progress=None, line_model="krus", reaches=None,
-             friction=None, drive_torque=None) -> ct.TimeResponseData:
+             friction=None, drive_torque=None, dry_run=False) -> ct.TimeResponseData:
     """Time simulation of ``system`` with the line's delays exact (no Padé).
 
     Parameters
@@ -125,6 +144,9 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
         N·m (as the other inputs); default the torque that holds ``speed`` at the starting
         equilibrium (``equilibrium(speed, ...).drive_torque``), held constant. ``speed`` is
         then the speed at t = 0 (a number), and the speed a state.
+    dry_run : bool, default False
+        Check every argument and the run's size as the run would, find its starting state,
+        and return a :class:`RunPlan` instead of stepping (``compressor-control check``).
 
     Returns
     -------
@@ -139,7 +161,7 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
         ``controller_x0``, ...; inputs ``speed`` (with a rotor ``drive_torque``) and the
         open-loop valve commands, as given.
         ``params`` records the step, the steps per delay, the number of kinks the steps
-        landed on and the system's ``p_ambient`` (Pa).
+        landed on and the system's ``p_ambient`` (Pa). With ``dry_run``: a :class:`RunPlan`.
 
     Raises
     ------
@@ -162,6 +184,7 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     else:
         t_final = float(T[-1])
     max_step = _checks.positive("max_step", max_step)
+    dry_run = _checks.boolean("dry_run", dry_run)
     if switched_cutoff is not None and not isinstance(switched_cutoff, SwitchedCutoff):
         raise ParameterError("switched_cutoff", "must be a SwitchedCutoff or None")
     _checks.boolean("pressure_dependent", pressure_dependent)
@@ -207,7 +230,7 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
                    or None, "progress": progress,  # the step is τ/reaches, not max_step:
                    "max_step": None if max_step == _DEFAULT_MAX_STEP else max_step}
         return _simulate_moc(system, T, t_final, output_rate, values, reaches, friction,
-                             refused)
+                             refused, dry_run)
     for name, value in (("reaches", reaches), ("friction", friction)):
         if value is not None:
             raise ParameterError(name, 'applies to line_model="moc"')
@@ -250,6 +273,8 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     result = pack.record(t / h, keep, columns)
     mode = 1 if x0[0] >= 0 else -1
     state = pack.progress(len(names), pre, mode, *declared)
+    if dry_run:
+        return RunPlan(n_grid, h, t.size)
     state = _run(model, pack.inputs(tables), grid, state,
                  pack.work(system, n_controller or 1), pack.stages(len(names)), result, n_grid,
                  h, progress)
@@ -286,7 +311,8 @@ def _warn_regime(system, response):
                          density=line.density, area=line.area, where="simulate")
 
 
-def _simulate_moc(system, T, t_final, output_rate, values, reaches, friction, refused):
+def _simulate_moc(system, T, t_final, output_rate, values, reaches, friction, refused,
+                  dry_run):
     """``simulate`` with the line solved by the method of characteristics."""
     if system.pipeline is None:
         raise ParameterError("line_model", '"moc" needs a system with a pipeline')
@@ -305,6 +331,9 @@ def _simulate_moc(system, T, t_final, output_rate, values, reaches, friction, re
         1, _checks.real(name, value)) for name, value in values.items()}
     _check_ranges(system, samples)
     reaches = 32 if reaches is None else reaches
+    steps, step = moc.system_run_size(system.pipeline, t[-1], reaches)
+    if dry_run:
+        return RunPlan(steps, step, t.size)
     outputs, states, names = moc.simulate_system(system, t, values, reaches=reaches,
                                                  friction=friction)
     response = ct.TimeResponseData(

@@ -596,9 +596,9 @@ def test_features_of_a_response_with_a_nan_sample_are_refused():
     y[1, 1000] = math.nan
     y[0, 1200] = math.nan
     response = ct.TimeResponseData(t, y, output_labels=["m_c", "p_c"], issiso=False)
-    with pytest.raises(ParameterError, match=r"^response: p_c has a missing .*t = 3.90625 s"):
+    with pytest.raises(ParameterError, match=r"^response: p_c holds a NaN .*t = 3.90625 s"):
         power_spectrum(response)
-    with pytest.raises(ParameterError, match=r"^response: m_c has a missing .*sample 1200"):
+    with pytest.raises(ParameterError, match=r"^response: m_c holds a NaN .*sample 1200"):
         surge_frequency(response)
 
 

@@ -41,7 +41,7 @@ def _output(response, name):
     for label, values in (("time", t), (name, y)):  # a NaN would give NaN features
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
-            raise ParameterError("response", f"{label} has a missing or non-finite sample "
+            raise ParameterError("response", f"{label} holds a NaN or infinite sample "
                                  f"(sample {bad[0]}, t = {t[bad[0]]:g} s)")
     return t, y
 

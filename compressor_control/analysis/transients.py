@@ -410,9 +410,7 @@ def reversal_transients(response, output: str = "p_c", *, t_start=None, window=N
         If fewer than two flow reversals occur (no surge in the window).
     """
     t, m = _window(*_output(response, "m_c"), t_start)
-    _, y = _window(*_output(response, output), t_start)
-    if not (np.all(np.isfinite(m)) and np.all(np.isfinite(y))):
-        raise ParameterError("response", f"m_c or {output!r} holds NaN or infinite samples")
+    _, y = _window(*_output(response, output), t_start)  # (finite: _output checks)
     step = _uniform_step("response", t)
     down, up = _crossings(t, m, upward=False), _crossings(t, m, upward=True)
     if down.size < 2:

@@ -738,3 +738,24 @@ def test_a_dry_run_plans_what_the_run_takes():
     assert plan.steps == math.ceil(2.0 / plan.step - 1e-9)
     moc = rig.simulate(2.0, SPEED, 0.5, line_model="moc", reaches=16, dry_run=True)
     assert moc.step == pytest.approx(rig.pipeline.tau / 16, rel=1e-12)
+
+
+@pytest.mark.parametrize("delay", [0.3, 0.6, 1.0])  # the check itself takes seconds
+def test_ctrl_c_while_the_command_starts_exits_with_one_line(delay):
+    """SIGINT in the first 0.3 s printed a KeyboardInterrupt traceback: the package's import
+    runs inside the launcher's handler."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    command = [sys.executable, "-c", "import sys, compressor_control_launcher as l; "
+               "sys.argv = ['compressor-control', 'check', sys.argv[1]]; sys.exit(l.main())",
+               str(EXAMPLE)]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True)
+    time.sleep(delay)
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=600)
+    assert process.returncode == 130 and "Traceback" not in err, err
+    assert err.strip() == "compressor-control: interrupted; no results written"

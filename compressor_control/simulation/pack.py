@@ -128,6 +128,45 @@ def breakpoints(name, value, t_final):
     return np.unique(points[(points >= 0.0) & (points <= t_final)])
 
 
+def time_grid(t_final):
+    """python-control's ``T`` given as ``t_final``, checked; None for an end time."""
+    if np.ndim(t_final) == 0:
+        return None
+    try:
+        T = _checks.numbers_array("t_final", t_final)
+    except ParameterError:  # strings ('0', '1') are not times
+        raise ParameterError("t_final", "must be an end time in s or a 1-D array of times "
+                             f"T, got {t_final!r:.80}") from None
+    if T.ndim != 1 or T.size < 2 or not np.all(np.isfinite(T)):
+        raise ParameterError("t_final", "as times T: must be a 1-D array of at least 2 finite "
+                             "times in s")
+    if T[0] < 0 or np.any(np.diff(T) <= 0):
+        raise ParameterError("t_final", "as times T: must be strictly increasing from t >= 0")
+    T.setflags(write=False)
+    return T
+
+
+def sampled(name, value, T):
+    """An input given as samples at the times ``T`` (python-control's ``U``) as the
+    :class:`PiecewiseLinear` that reads them; constants and functions unchanged."""
+    if callable(value) or np.ndim(value) == 0:
+        return value
+    if T is None:
+        raise ParameterError(name, "samples need their times: give T (an array of times in "
+                             "s) as t_final, or a constant or a function of time")
+    try:
+        samples = _checks.numbers_array(name, value)
+    except ParameterError:
+        raise ParameterError(name, "must be a number, a function of time or samples at "
+                             f"the times T, got {value!r:.80}") from None
+    if samples.shape != T.shape:
+        raise ParameterError(name, f"has samples of shape {samples.shape}; the times T "
+                             f"have {T.shape}")
+    if not np.all(np.isfinite(samples)):
+        raise ParameterError(name, "must be finite at every time")
+    return PiecewiseLinear(T, samples)
+
+
 def table(name, value, n_grid, h, corners):
     """(times in step units, values, kink flags) of an input: one sample for a constant; its
     corners and both ends for a :class:`PiecewiseLinear` (read between them linearly, exactly:

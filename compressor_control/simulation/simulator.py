@@ -173,7 +173,7 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     ConvergenceError
         If the run fails (with the time and the reason).
     """
-    T = _time_grid(t_final)
+    T = pack.time_grid(t_final)
     if T is None:
         t_final = _checks.positive("t_final", t_final)
         output_rate = _checks.positive("output_rate", _DEFAULT_OUTPUT_RATE
@@ -213,7 +213,7 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
             raise ParameterError("speed", "with a rotor the speed is a state: give its value "
                                  "at t = 0 in rev/min, and drive it by drive_torque")
         speed = system.compressor._check_speed(speed)
-    values = {name: _sampled(name, value, T) for name, value in (
+    values = {name: pack.sampled(name, value, T) for name, value in (
         (first, speed if system.rotor is None else drive_torque),
         ("throttle_opening", throttle_opening), ("bleed_opening", bleed_opening),
         ("ccv_opening", ccv_opening))}
@@ -382,45 +382,6 @@ def _input_rows(system, values, t):
     ``t``."""
     return np.array([pack._evaluate(name, values[name], t) if callable(values[name])
                      else np.full(t.size, float(values[name])) for name in system.inputs])
-
-
-def _time_grid(t_final):
-    """python-control's ``T`` given as ``t_final``, checked; None for an end time."""
-    if np.ndim(t_final) == 0:
-        return None
-    try:
-        T = _checks.numbers_array("t_final", t_final)
-    except ParameterError:  # strings ('0', '1') are not times
-        raise ParameterError("t_final", "must be an end time in s or a 1-D array of times "
-                             f"T, got {t_final!r:.80}") from None
-    if T.ndim != 1 or T.size < 2 or not np.all(np.isfinite(T)):
-        raise ParameterError("t_final", "as times T: must be a 1-D array of at least 2 finite "
-                             "times in s")
-    if T[0] < 0 or np.any(np.diff(T) <= 0):
-        raise ParameterError("t_final", "as times T: must be strictly increasing from t >= 0")
-    T.setflags(write=False)
-    return T
-
-
-def _sampled(name, value, T):
-    """An input given as samples at the times ``T`` (python-control's ``U``) as the
-    :class:`PiecewiseLinear` that reads them; constants and functions unchanged."""
-    if callable(value) or np.ndim(value) == 0:
-        return value
-    if T is None:
-        raise ParameterError(name, "samples need their times: give T (an array of times in "
-                             "s) as t_final, or a constant or a function of time")
-    try:
-        samples = _checks.numbers_array(name, value)
-    except ParameterError:
-        raise ParameterError(name, "must be a number, a function of time or samples at "
-                             f"the times T, got {value!r:.80}") from None
-    if samples.shape != T.shape:
-        raise ParameterError(name, f"has samples of shape {samples.shape}; the times T "
-                             f"have {T.shape}")
-    if not np.all(np.isfinite(samples)):
-        raise ParameterError(name, "must be finite at every time")
-    return pack.PiecewiseLinear(T, samples)
 
 
 def _check_ranges(system, samples):

@@ -24,13 +24,22 @@ def within_memory(name: str, need: float, what: str) -> None:
                                    f"MAX_BYTES = 4 GiB")
 
 
+#: The largest magnitude of a number the package takes: far beyond any quantity in SI units,
+#: and small enough that products of three such stay finite (1e308 overflowed deep inside).
+MAX_MAGNITUDE = 1e100
+
+
 def real(name: str, value) -> float:
-    """Return ``value`` as a finite float, or raise naming ``name``."""
+    """Return ``value`` as a finite float of magnitude <= MAX_MAGNITUDE, or raise naming
+    ``name``."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ParameterError(name, f"must be a real number, got {value!r}")
+        raise ParameterError(name, f"must be a real number, got {value!r:.80}")
     value = float(value)
     if not math.isfinite(value):
         raise ParameterError(name, f"must be finite, got {value!r}")
+    if abs(value) > MAX_MAGNITUDE:
+        raise ParameterError(name, f"must be of magnitude at most {MAX_MAGNITUDE:.0e}, got "
+                             f"{value!r}")
     return value
 
 
@@ -95,12 +104,12 @@ def numbers_array(name: str, value) -> np.ndarray:
         arr = np.asarray(value)
     except ValueError:
         raise ParameterError(name, "must be an array of numbers with rows of equal length "
-                             f"(it is ragged): {_short(value)}") from None
+                             f"(it is ragged): {shown(value)}") from None
     if arr.dtype.kind not in "iuf":
         kind = {"U": "strings", "S": "bytes", "b": "booleans", "c": "complex numbers",
                 "O": "something other than numbers"}.get(arr.dtype.kind, f"{arr.dtype}")
         raise ParameterError(name, f"must be an array of real numbers, got {kind}: "
-                             f"{_short(value)}")
+                             f"{shown(value)}")
     return np.array(arr, dtype=float)
 
 
@@ -109,7 +118,7 @@ def finite_values(name: str, value) -> np.ndarray:
     finite: NaN or inf arguments are refused where they enter, not returned as NaN."""
     arr = numbers_array(name, value)
     if not np.all(np.isfinite(arr)):
-        raise ParameterError(name, f"must be finite, got {_short(value)}")
+        raise ParameterError(name, f"must be finite, got {shown(value)}")
     return arr
 
 
@@ -125,7 +134,11 @@ def broadcast(**named) -> list:
                              f"(nor broadcast): {shapes}") from None
 
 
-def _short(value) -> str:
+def shown(value) -> str:
+    """``value`` as a message shows it: its repr, numpy scalars as plain numbers
+    (not ``np.float64(...)``), cut to 80 characters."""
+    if isinstance(value, np.generic):
+        value = value.item()
     text = repr(value)
     return text if len(text) <= 80 else text[:77] + "..."
 

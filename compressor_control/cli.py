@@ -90,7 +90,8 @@ def _command(args) -> int:
         return _simulate(args)
     except ConfigError as exc:  # a bad rig or sweep file: a usage error
         source = getattr(exc, "source", args.config)  # the sweep file sets its own
-        print(f"compressor-control: error: {source}: {exc}", file=sys.stderr)
+        where = exc.message if exc.name == str(source) else exc  # the file named once
+        print(f"compressor-control: error: {source}: {where}", file=sys.stderr)
         return 2
     except (ParameterError, ConvergenceError, OSError) as exc:
         print(f"compressor-control: error: {exc}", file=sys.stderr)

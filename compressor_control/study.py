@@ -377,6 +377,9 @@ def _transient_report(runs):
                     f"{_found(recovery)} |")
     by_speed = {r.speed: r for r in runs if r.model == MODELS[1]}
     low, high = (by_speed[speed].transient_frequency for speed in PAPER_SPEEDS)
+    scatter = [np.median(by_speed[speed].transients.into_reverse.window_scatter)
+               if by_speed[speed].transients.into_reverse.times.size else math.nan
+               for speed in PAPER_SPEEDS]
     recovered = sum(by_speed[speed].transients.recovery.times.size for speed in PAPER_SPEEDS)
     window = by_speed[PAPER_SPEEDS[0]].transients
     recovery = ("The recovery has no free ring-down to fit: the flow is still climbing to the "
@@ -405,17 +408,24 @@ column gives the reversals where a transient was found.
 | --- | --- | --- | --- | --- | --- | --- |
 {chr(10).join(rows)}
 
-{_speed_comparison(low, high)} {recovery}
+{_speed_comparison(low, high, scatter)} {recovery}
 """
 
 
-def _speed_comparison(low, high):
-    """The paper line's transient into reverse at the two speeds."""
+def _speed_comparison(low, high, scatter):
+    """The paper line's transient into reverse at the two speeds, against the estimate's own
+    window scatter (a difference below it is not resolved)."""
     if math.isnan(low) or math.isnan(high):
         return "Into reverse the paper's line (ω_l = 2/τ) gave no transient at one speed."
+    apart, resolution = abs(high / low - 1), max(scatter)
+    verdict = (f"less than the fit's own window scatter ({scatter[0]:.1%} and {scatter[1]:.1%}):"
+               " these fits do not resolve a speed dependence at that level (other window "
+               "lengths and estimators move each frequency by several per cent)"
+               if apart < resolution else
+               f"more than the fit's window scatter ({scatter[0]:.1%} and {scatter[1]:.1%})")
     return (f"Into reverse, the paper's line (ω_l = 2/τ) rings at {low:.3f} Hz at "
             f"{PAPER_SPEEDS[0]:,.0f} and {high:.3f} Hz at {PAPER_SPEEDS[1]:,.0f} rev/min: "
-            f"{abs(high / low - 1):.1%} apart (the paper measured the duration independent of "
+            f"{apart:.1%} apart, {verdict} (the paper measured the duration independent of "
             "speed within 1.5 %).")
 
 

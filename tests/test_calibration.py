@@ -68,7 +68,9 @@ def test_calibration_report_and_figure(fit):
     assert report.startswith("# Calibration\n\nConverged")
     for name in HIDDEN:
         assert f"| {name} |" in report
-    assert "separable from the record" in report
+    # |r| 0.83 < 0.9: no pair named; a strong one is explained by its marginal errors (the
+    # trial's report said "not separable" at 1.00 with both recovered to 0.07 %).
+    assert "No pair of parameters correlates strongly" in report
     fig = fit.plot()
     assert [ax.get_ylabel() for ax in fig.axes[:1]] == ["p_c (kPa)"]
     plt.close(fig)
@@ -187,7 +189,7 @@ def test_sweep_command_writes_a_table_and_names_bad_keys(tmp_path, capsys):
     assert main(["sweep", "examples/van_helvoirt_2007.toml", str(sweep_file), "--out",
                  str(out)]) == 0
     rows = (out / "sweep.csv").read_text().splitlines()
-    assert rows[0].startswith("pipeline.length,duct_length,surge_frequency [Hz]")
+    assert rows[0].startswith("pipeline.length [m],duct_length [m],surge_frequency [Hz]")
     assert len(rows) == 5 and rows[2].endswith('must be > 0, got -1.0"')  # reported in place
     assert "4 cases" in capsys.readouterr().out
     sweep_file.write_text("speed = 15723.0\nthrottle_opening = 0.25\nspeeds = 1\n")
@@ -217,3 +219,24 @@ def test_calibration_tolerates_flow_noise():
         assert fit.values[name] == pytest.approx(truth, rel=0.02 if "throttle" in name
                                                  else 0.03), name
         assert abs(fit.values[name] - truth) < 3 * fit.stderr[name], name
+
+
+def test_a_strong_correlation_is_explained_not_called_inseparable():
+    """The report said "not separable" at |corr| 1.00 while both parameters were recovered to
+    0.07 %: it names the pair and says what the marginal standard errors mean."""
+    from types import SimpleNamespace
+
+    from compressor_control.calibration.report import calibration_report
+
+    names = ("duct_length", "plenum_volume")
+    fit = SimpleNamespace(values=dict(zip(names, (10.6, 7.6), strict=True)),
+                          start=dict(zip(names, (10.0, 7.0), strict=True)),
+                          stderr=dict(zip(names, (0.007, 0.005), strict=True)),
+                          bounds={n: (1.0, 20.0) for n in names},
+                          correlation=np.array([[1.0, -0.998], [-0.998, 1.0]]), outputs=[],
+                          converged=True, message="ok", evaluations=10,
+                          throttle_opening=0.25, at_bounds=[])
+    report = calibration_report(fit)
+    assert "Strongly correlated (|correlation| > 0.9): duct_length and plenum_volume (-1.00)" \
+        in report
+    assert "marginal" in report and "not separable" not in report

@@ -759,3 +759,56 @@ def test_ctrl_c_while_the_command_starts_exits_with_one_line(delay):
     _, err = process.communicate(timeout=600)
     assert process.returncode == 130 and "Traceback" not in err, err
     assert err.strip() == "compressor-control: interrupted; no results written"
+
+
+# -- huge but finite parameters (#27 item 6) ---------------------------------------------------
+
+@pytest.mark.parametrize(("build", "name"), [
+    (lambda rig: __import__("compressor_control").Gas(gamma=1e308), "gamma"),
+    (lambda rig: __import__("compressor_control").Gas(gamma=1e30), "gamma"),
+    (lambda rig: __import__("compressor_control").Gas(gas_constant=1e30), "gas_constant"),
+    (lambda rig: __import__("compressor_control").SquareRootThrottle(gain=1e308), "gain"),
+    (lambda rig: __import__("dataclasses").replace(rig.pipeline, omega_l=1e308), "omega_l"),
+    (lambda rig: __import__("dataclasses").replace(rig.pipeline, resistance=1e30),
+     "resistance"),
+    (lambda rig: __import__("compressor_control").components.friction.BlasiusFriction(
+        viscosity=1e308), "viscosity"),
+])
+def test_huge_parameters_are_refused_where_they_enter(build, name):
+    """1e308 gave NaN or inf results, or Overflow/ZeroDivision tracebacks deep inside."""
+    with pytest.raises(ParameterError, match=f"^{name}: (must|R/Z0 = 1.17e\\+26 is over)"):
+        build(van_helvoirt_2007(pipeline=True))
+
+
+def test_a_line_filter_too_fast_to_step_is_refused_by_name():
+    """ω_l = 1e30 ran into "p_2 fell to zero" (RK4 unstable on the low-pass); the line's
+    fastest filter sets the steps per delay, and a need beyond 1e6 is refused."""
+    import dataclasses
+
+    rig = van_helvoirt_2007(pipeline=True)
+    fast = dataclasses.replace(rig, pipeline=dataclasses.replace(rig.pipeline, omega_l=1e30))
+    with pytest.raises(ParameterError, match=r"^line: its fastest filter needs 2.21e\+28 RK4"):
+        fast.simulate(1.0, SPEED, 0.5)
+    line = rig.pipeline  # the preset: ω_l τ = 2, ω_d τ = 0.8, κ = 1.25: one step is stable
+    assert line.min_steps_per_delay == 1
+    stiff = dataclasses.replace(line, omega_l=100.0 / line.tau)
+    assert stiff.min_steps_per_delay == 50  # ω_l h <= 2
+
+
+def test_rig_file_messages_name_the_file_once_and_show_no_internals(tmp_path, capsys):
+    """"rig.toml: rig.toml: is not valid TOML"; "throttle.type: ... got 'required'"."""
+    import re
+
+    from compressor_control import _checks, cli
+
+    broken = tmp_path / "broken.toml"
+    broken.write_text(EXAMPLE.read_text() + "\n[[[bad")
+    assert cli.main(["check", str(broken)]) == 2
+    assert capsys.readouterr().err.count(str(broken)) == 1
+    untyped = short_rig_file(tmp_path, **{'type = "iec"': ""})
+    assert cli.main(["check", str(untyped)]) == 2
+    err = capsys.readouterr().err
+    assert "throttle.type: missing (one of ['iec', 'square_root'])" in err
+    assert "required" not in err
+    assert _checks.shown(np.float64(1.5)) == "1.5" and not re.search("np\\.", _checks.shown(
+        [1.0]))

@@ -33,6 +33,9 @@ def test_threads_give_the_serial_table_in_case_order():
     assert np.all((frequency > 0.4) & (frequency < 0.8))
     frame = pytest.importorskip("pandas") and result.to_pandas()
     assert list(frame.columns) == ["pipeline.length", "throttle_opening", *FEATURES, "error"]
+    assert frame.attrs["units"] == result.units == {  # the parameters' from the schema
+        "pipeline.length": "m", "throttle_opening": "1", "surge_frequency": "Hz",
+        "p_c_mean": "Pa", "p_c_peak_to_peak": "Pa", "p_c_first_harmonic": "Pa"}
 
 
 def test_a_process_pool_gives_the_same_table():

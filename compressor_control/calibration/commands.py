@@ -152,8 +152,8 @@ def sweep_command(args) -> int:
     with _atomic.file_set(args.out) as staging, open(staging / "sweep.csv", "w", newline="",
                                                      encoding="utf-8") as handle:
         writer = csv.writer(handle)
-        writer.writerow([*names, "surge_frequency [Hz]", "p_c_mean [Pa]",
-                         "p_c_peak_to_peak [Pa]", "p_c_first_harmonic [Pa]", "error"])
+        writer.writerow([f"{n} [{result.units[n]}]" for n in (*names, *FEATURES)]
+                        + ["error"])
         for case, row in zip(result.cases, result.rows, strict=True):
             writer.writerow([case.get(n, "") for n in names]
                             + ["" if row[f] is None else repr(row[f]) for f in FEATURES]

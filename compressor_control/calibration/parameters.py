@@ -15,10 +15,11 @@ A dotted name is a path of fields of the :class:`~compressor_control.Compression
 import dataclasses
 import math
 
+from ..config.schema import SCHEMA
 from ..errors import ParameterError
 from ..model.system import CompressionSystem
 
-__all__ = ["SPECIAL", "get_parameter", "with_parameters"]
+__all__ = ["SPECIAL", "get_parameter", "parameter_unit", "with_parameters"]
 
 #: The names that are not fields of the system.
 SPECIAL = ("throttle_opening", "compressor.shutoff_scale")
@@ -59,6 +60,35 @@ def get_parameter(system: CompressionSystem, name: str, throttle_opening=None) -
     if name == "compressor.shutoff_scale":
         return 1.0
     return float(_path(system, name)[0][-1])
+
+
+def parameter_unit(system: CompressionSystem, name: str) -> str:
+    """The SI unit of parameter ``name`` of ``system``, as the rig-file schema gives it for
+    the field (``"1"`` for the run's throttle opening and the shut-off scale).
+
+    Parameters
+    ----------
+    system : CompressionSystem
+        The rig.
+    name : str
+        A dotted name (see the module).
+
+    Raises
+    ------
+    ParameterError
+        If ``name`` is not a parameter, or the schema gives its field no unit.
+    """
+    if name in SPECIAL:
+        return "1"
+    objects, parts = _path(system, name)
+    holder = type(objects[-2]).__name__
+    for section in SCHEMA:
+        if holder in section.builds:
+            for key in section.keys:
+                if key.field == parts[-1] and key.unit:
+                    return key.unit
+    raise ParameterError("parameters", f"{name!r}: the rig-file schema gives "
+                         f"{holder}.{parts[-1]} no unit")
 
 
 def with_parameters(system: CompressionSystem, values, throttle_opening=None):

@@ -9,7 +9,8 @@ from ..signals import unit
 
 __all__ = ["calibration_figure", "calibration_report"]
 
-#: The absolute correlation beyond which two parameters are reported as not separable.
+#: The absolute correlation beyond which a report names two parameters as strongly
+#: correlated (and says what that means for their standard errors).
 STRONG = 0.9
 
 
@@ -47,10 +48,12 @@ def calibration_report(fit) -> str:
     verdict = "converged" if fit.converged else "**did not converge**"
     bounds = (" At a bound (widen it, or the record cannot place it): "
               f"{', '.join(fit.at_bounds)}." if fit.at_bounds else "")
-    separable = ("Every pair of parameters is separable from the record (|correlation| <= "
+    separable = ("No pair of parameters correlates strongly (|correlation| <= "
                  f"{STRONG})." if not strong else
-                 "Not separable from the record alone (|correlation| > "
-                 f"{STRONG}): {'; '.join(strong)}.")
+                 f"Strongly correlated (|correlation| > {STRONG}): {'; '.join(strong)}. The "
+                 "standard errors above are marginal (each with the others free), so they "
+                 "include this trade-off: a small one means the record places the parameter "
+                 "despite the correlation; large ones mean it places only their combination.")
     return f"""# Calibration
 
 {verdict.capitalize() if fit.converged else verdict}: {fit.message} ({fit.evaluations} model

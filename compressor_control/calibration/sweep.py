@@ -14,7 +14,8 @@ import sys
 import time
 from collections.abc import Mapping, Sequence
 from concurrent.futures import Executor, ThreadPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import numpy as np
 
@@ -24,14 +25,16 @@ from ..analysis.features import surge_features
 from ..errors import ParameterError
 from ..model.system import CompressionSystem
 from .calibrate import into_surge
-from .parameters import get_parameter, with_parameters
+from .parameters import get_parameter, parameter_unit, with_parameters
 
-__all__ = ["FEATURES", "MAX_CASES", "SweepResult", "grid", "sweep"]
+__all__ = ["FEATURES", "FEATURE_UNITS", "MAX_CASES", "SweepResult", "grid", "sweep"]
 
 #: The most cases one sweep may hold (each a simulation of seconds to minutes).
 MAX_CASES = 1_000_000
-#: The features of each case, in the table's order (Hz, Pa, Pa, Pa).
+#: The features of each case, in the table's order.
 FEATURES = ("surge_frequency", "p_c_mean", "p_c_peak_to_peak", "p_c_first_harmonic")
+#: Their units.
+FEATURE_UNITS = dict(zip(FEATURES, ("Hz", "Pa", "Pa", "Pa"), strict=True))
 
 
 def grid(axes: Mapping) -> list:
@@ -98,11 +101,17 @@ class SweepResult:
         (None, or why it failed).
     seconds : float
         Wall time of the sweep.
+    units : mapping, optional
+        The SI unit of every column but ``error`` (parameters from the rig-file schema).
     """
 
     cases: list
     rows: list
     seconds: float
+    units: Mapping = field(default_factory=dict)
+
+    def __post_init__(self):
+        object.__setattr__(self, "units", MappingProxyType(dict(self.units)))
 
     @property
     def failed(self) -> list:
@@ -123,12 +132,15 @@ class SweepResult:
         return np.array([np.nan if row[name] is None else row[name] for row in self.rows])
 
     def to_pandas(self):
-        """The table as a ``pandas.DataFrame`` (pandas is optional)."""
+        """The table as a ``pandas.DataFrame`` (pandas is optional), the columns' units in
+        its ``attrs["units"]``."""
         try:
             import pandas as pd
         except ImportError as exc:  # pragma: no cover - depends on the environment
             raise ImportError("to_pandas needs pandas (pip install pandas)") from exc
-        return pd.DataFrame(self.rows)
+        frame = pd.DataFrame(self.rows)
+        frame.attrs["units"] = dict(self.units)
+        return frame
 
 
 @one_blas_thread()
@@ -191,6 +203,8 @@ def sweep(system: CompressionSystem, cases, *, speed: float, throttle_opening: f
     for case in cases:  # an unknown name is an error of the sweep, a bad value of its case
         for name in case:
             get_parameter(system, name, throttle_opening)
+    names = dict.fromkeys(name for case in cases for name in case)
+    units = {name: parameter_unit(system, name) for name in names} | FEATURE_UNITS
     own = executor is None
     if not own:
         _checks.instance("executor", executor, Executor)
@@ -215,4 +229,4 @@ def sweep(system: CompressionSystem, cases, *, speed: float, throttle_opening: f
         raise
     if own:
         pool.shutdown()
-    return SweepResult([dict(c) for c in cases], rows, time.perf_counter() - start)
+    return SweepResult([dict(c) for c in cases], rows, time.perf_counter() - start, units)

@@ -18,10 +18,10 @@ from scipy.special import jn_zeros, jve, polygamma
 from .. import _checks
 from ..errors import ApproximationWarning, ParameterError
 
-__all__ = ["FIT_BAND", "KINDS", "BlasiusFriction", "LinearFriction", "QuadraticFriction",
-           "VardyBrownFriction", "ZielkeFriction", "blasius_resistance", "check_regime",
-           "diameter_of",
-           "friction_factor", "secant", "steady_resistance", "unsteady_filters"]
+__all__ = ["FIT_BAND", "KINDS", "MAX_LOSS", "BlasiusFriction", "LinearFriction",
+           "QuadraticFriction", "VardyBrownFriction", "ZielkeFriction", "blasius_resistance",
+           "check_regime", "checked_resistance", "diameter_of", "friction_factor", "secant",
+           "steady_resistance", "unsteady_filters"]
 
 
 @dataclass(frozen=True)
@@ -327,6 +327,24 @@ def _recursion(rates, weights, tail, dtau, viscosity, diameter, area):
     return np.exp(-x), weights * -np.expm1(-x) / x, tail, 16.0 * viscosity / (diameter**2 * area)
 
 
+def checked_resistance(resistance, z0: float) -> float:
+    """A line's total resistance, checked: >= 0 and R/Z0 <= :data:`MAX_LOSS`.
+
+    Parameters
+    ----------
+    resistance : float
+        R in Pa·s/m³.
+    z0 : float
+        The line's impedance Z0 in Pa·s/m³.
+    """
+    resistance = _checks.nonnegative("resistance", resistance)
+    if resistance > MAX_LOSS * z0:
+        raise ParameterError("resistance", f"R/Z0 = {resistance / z0:.3g} is over "
+                             f"MAX_LOSS = {MAX_LOSS:g}: no wave crosses such a line "
+                             "(e^(-R/2Z0) < 2e-22); model it as a resistance")
+    return resistance
+
+
 def blasius_resistance(*, density: float, velocity: float, diameter: float,
                        viscosity: float = 1.81e-5) -> float:
     """Blasius' turbulent resistance per unit length for velocity, Eq. 15.
@@ -446,6 +464,9 @@ def steady_resistance(friction, *, length: float, area: float, density: float) -
                          "VardyBrownFriction")
 
 
+#: The largest R/Z0 of a transmission line: beyond it no wave crosses (e^(-R/2Z0) < 2e-22) and
+#: the lead-lag's ω_n = ω_d e^(R/2Z0) is far beyond any step.
+MAX_LOSS = 100.0
 #: The band of the fitted unsteady filters, in units of the first quarter-wave frequency
 #: π/(2τ): the fit covers (0.05, 12), past the fifth resonance at 9, with rates from 1/3 of the
 #: band's bottom to 3 times its top at 3 per decade. Measured on a laminar and a turbulent

@@ -16,9 +16,9 @@ class Gas:
     Parameters
     ----------
     gas_constant : float, default 287.05
-        Specific gas constant R in J/(kg K) (dry air).
+        Specific gas constant R in J/(kg K) (dry air), in (0, 1e4] (hydrogen: 4124).
     gamma : float, default 1.4
-        Ratio of specific heats cp/cv (dimensionless), > 1.
+        Ratio of specific heats cp/cv (dimensionless), in (1, 2] (monatomic gases: 5/3).
 
     Examples
     --------
@@ -33,9 +33,11 @@ class Gas:
     gamma: float = 1.4
 
     def __post_init__(self):
-        _checks.positive("gas_constant", self.gas_constant)
-        if _checks.real("gamma", self.gamma) <= 1.0:
-            raise ParameterError("gamma", f"must be > 1, got {self.gamma!r}")
+        if not 0.0 < _checks.real("gas_constant", self.gas_constant) <= 1e4:  # H2: 4124
+            raise ParameterError("gas_constant", f"must lie in (0, 1e4] J/(kg·K), got "
+                                 f"{self.gas_constant!r}")
+        if not 1.0 < _checks.real("gamma", self.gamma) <= 2.0:  # monatomic gases: 5/3
+            raise ParameterError("gamma", f"must lie in (1, 2], got {self.gamma!r}")
 
     def density(self, p, T):
         """Density ρ = p / (R T) in kg/m³ from pressure ``p`` (Pa) and temperature ``T`` (K).

@@ -2,11 +2,10 @@
 
 Sign conventions (Fig. 12 of the paper)
 ---------------------------------------
-The line runs from the compressor end x = 0 (index i) to the plenum end
-x = L (index j). Volume flows *entering* the line are positive, so in steady
-flow q_j = -q_i and the flow delivered into the plenum is -q_j. The two-port
-is causal with inputs ``[q_i, p_j]`` (flow prescribed by the compressor duct,
-pressure prescribed by the plenum) and outputs ``[p_i, q_j]``.
+The line runs from the compressor end x = 0 (index i) to the plenum end x = L (index j).
+Volume flows *entering* the line are positive, so in steady flow q_j = -q_i and the flow
+delivered into the plenum is -q_j. The two-port is causal with inputs ``[q_i, p_j]`` (flow
+prescribed by the compressor duct, pressure by the plenum) and outputs ``[p_i, q_j]``.
 
 Wave variables (Eq. 3) travel between the ends with the delay τ = L/c0:
 
@@ -18,11 +17,10 @@ with H = R/(κτs + 1), K = Z0 and G = (s/ω_n + 1)/((s/ω_l + 1)(s/ω_d + 1))
 
 Units of R
 ----------
-R is the *total* line resistance of Eq. 9, in Pa·s/m³ (steady p_i - p_j = R q_i).
-The paper's Table 2 gives Blasius' per-unit-length resistance for velocity,
-R' = 0.674 kg/(m³ s) (Eq. 15: Δp/L = R' u); the total is R = R'·L/A, i.e.
-146.8 Pa·s/m³ for L = 15.4 m, A = 0.0707 m². Use
-:meth:`TransmissionLine.from_blasius` for that form.
+R is the *total* line resistance of Eq. 9, in Pa·s/m³ (steady p_i - p_j = R q_i). The paper's
+Table 2 gives Blasius' per-unit-length resistance for velocity, R' = 0.674 kg/(m³ s) (Eq. 15:
+Δp/L = R' u); the total is R = R'·L/A, i.e. 146.8 Pa·s/m³ for L = 15.4 m, A = 0.0707 m².
+Use :meth:`TransmissionLine.from_blasius` for that form; R/Z0 is at most ``MAX_LOSS``.
 """
 
 import dataclasses
@@ -46,6 +44,7 @@ from .friction import (
     ZielkeFriction,
     blasius_resistance,
     check_regime,
+    checked_resistance,
     diameter_of,
     steady_resistance,
     unsteady_filters,
@@ -173,7 +172,8 @@ class TransmissionLine:
                 raise ParameterError("resistance", "is required without a friction law")
             resistance = steady_resistance(law, length=self.length, area=self.area,
                                            density=self.density)
-        object.__setattr__(self, "resistance", _checks.nonnegative("resistance", resistance))
+        z0 = self.density * self.speed_of_sound / self.area
+        object.__setattr__(self, "resistance", checked_resistance(resistance, z0))
 
     @property
     def friction_filters(self):
@@ -322,11 +322,11 @@ class TransmissionLine:
 
     @property
     def min_steps_per_delay(self) -> int:
-        """The fewest RK4 steps per delay τ that keep the fastest friction lead-lag stable,
-        with a h <= 2 (inside RK4's interval 2.78); 0 for steady friction."""
-        if not self.friction_count:
-            return 0
-        return math.ceil(self._filters[0][-1] * self.tau / 2.0)
+        """The fewest RK4 steps per delay τ that keep the fastest of H's pole 1/(κτ), G's ω_d,
+        the low-pass ω_l and the friction lead-lags stable: rate × h <= 2 (RK4: 2.78)."""
+        rates = [1.0 / (self.kappa * self.tau), self.omega_d, *self._filters[0][-1:],
+                 *([self.omega_l] if math.isfinite(self.omega_l) else [])]
+        return math.ceil(max(rates) * self.tau / 2.0)
 
     def simulate(self, t_final: float, q_i=0.0, p_j=0.0, *, timepts=None,
                  steps_per_delay: int = 64) -> ct.TimeResponseData:

@@ -82,8 +82,8 @@ def line_response(line, t_final, q_i, p_j, *, timepts=None, steps_per_delay=64):
     t_final = _checks.positive("t_final", t_final)
     n_delay = _checks.integer("steps_per_delay", steps_per_delay, 4)
     if n_delay < line.min_steps_per_delay:
-        raise ParameterError("steps_per_delay", f"{n_delay} steps per delay leave the fastest "
-                             f"friction filter unstable: at least {line.min_steps_per_delay}")
+        raise ParameterError("steps_per_delay", f"{n_delay} steps per delay leave the line's "
+                             f"fastest filter unstable: at least {line.min_steps_per_delay}")
     if timepts is not None:
         timepts = _checks.numbers_array("timepts", timepts)
         if timepts.ndim != 1 or timepts.size < 2 or not np.all(np.diff(timepts) > 0):

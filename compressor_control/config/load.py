@@ -127,15 +127,16 @@ def read_config(path) -> dict:
         if sec.chain:
             if not isinstance(table, list) or not table:
                 raise ConfigError(sec.name, f"must be an array of tables ([[{sec.name}]], one "
-                                  f"per element), got {_shown(table)}")
+                                  f"per element), got {_checks.shown(table)}")
             values[sec.name] = []
             for k, sub in enumerate(table):
                 if not isinstance(sub, dict):
-                    raise ConfigError(f"{sec.name}[{k}]", f"must be a table, got {_shown(sub)}")
+                    raise ConfigError(f"{sec.name}[{k}]",
+                                      f"must be a table, got {_checks.shown(sub)}")
                 values[sec.name].append(_section_values(sec, sub, f"{sec.name}[{k}]"))
             continue
         if not isinstance(table, dict):
-            raise ConfigError(sec.name, f"must be a table, got {_shown(table)}")
+            raise ConfigError(sec.name, f"must be a table, got {_checks.shown(table)}")
         if sec.per_valve:
             values[sec.name] = {}
             for valve, sub in table.items():
@@ -144,7 +145,7 @@ def read_config(path) -> dict:
                     raise ConfigError(name, f"unknown valve input; expected one of "
                                       f"{list(VALVE_INPUTS)}")
                 if not isinstance(sub, dict):
-                    raise ConfigError(name, f"must be a table, got {_shown(sub)}")
+                    raise ConfigError(name, f"must be a table, got {_checks.shown(sub)}")
                 values[sec.name][valve] = _section_values(sec, sub, name)
         else:
             values[sec.name] = _section_values(sec, table, sec.name)
@@ -153,16 +154,13 @@ def read_config(path) -> dict:
 
 # -- values ----------------------------------------------------------------------------------
 
-def _shown(value) -> str:
-    text = repr(value)
-    return text if len(text) <= 80 else text[:77] + "..."
-
-
 def _section_values(sec: Section, table, name):
     allowed = sec.names
     kind = None
     if sec.variants:
         type_key = sec.key("type")
+        if "type" not in table and type_key.default == REQUIRED:
+            raise ConfigError(f"{name}.type", f"missing (one of {list(type_key.choices)})")
         kind = _value(type_key, table.get("type", type_key.default), f"{name}.type")
         allowed = sec.variants[kind]
     extra = sorted(set(table) - set(sec.names))
@@ -207,16 +205,16 @@ def _value(key, value, name):
         return _number(value, name, kind)
     if kind == "integer":
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(name, f"expected an integer, got {_shown(value)}")
+            raise ConfigError(name, f"expected an integer, got {_checks.shown(value)}")
         return value
     if kind == "boolean":
         if not isinstance(value, bool):
-            raise ConfigError(name, f"expected true or false, got {_shown(value)}")
+            raise ConfigError(name, f"expected true or false, got {_checks.shown(value)}")
         return value
     if kind == "choice":
         if not isinstance(value, str) or value not in key.choices:
             raise ConfigError(name, f"expected one of {list(key.choices)}, got "
-                              f"{_shown(value)}")
+                              f"{_checks.shown(value)}")
         return value
     if kind == "points":
         return _array(value, name, "a list of [speed, m_dot, pressure_rise] rows of numbers",
@@ -229,7 +227,8 @@ def _value(key, value, name):
     if kind == "numbers":
         rows = _array(value, name, "a list of numbers")
         if rows.ndim != 1 or rows.size == 0:
-            raise ConfigError(name, f"expected a non-empty list of numbers, got {_shown(value)}")
+            raise ConfigError(name, "expected a non-empty list of numbers, got "
+                              f"{_checks.shown(value)}")
         return rows
     if kind == "matrix":
         return _matrix(value, name)
@@ -237,7 +236,7 @@ def _value(key, value, name):
         if not isinstance(value, list) or not value or not all(
                 isinstance(v, str) and v in key.choices for v in value):
             raise ConfigError(name, f"expected a list of names from {list(key.choices)}, got "
-                              f"{_shown(value)}")
+                              f"{_checks.shown(value)}")
         return list(value)
     if kind == "schedule":
         return _schedule(value, name)
@@ -253,7 +252,7 @@ def _value(key, value, name):
     if kind == "inline":
         if not isinstance(value, dict):
             raise ConfigError(name, f"expected {{{', '.join(k.name + ' = ...' for k in key.keys)}"
-                              f"}}, got {_shown(value)}")
+                              f"}}, got {_checks.shown(value)}")
         sub = Section(key.name, "", (), key.keys)
         return _section_values(sub, value, name)
     raise AssertionError(kind)  # pragma: no cover - the schema names only these kinds
@@ -269,14 +268,14 @@ def _number(value, name, kind):
     if isinstance(value, bool) or not isinstance(value, int | float) or (
             finite and not math.isfinite(value)):
         expected = 'a number > 0 or "inf"' if kind == "positive_or_inf" else "a finite number"
-        raise ConfigError(name, f"expected {expected}, got {_shown(value)}")
+        raise ConfigError(name, f"expected {expected}, got {_checks.shown(value)}")
     value = float(value)
     bad = {"positive": value <= 0, "positive_or_inf": value <= 0, "nonnegative": value < 0,
            "fraction": not 0 <= value <= 1}.get(kind, False)
     if bad:
         expected = {"positive": "a number > 0", "positive_or_inf": 'a number > 0 or "inf"',
                     "nonnegative": "a number >= 0", "fraction": "a number in [0, 1]"}[kind]
-        raise ConfigError(name, f"expected {expected}, got {_shown(value)}")
+        raise ConfigError(name, f"expected {expected}, got {_checks.shown(value)}")
     return value
 
 
@@ -284,7 +283,7 @@ def _numbers(value, name, expected):  # strings ("3.1" too), booleans, ragged ro
     try:
         return _checks.numbers_array(name, value)
     except ParameterError:
-        raise ConfigError(name, f"expected {expected}, got {_shown(value)}") from None
+        raise ConfigError(name, f"expected {expected}, got {_checks.shown(value)}") from None
 
 
 def _array(value, name, expected, *, columns=None):
@@ -292,14 +291,14 @@ def _array(value, name, expected, *, columns=None):
     if isinstance(value, bool) or not isinstance(value, list) or (
             columns is not None and (arr.ndim != 2 or arr.shape[1] != columns)) or (
             not np.all(np.isfinite(arr))):
-        raise ConfigError(name, f"expected {expected}, got {_shown(value)}")
+        raise ConfigError(name, f"expected {expected}, got {_checks.shown(value)}")
     return arr
 
 
 def _matrix(value, name):
     if not isinstance(value, list) or not all(isinstance(row, list) for row in value):
         raise ConfigError(name, f"expected a list of rows of numbers ([] for none), got "
-                          f"{_shown(value)}")
+                          f"{_checks.shown(value)}")
     if not value or not value[0]:
         return np.zeros((len(value), 0))
     return _array(value, name, "a list of equal rows of numbers", columns=len(value[0]))
@@ -321,12 +320,12 @@ def _schedule(value, name, quantity="opening"):
     if times.shape != values.shape or times.ndim != 1 or times.size == 0 or np.any(
             np.diff(times) <= 0) or not np.all(np.isfinite(times)):
         raise ConfigError(name, f"time and {quantity} must be equal-length lists with "
-                          f"strictly increasing times, got {_shown(value)}")
+                          f"strictly increasing times, got {_checks.shown(value)}")
     bad = (values < 0) | (values > 1) if quantity == "opening" else ~(values > 0)
     if np.any(bad) or not np.all(np.isfinite(values)):
         raise ConfigError(name, f"{quantity} values must lie in "
                           f"{'[0, 1]' if quantity == 'opening' else '(0, inf)'}, got "
-                          f"{_shown(value)}")
+                          f"{_checks.shown(value)}")
     return piecewise_linear(times, values)
 
 
@@ -411,7 +410,7 @@ def _compressor(c):
     if c["type"] == "moore_greitzer":
         if isinstance(c["shutoff_pressure"], dict):
             raise ConfigError("compressor.shutoff_pressure", "a Moore–Greitzer cubic takes one "
-                              f"number, got {_shown(c['shutoff_pressure'])}")
+                              f"number, got {_checks.shown(c['shutoff_pressure'])}")
         return _checked("compressor", lambda: CompressorMap.moore_greitzer(
             speed=c["speed"], shutoff_pressure=c["shutoff_pressure"],
             semi_height=c["semi_height"], semi_width=c["semi_width"]),
@@ -501,12 +500,12 @@ def _run_settings(v, system):
         if run[valve] is not None:
             if valve not in system.valve_inputs:
                 raise ConfigError(f"run.{valve}", f"the rig has no [{VALVE_SECTIONS[valve]}], "
-                                  f"got {_shown(run[valve])}")
+                                  f"got {_checks.shown(run[valve])}")
             options[valve] = run[valve]
     if run["initial_state"] is not None:
         if run["initial_state"].shape != (2,) or run["initial_state"][1] <= 0:
             raise ConfigError("run.initial_state", f"expected [m_c (kg/s), p_2 (Pa > 0)], got "
-                              f"{_shown(run['initial_state'].tolist())}")
+                              f"{_checks.shown(run['initial_state'].tolist())}")
         options["initial_state"] = run["initial_state"]
     if run["pressure_dependent"]:
         options["pressure_dependent"] = True
@@ -567,7 +566,7 @@ def _setpoint(given, inputs, system, run):
     missing = [name for name in inputs if name not in given]
     if missing or set(given) - set(inputs):
         raise ConfigError("controller.setpoint", f"needs one value for each input {inputs}, "
-                          f"got {_shown(given)}")
+                          f"got {_checks.shown(given)}")
     if "equilibrium" not in given.values():
         return given
     commands = {}
@@ -593,7 +592,7 @@ def _control_line(c, system):
     try:
         surge_line = system.surge_line(speeds)
     except (ParameterError, ConvergenceError) as exc:
-        raise ConfigError("controller.surge_line_speeds", f"{_shown(list(speeds))}: "
+        raise ConfigError("controller.surge_line_speeds", f"{_checks.shown(list(speeds))}: "
                           f"{exc}") from exc
     return _checked("controller", lambda: sc.SurgeControlLine(surge_line, c["margin"]),
                     _same("margin"))

@@ -52,6 +52,9 @@ __all__ = ["RunPlan", "simulate"]
 MAX_BYTES = _checks.MAX_BYTES
 #: The most steps a run may take (minutes of computing).
 MAX_STEPS = 1_000_000_000
+#: The most steps per delay a line's filters may need (1e6 steps per 44 ms delay is 2e7
+#: steps per second of a run).
+MAX_STEPS_PER_DELAY = 1_000_000
 _DEFAULT_MAX_STEP, _DEFAULT_OUTPUT_RATE = 2e-3, 256.0
 
 _STATUS = {
@@ -294,12 +297,20 @@ def _step(system, max_step):
         return 0, max_step, 0
     shortest = min(line.tau for _, line in lines)
     steps = max(8, math.ceil(shortest / max_step))
-    for _, line in lines:
+    for name, line in lines:
         need = line.min_steps_per_delay if line.tau == shortest else math.ceil(
             line.min_steps_per_delay * shortest / line.tau)
+        if need > MAX_STEPS_PER_DELAY:  # ω_l = 1e30 ran into a misleading p_2 failure
+            raise ParameterError(name, f"its fastest filter needs {need:.3g} RK4 steps per "
+                                 f"delay, more than {MAX_STEPS_PER_DELAY:.0e} (a low-pass or "
+                                 f"lead-lag far faster than 1/τ: omega_l = inf for none)")
         steps = max(steps, need)
     h = shortest / steps
-    return steps, h, max(math.ceil(line.tau / h) for _, line in lines)
+    longest = max(math.ceil(line.tau / h) for _, line in lines)
+    if longest > MAX_STEPS:  # its history would not fit
+        raise ParameterError(name, f"the longest line's delay is {longest:.3g} steps of "
+                             f"{h:.3g} s, more than MAX_STEPS = {MAX_STEPS:.0e}")
+    return steps, h, longest
 
 
 def _warn_regime(system, response):

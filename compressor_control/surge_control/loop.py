@@ -7,7 +7,7 @@ exact-delay frequency response with the open-loop unstable poles counted,
 Z = P - N (N counter-clockwise encirclements of -1).
 """
 
-import math
+import warnings
 from dataclasses import dataclass, field
 
 import control as ct
@@ -15,7 +15,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .. import _checks
-from ..errors import ConvergenceError, ParameterError
+from ..errors import ApproximationWarning, ConvergenceError, ParameterError
 from ..model import linear
 from .controllers import FeedbackController
 
@@ -131,6 +131,13 @@ class LoopAnalysis:
     def __post_init__(self):
         _checks.freeze(self, "closed_loop_poles")
         _checks.freeze(self, "indented")
+
+    def __repr__(self):  # the verdicts and margins; the FRD and poles by size only
+        return (f"LoopAnalysis(stable={self.stable}, P={self.open_loop_unstable}, "
+                f"N={self.encirclements}, gain_margin={self.gain_margin:.4g}, "
+                f"phase_margin={self.phase_margin:.4g}, crossover={self.crossover:.4g}, "
+                f"closed_loop_poles=<{self.closed_loop_poles.size}>, "
+                f"loop=<FRD at {self.loop.omega.size} frequencies>)")
 
     @property
     def nyquist_stable(self) -> bool:
@@ -250,8 +257,6 @@ def _margins(loop):
     Its warnings for margins that do not exist are silenced: undefined margins
     come back as inf (and the crossover as NaN), which is what we report.
     """
-    import warnings
-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         gm, pm, _, _, wgc, _ = ct.stability_margins(loop)
@@ -324,8 +329,8 @@ def stable_gain_range(system, op, *, actuator=None, measurement=None, controller
     Returns
     -------
     (float, float)
-        Lower and upper gain; the upper one is ``inf`` if still stable at the
-        largest scanned gain.
+        Lower and upper gain (finite: where the loop is still stable at an end of the scan,
+        that end, with an :class:`ApproximationWarning`).
 
     Raises
     ------
@@ -357,8 +362,14 @@ def stable_gain_range(system, op, *, actuator=None, measurement=None, controller
 
         lo = grid[first] if first == 0 else brentq(
             abscissa, grid[first - 1], grid[first], xtol=1e-12 * abs(grid[first]), rtol=1e-10)
-        hi = math.copysign(math.inf, grid[last]) if last == grid.size - 1 else brentq(
+        hi = grid[last] if last == grid.size - 1 else brentq(
             abscissa, grid[last], grid[last + 1], xtol=1e-12 * abs(grid[last]), rtol=1e-10)
+        for k, edge in ((0, first), (grid.size - 1, last)):
+            if edge == k:  # the scan ends inside the range: an edge the scan has not seen
+                warnings.warn(ApproximationWarning(
+                    f"stable_gain_range: still stable at the scan's end k = {grid[k]:.4g}; the "
+                    f"stable range reaches at least that far (give gains to scan further)"),
+                    stacklevel=2)
         return (lo, hi) if abs(lo) <= abs(hi) else (hi, lo)
     raise ConvergenceError("no gain on the grid stabilises the loop")
 

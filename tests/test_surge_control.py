@@ -1,4 +1,5 @@
 import dataclasses
+import math
 
 import control as ct
 import numpy as np
@@ -296,3 +297,22 @@ def test_pi_removes_the_offset_that_p_control_leaves(rigs):
     # integrator drives the error to zero (< 1e-6 Pa after 60 s).
     assert abs(ends[0] - target) > 100.0
     assert abs(ends[1] - target) < 1e-3
+
+
+def test_the_gain_range_is_finite_and_says_where_the_scan_ended(rigs):
+    """It returned inf where the loop was still stable at the largest scanned gain (and
+    analyse_loop then refused the geometric middle): open loop stable, the range starts at
+    k = 0; a scan that ends inside the range returns its end, with a warning."""
+    from compressor_control import ApproximationWarning
+
+    rig = rigs["coupled"]
+    stable_op = rig.equilibrium(SPEED, 0.5, bleed_opening=0.1)  # right of the surge line
+    lo, hi = sc.stable_gain_range(rig, stable_op, actuator="bleed_opening", measurement="p_2")
+    assert lo == 0.0 and 0 < hi < math.inf
+    op = rig.equilibrium(SPEED, 0.30, bleed_opening=0.1)
+    full = sc.stable_gain_range(rig, op, actuator="bleed_opening", measurement="p_2")
+    inside = np.geomspace(1.1 * full[0], 0.9 * full[1], 20)
+    with pytest.warns(ApproximationWarning, match="still stable at the scan's end"):
+        short = sc.stable_gain_range(rig, op, actuator="bleed_opening", measurement="p_2",
+                                     gains=inside)
+    assert short == (inside[0], inside[-1])

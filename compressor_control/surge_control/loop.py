@@ -329,8 +329,9 @@ def stable_gain_range(system, op, *, actuator=None, measurement=None, controller
     Returns
     -------
     (float, float)
-        Lower and upper gain (finite: where the loop is still stable at an end of the scan,
-        that end, with an :class:`ApproximationWarning`).
+        Lower and upper gain (0 for the lower one when the open loop is stable; finite:
+        where the loop is still stable at an end of the scan, that end, with an
+        :class:`ApproximationWarning`).
 
     Raises
     ------
@@ -360,12 +361,13 @@ def stable_gain_range(system, op, *, actuator=None, measurement=None, controller
         def abscissa(k):
             return _abscissa(G, K, k)
 
-        lo = grid[first] if first == 0 else brentq(
+        open_stable = first == 0 and abscissa(0.0) < 0  # the range starts at k = 0
+        lo = (0.0 if open_stable else grid[first]) if first == 0 else brentq(
             abscissa, grid[first - 1], grid[first], xtol=1e-12 * abs(grid[first]), rtol=1e-10)
         hi = grid[last] if last == grid.size - 1 else brentq(
             abscissa, grid[last], grid[last + 1], xtol=1e-12 * abs(grid[last]), rtol=1e-10)
         for k, edge in ((0, first), (grid.size - 1, last)):
-            if edge == k:  # the scan ends inside the range: an edge the scan has not seen
+            if edge == k and not (k == 0 and open_stable):  # an edge the scan has not seen
                 warnings.warn(ApproximationWarning(
                     f"stable_gain_range: still stable at the scan's end k = {grid[k]:.4g}; the "
                     f"stable range reaches at least that far (give gains to scan further)"),

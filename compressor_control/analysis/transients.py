@@ -122,12 +122,12 @@ class DampedModes:
     @property
     def frequency(self) -> np.ndarray:
         """Damped frequencies Im(s)/2π in Hz."""
-        return self.poles.imag / (2 * np.pi)
+        return _frequency(self.poles)
 
     @property
     def damping_ratio(self) -> np.ndarray:
         """ζ = -Re(s)/abs(s) of each mode."""
-        return -self.poles.real / np.abs(self.poles)
+        return _damping_ratio(self.poles)
 
     @property
     def energy(self) -> np.ndarray:
@@ -144,9 +144,11 @@ class DampedModes:
 def damped_modes(time, values, order: int = 8) -> DampedModes:
     """Fit ``order`` damped exponentials to uniformly sampled ``values`` (the matrix pencil).
 
-    Hua & Sarkar's (1990) matrix pencil: the samples' Hankel matrix (pencil parameter N/3), its
-    ``order`` dominant right singular vectors and the eigenvalues of their shift give the poles;
-    a least-squares fit of the exponentials gives the amplitudes. Exact for a noise-free sum of
+    Hua & Sarkar's (1990) matrix pencil: the samples' Hankel matrix H (pencil parameter N/3),
+    its ``order`` dominant right singular vectors V and the eigenvalues of their shift (the
+    least-squares solution of V₀ X = V₁ by its normal equations, well conditioned since V's
+    columns are orthonormal) give the poles; a least-squares fit of the exponentials gives the
+    amplitudes. Exact for a noise-free sum of
     at most ``order`` exponentials; a trend is fitted by its own real or slow modes, so no
     filter is needed (a high-pass would shift the mode it leaves).
 
@@ -172,19 +174,31 @@ def damped_modes(time, values, order: int = 8) -> DampedModes:
                              f"the window holds {y.size}")
     if not np.all(np.isfinite(y)):
         raise ParameterError("values", "hold NaN or infinite samples")
-    step, n = _uniform_step("time", t), y.size
-    pencil = n // 3
-    hankel = np.lib.stride_tricks.sliding_window_view(y, pencil + 1)
-    basis = np.linalg.svd(hankel, full_matrices=False)[2][:order].T
-    z = np.linalg.eigvals(np.linalg.pinv(basis[:-1]) @ basis[1:])
+    poles = _pencil_poles(t, y, order, _uniform_step("time", t))
+    return DampedModes(poles, _amplitudes(t - t[0], y, poles), float(t[-1] - t[0]))
+
+
+def _pencil_poles(t, y, order, step):
+    """The matrix pencil's poles of the samples ``y`` at the uniform times ``t``."""
+    hankel = np.lib.stride_tricks.sliding_window_view(y, y.size // 3 + 1)
+    basis = np.linalg.svd(hankel, full_matrices=False)[2][:order].T  # (HᵀH's eigenvectors
+    # would be faster, but square the conditioning: 2e-6 off on exact synthetic modes)
+    before, after = basis[:-1], basis[1:]
+    z = np.linalg.eigvals(np.linalg.solve(before.T @ before, before.T @ after))
     # A zero eigenvalue is no mode (nothing of it survives one sample); a pole in the upper
     # half-plane stands for its conjugate pair, and one on the real axis for itself.
     z = z[(np.abs(z) > 0) & (z.imag >= -1e-9 * np.abs(z))]
     poles = np.log(z) / step
     poles = np.where(np.abs(poles.imag) * step < 1e-9, poles.real, poles)
-    span = float(t[-1] - t[0])
-    poles = poles[np.abs(poles.real) * span < _MAX_DECAY]
-    return DampedModes(poles, _amplitudes(t - t[0], y, poles), span)
+    return poles[np.abs(poles.real) * float(t[-1] - t[0]) < _MAX_DECAY]
+
+
+def _frequency(poles):
+    return poles.imag / (2 * np.pi)
+
+
+def _damping_ratio(poles):
+    return -poles.real / np.abs(poles)
 
 
 def _uniform_step(name, t):
@@ -312,6 +326,7 @@ class _Search:
     band: tuple
     max_damping: float
     stability: float
+    step: float  # the response's uniform sample step in s
 
     def pole(self, t, y, start, stop, near=None):
         """The ringing in-band mode of [start, stop] carrying the most energy, or the one
@@ -319,13 +334,19 @@ class _Search:
         keep = (t >= start) & (t <= stop)
         if keep.sum() < 3 * self.order:
             return None
-        modes = damped_modes(t[keep], y[keep] - y[keep].mean(), self.order)
-        inside = ((modes.frequency >= self.band[0]) & (modes.frequency <= self.band[1])
-                  & (np.abs(modes.damping_ratio) <= self.max_damping))
+        window, values = t[keep], y[keep] - y[keep].mean()
+        if near is None:  # the energies need the amplitudes
+            modes = damped_modes(window, values, self.order)
+            poles = modes.poles
+        else:  # the nearest pole needs the poles only
+            poles = _pencil_poles(window, values, self.order, self.step)
+        frequency = _frequency(poles)
+        inside = ((frequency >= self.band[0]) & (frequency <= self.band[1])
+                  & (np.abs(_damping_ratio(poles)) <= self.max_damping))
         if not inside.any():
             return None
-        score = modes.energy[inside] if near is None else -np.abs(modes.poles[inside] - near)
-        return modes.poles[np.flatnonzero(inside)[np.argmax(score)]]
+        score = modes.energy[inside] if near is None else -np.abs(poles[inside] - near)
+        return poles[np.flatnonzero(inside)[np.argmax(score)]]
 
     def after(self, t, y, events, ends):
         """TransientFits after each of ``events``, each window cut at the next of ``ends``."""
@@ -427,6 +448,6 @@ def reversal_transients(response, output: str = "p_c", *, t_start=None, window=N
         if len(band) != 2 or band[0] >= band[1]:
             raise ParameterError("band", f"must be two increasing frequencies in Hz, not {band}")
     search = _Search(window, delay, order, band, _checks.positive("max_damping", max_damping),
-                     _checks.positive("stability", stability))
+                     _checks.positive("stability", stability), step)
     return ReversalTransients(search.after(t, y, down, up), search.after(t, y, up, down),
                               window, band)

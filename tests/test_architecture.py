@@ -17,7 +17,7 @@ LAYERS = {
     "simulation": 2,
     "model": 3,
     "surge_control": 4, "analysis": 4,
-    "rigs": 5, "study": 5, "config": 5, "cli": 5, "moc": 5, "calibration": 5,
+    "rigs": 5, "study": 5, "config": 5, "cli": 5, "moc": 5, "delays": 5, "calibration": 5,
     "__init__": 5,
 }
 

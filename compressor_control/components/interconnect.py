@@ -22,7 +22,8 @@ from scipy.linalg import block_diag
 from ..errors import ConvergenceError
 from .delay import Delay
 
-__all__ = ["frequency_response", "linear_law_matrices", "state_space", "transfer_matrix"]
+__all__ = ["frequency_response", "linear_law_matrices", "read_only_copy", "state_space",
+           "transfer_matrix"]
 
 
 def state_space(blocks: Sequence, inputs: Sequence[str], outputs: Sequence[str], *,
@@ -123,6 +124,29 @@ def transfer_matrix(blocks: Sequence, inputs: Sequence[str], outputs: Sequence[s
     except np.linalg.LinAlgError as exc:
         raise ConvergenceError("the interconnection's static loop is singular") from exc
     return np.moveaxis(Y[:, out_index, :], 0, -1)
+
+
+def read_only_copy(sys, *, inputs=None, outputs=None, states=None, name=None):
+    """A copy of the state space ``sys`` whose matrices cannot be written to (a frozen object
+    that holds it cannot be changed through it), its signals renamed where given.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        The system.
+    inputs, outputs, states : list of str, optional
+        New names (default the system's).
+    name : str, optional
+        New system name (default the system's).
+    """
+    matrices = [np.array(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D)]
+    copy = ct.ss(*matrices, inputs=list(sys.input_labels) if inputs is None else inputs,
+                 outputs=list(sys.output_labels) if outputs is None else outputs,
+                 states=list(sys.state_labels) if states is None else states,
+                 name=sys.name if name is None else name)
+    for matrix in (copy.A, copy.B, copy.C, copy.D):
+        matrix.setflags(write=False)
+    return copy
 
 
 def _signals(block):

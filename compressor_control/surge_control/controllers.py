@@ -20,6 +20,7 @@ import numpy as np
 
 from .. import _checks
 from ..components.feedback import FeedbackLaw, _control_line_flows, feedback, feedback_errors
+from ..components.interconnect import read_only_copy
 from ..errors import ParameterError
 from ..model.stability import SurgeLine
 from ..signals import MEASUREMENTS, VALVE_INPUTS
@@ -94,16 +95,6 @@ class SurgeControlLine:
                            np.zeros(1), dp, m)
 
 
-def _read_only_copy(sys):
-    """A copy of the state space ``sys`` whose matrices cannot be written to."""
-    matrices = [np.array(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D)]
-    copy = ct.ss(*matrices, inputs=list(sys.input_labels), outputs=list(sys.output_labels),
-                 states=list(sys.state_labels), name=sys.name)
-    for matrix in (copy.A, copy.B, copy.C, copy.D):
-        matrix.setflags(write=False)
-    return copy
-
-
 @dataclass(frozen=True, eq=False)
 class FeedbackController:
     """A linear controller u = bias + K (y - setpoint) on one valve command.
@@ -142,7 +133,7 @@ class FeedbackController:
         if not isinstance(sys, ct.StateSpace) or not sys.isctime():
             raise ParameterError("system", "must be a continuous-time StateSpace or "
                                  "TransferFunction")
-        sys = _read_only_copy(sys)  # the caller's system edited later changes nothing here
+        sys = read_only_copy(sys)  # the caller's system edited later changes nothing here
         if sys.noutputs != 1:
             raise ParameterError("system", "must have exactly one output (the valve command)")
         if sys.output_labels[0] not in VALVE_INPUTS:

@@ -1,0 +1,23 @@
+"""Linear systems with exact delays, for a control engineer's own loops
+(:mod:`.components.delay_systems`), and the package's Padé forms
+(:mod:`.components.delay`), under one name.
+
+``delay(tau)`` is e^{-tau s}; any python-control LTI system joins it by ``*``, ``+``,
+``feedback`` or by signal name (``interconnect``); ``G(s)`` and
+``G.frequency_response(omega)`` are exact, ``G.pade(order)`` a ``control.StateSpace``.
+"""
+
+from .components.delay import pade_ss, pade_tf
+from .components.delay_systems import (
+    DelayStateSpace,
+    append,
+    as_delay_system,
+    delay,
+    feedback,
+    interconnect,
+    parallel,
+    series,
+)
+
+__all__ = ["DelayStateSpace", "append", "as_delay_system", "delay", "feedback", "interconnect",
+           "pade_ss", "pade_tf", "parallel", "series"]

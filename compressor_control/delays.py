@@ -14,10 +14,11 @@ from .components.delay_systems import (
     as_delay_system,
     delay,
     feedback,
+    from_blocks,
     interconnect,
     parallel,
     series,
 )
 
-__all__ = ["DelayStateSpace", "append", "as_delay_system", "delay", "feedback", "interconnect",
-           "pade_ss", "pade_tf", "parallel", "series"]
+__all__ = ["DelayStateSpace", "append", "as_delay_system", "delay", "feedback", "from_blocks",
+           "interconnect", "pade_ss", "pade_tf", "parallel", "series"]

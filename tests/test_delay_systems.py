@@ -157,3 +157,70 @@ def test_an_algebraic_loop_is_refused():
     unit = ct.ss([], [], [], [[1.0]], inputs="e", outputs="y")
     with pytest.raises(ConvergenceError, match="static loop is singular"):
         feedback(unit, 1.0, sign=1)  # y = e + y
+
+
+# -- from the package (#24 item 5, the frequency domain) ---------------------------------------
+
+@pytest.fixture(scope="module")
+def plant():
+    import dataclasses
+
+    from compressor_control import Actuator, IECValve
+    from compressor_control.rigs import van_helvoirt_2007
+
+    rig = dataclasses.replace(van_helvoirt_2007(pipeline=True),
+                              bleed_valve=IECValve(kv=300.0, x_t=0.7, temperature=302.6),
+                              actuators={"bleed_opening": Actuator(time_constant=0.02)})
+    op = rig.equilibrium(15723.0, 0.30, bleed_opening=0.1)
+    return rig, op, rig.linearize(op, delay="exact")
+
+
+PLANT_OMEGA = np.logspace(-1, 2.5, 400)
+
+
+def test_the_exact_linearisation_is_the_packages_frd_and_its_pade_the_padé_model(plant):
+    """One assembly, two closures: the exact FRD of frequency_response and the Padé model of
+    linearize(pade_order=12), both to 1e-9 of their largest entry (measured 1e-14)."""
+    rig, op, G = plant
+    assert G.input_labels == list(rig.inputs) and G.output_labels == list(rig.outputs)
+    assert G.tau.size == 2 and G.tau == pytest.approx(rig.pipeline.tau, rel=1e-15)
+    exact = rig.frequency_response(op, PLANT_OMEGA).frdata
+    ours = G.frequency_response(PLANT_OMEGA).frdata
+    assert np.max(np.abs(ours - exact)) <= 1e-9 * np.max(np.abs(exact))
+    pade = rig.linearize(op, pade_order=12)(1j * PLANT_OMEGA, squeeze=False)
+    ours = G.pade(12)(1j * PLANT_OMEGA, squeeze=False)
+    assert np.max(np.abs(ours - pade)) <= 1e-9 * np.max(np.abs(pade))
+
+
+def test_a_users_loop_around_the_exact_plant_is_the_pointwise_loop(plant):
+    rig, op, G = plant
+    K = ct.tf([2e-5, 1e-5], [1.0, 0.0], inputs="p_2", outputs="bleed_opening")  # a PI
+    closed = feedback(G["p_2", "bleed_opening"], K, sign=1)
+    g = rig.frequency_response(op, PLANT_OMEGA)["p_2", "bleed_opening"].frdata[0, 0]
+    k = K(1j * PLANT_OMEGA)
+    expected = g / (1 - k * g)
+    np.testing.assert_allclose(closed.frequency_response(PLANT_OMEGA).frdata[0, 0], expected,
+                               rtol=1e-9)
+
+
+def test_the_line_two_port_with_exact_delays(plant):
+    rig, _, _ = plant
+    line = rig.pipeline
+    two_port = line.two_port(delay="exact")
+    assert two_port.input_labels == ["q_i", "p_j"] and two_port.output_labels == ["p_i", "q_j"]
+    np.testing.assert_allclose(two_port(0.0).real, [[line.resistance, 1.0], [-1.0, 0.0]],
+                               atol=1e-12 * line.resistance)  # DC gain [[R, 1], [-1, 0]]
+    np.testing.assert_allclose(two_port.frequency_response(PLANT_OMEGA).frdata,
+                               line.frequency_response(PLANT_OMEGA).frdata, rtol=1e-12)
+
+
+def test_an_open_loop_from_u_to_u_closes_with_pade():
+    """pi * plant has input u and output u (python-control allows it); its Padé form once
+    treated them as one signal ("u is driven twice")."""
+    plant = ct.tf([1.0], [0.5, 1.0], inputs="u_d", outputs="y") * delay(0.3, inputs="u",
+                                                                         outputs="u_d")
+    loop = ct.tf([1.2, 1.0], [1.0, 0.0], inputs="y", outputs="u") * plant
+    assert loop.input_labels == ["u"] and loop.output_labels == ["u"]
+    s = 1j * np.array([0.5, 2.0])
+    expected = (1.2 + 1 / s) * pade_tf(0.3, 6)(s) / (0.5 * s + 1)
+    np.testing.assert_allclose(loop.pade(6)(s, squeeze=True), expected, rtol=1e-12)

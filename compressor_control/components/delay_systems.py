@@ -25,10 +25,10 @@ import numpy as np
 from .. import _checks
 from ..errors import ConvergenceError, ParameterError
 from . import interconnect as _interconnect
-from .delay import pade_ss
+from .delay import Delay, pade_ss
 
-__all__ = ["DelayStateSpace", "append", "as_delay_system", "delay", "feedback", "interconnect",
-           "parallel", "series"]
+__all__ = ["DelayStateSpace", "append", "as_delay_system", "delay", "feedback", "from_blocks",
+           "interconnect", "parallel", "series"]
 
 
 class DelayStateSpace:
@@ -181,12 +181,16 @@ class DelayStateSpace:
         order : int, default 8
             The Padé order of every delay.
         """
-        blocks = [self._P] + [
+        ins, outs = _channels("_in", self._nu), _channels("_out", self._ny)  # an input and
+        inner = _renamed(self, inputs=ins, outputs=outs).P  # an output may share a name
+        blocks = [inner] + [
             pade_ss(t, order, inputs=z, outputs=w, states=[f"{w}_pade{j}" for j in range(order)])
             for t, z, w in zip(self._tau, _channels("z", self._tau.size),
                                _channels("w", self._tau.size), strict=True)]
-        return _interconnect.state_space(blocks, self.input_labels, self.output_labels,
-                                         pade_order=order, name=self._name)
+        closed = _interconnect.state_space(blocks, ins, outs, pade_order=order)
+        return ct.ss(closed.A, closed.B, closed.C, closed.D, inputs=self.input_labels,
+                     outputs=self.output_labels, states=list(closed.state_labels),
+                     name=self._name)
 
     # -- subsystems and algebra ------------------------------------------------------------
     def __getitem__(self, key):
@@ -366,6 +370,25 @@ def interconnect(systems, inputs, outputs, *, name=None) -> DelayStateSpace:
     except ValueError as exc:  # the wiring's: a signal driven twice or connected to nothing
         raise ParameterError("systems", str(exc)) from None
     return DelayStateSpace(P, taus)
+
+
+def from_blocks(blocks, inputs, outputs, *, name=None) -> DelayStateSpace:
+    """The package's named linear blocks (``control.StateSpace`` and
+    :class:`~compressor_control.components.delay.Delay`, as the line's ``blocks()`` and the
+    model's ``linear_blocks`` give them) joined with every delay exact.
+
+    Parameters
+    ----------
+    blocks : sequence
+        ``control.StateSpace`` and ``Delay`` blocks, connected by signal name.
+    inputs, outputs : sequence of str
+        External inputs and the outputs to expose.
+    name : str, optional
+        The result's name.
+    """
+    systems = [delay(b.tau, inputs=b.input, outputs=b.output, name=b.name)
+               if isinstance(b, Delay) else b for b in blocks]
+    return interconnect(systems, inputs, outputs, name=name)
 
 
 def series(*systems) -> DelayStateSpace:

@@ -29,14 +29,14 @@ from dataclasses import dataclass, field
 
 import control as ct
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from .. import _checks
-from ..errors import ConvergenceError, ParameterError
+from ..errors import ParameterError
 from ..signals import line_states
 from . import interconnect as _interconnect
 from .cutoff import SwitchedCutoff
 from .delay import Delay, checked_order, pade_tf
+from .delay_systems import from_blocks
 from .exact_line import exact_two_port
 from .friction import (
     LinearFriction,
@@ -389,8 +389,9 @@ class TransmissionLine:
         return pade_tf(self.tau, order)
 
     # -- the two-port ---------------------------------------------------------------
-    def two_port(self, pade_order: int = 8, *, name: str = "line") -> ct.StateSpace:
-        """The line as a ``control.StateSpace`` two-port with Padé delays.
+    def two_port(self, pade_order: int = 8, *, name: str = "line", delay: str = "pade"):
+        """The line as a two-port: a ``control.StateSpace`` with Padé delays, or with
+        ``delay="exact"`` a :class:`~compressor_control.delays.DelayStateSpace`.
 
         Parameters
         ----------
@@ -400,13 +401,17 @@ class TransmissionLine:
         name : str, default "line"
             System name and prefix of the state names (``line_G_ji_lowpass``, ...,
             ``line_delay_ij_x0``, ...; see :mod:`compressor_control.signals`).
+        delay : {"pade", "exact"}, default "pade"
+            The delays by Padé approximants, or exact.
 
         Returns
         -------
-        control.StateSpace
+        control.StateSpace or DelayStateSpace
             Inputs ``['q_i', 'p_j']`` (m³/s, Pa), outputs ``['p_i', 'q_j']``
             (Pa, m³/s); DC gain [[R, 1], [-1, 0]].
         """
+        if _checks.choice("delay", delay, {"pade", "exact"}) == "exact":
+            return from_blocks(self.blocks(name), TWO_PORT_INPUTS, TWO_PORT_OUTPUTS, name=name)
         checked_order(pade_order)
         return _interconnect.state_space(self.blocks(name), TWO_PORT_INPUTS, TWO_PORT_OUTPUTS,
                                          pade_order=pade_order, name=name)
@@ -543,25 +548,9 @@ class TransmissionLine:
             If fewer than ``count`` peaks exist below (2 count + 1) π/τ (a heavily
             damped line has no peak left).
         """
-        count = _checks.integer("count", count, 1)
-        _checks.choice("model", model, {"krus", "exact"})
-        if 800 * count + 401 > _checks.MAX_FREQUENCIES:  # the search grid's points
-            raise ParameterError("count", f"{count} peaks need more grid points than "
-                                 f"MAX_FREQUENCIES = {_checks.MAX_FREQUENCIES:.0e}")
-        omega = np.linspace(0.0, (2 * count + 1) * np.pi / self.tau, 800 * count + 401)
-        mag = np.abs(self.input_impedance(omega, model))
-        peaks = np.flatnonzero((mag[1:-1] > mag[:-2]) & (mag[1:-1] >= mag[2:])) + 1
-        if peaks.size < count:
-            raise ConvergenceError(
-                f"count: only {peaks.size} impedance peaks below {omega[-1]:.4g} rad/s")
-        found = []
-        for k in peaks[:count]:
-            result = minimize_scalar(
-                lambda w: 1.0 / abs(self.input_impedance([w], model)[0]),
-                bounds=(omega[k - 1], omega[k + 1]), method="bounded",
-                options={"xatol": 1e-10 * omega[k]})
-            found.append(result.x)
-        return np.array(found)
+        from .line_response import resonances
+
+        return resonances(self, count, model)
 
     def blocks(self, name: str = "line"):
         """The named blocks of Fig. 8, for exact interconnection with other linear blocks.

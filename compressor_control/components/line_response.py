@@ -11,10 +11,11 @@ import math
 import control as ct
 import numpy as np
 from numba import njit
+from scipy.optimize import minimize_scalar
 
 from .. import _checks
 from .._jit import LAW
-from ..errors import ParameterError
+from ..errors import ConvergenceError, ParameterError
 from .line_law import line_body
 
 
@@ -104,3 +105,26 @@ def line_response(line, t_final, q_i, p_j, *, timepts=None, steps_per_delay=64):
     return ct.TimeResponseData(time, waves[2:], inputs=np.vstack([q[::2], p[::2]]),
                                output_labels=["p_i", "q_j"], input_labels=["q_i", "p_j"],
                                sysname="line", params={"step": h})
+
+
+def resonances(line, count, model):
+    """:meth:`TransmissionLine.resonances` (see there)."""
+    count = _checks.integer("count", count, 1)
+    _checks.choice("model", model, {"krus", "exact"})
+    if 800 * count + 401 > _checks.MAX_FREQUENCIES:  # the search grid's points
+        raise ParameterError("count", f"{count} peaks need more grid points than "
+                             f"MAX_FREQUENCIES = {_checks.MAX_FREQUENCIES:.0e}")
+    omega = np.linspace(0.0, (2 * count + 1) * np.pi / line.tau, 800 * count + 401)
+    mag = np.abs(line.input_impedance(omega, model))
+    peaks = np.flatnonzero((mag[1:-1] > mag[:-2]) & (mag[1:-1] >= mag[2:])) + 1
+    if peaks.size < count:
+        raise ConvergenceError(
+            f"count: only {peaks.size} impedance peaks below {omega[-1]:.4g} rad/s")
+    found = []
+    for k in peaks[:count]:
+        result = minimize_scalar(
+            lambda w: 1.0 / abs(line.input_impedance([w], model)[0]),
+            bounds=(omega[k - 1], omega[k + 1]), method="bounded",
+            options={"xatol": 1e-10 * omega[k]})
+        found.append(result.x)
+    return np.array(found)

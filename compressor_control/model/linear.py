@@ -18,6 +18,7 @@ import numpy as np
 from .. import _checks
 from ..components import interconnect
 from ..components.delay import checked_order, pade_bandwidth
+from ..components.delay_systems import from_blocks
 from ..components.greitzer import compressor_rise, greitzer_core
 from ..components.map_law import map_weights
 from ..components.rotor import compressor_torque
@@ -122,13 +123,15 @@ def _static(gain, inputs, outputs, name):
                  name=name)
 
 
-def linearize(system, op, pade_order: int = 8) -> ct.StateSpace:
-    """Linearisation of ``system`` around ``op`` as a ``control.StateSpace``.
+def linearize(system, op, pade_order: int = 8, *, delay: str = "pade"):
+    """Linearisation of ``system`` around ``op``: a ``control.StateSpace`` with the line's
+    delays as Padé approximants, or with ``delay="exact"`` a
+    :class:`~compressor_control.delays.DelayStateSpace` with them exact.
 
     Inputs :attr:`~compressor_control.CompressionSystem.inputs`, outputs
     :attr:`~compressor_control.CompressionSystem.outputs`, all deviations from ``op``;
     states as :meth:`~compressor_control.CompressionSystem.states` with ``pade_order``
-    (the line's delays as Padé approximants of that order).
+    (without the Padé states for ``delay="exact"``).
 
     Parameters
     ----------
@@ -138,9 +141,14 @@ def linearize(system, op, pade_order: int = 8) -> ct.StateSpace:
         The equilibrium to linearise at.
     pade_order : int, default 8
         Padé order of the line's delays.
+    delay : {"pade", "exact"}, default "pade"
+        The delays by Padé approximants, or exact.
     """
+    blocks = linear_blocks(system, op)
+    if _checks.choice("delay", delay, {"pade", "exact"}) == "exact":
+        return from_blocks(blocks, system.inputs, system.outputs, name="linearized")
     checked_order(pade_order)
-    return interconnect.state_space(linear_blocks(system, op), system.inputs, system.outputs,
+    return interconnect.state_space(blocks, system.inputs, system.outputs,
                                     pade_order=pade_order, name="linearized")
 
 

@@ -479,8 +479,9 @@ class CompressionSystem:
         """
         return nonlinear.steady_state(self, op, pade_order)
 
-    def linearize(self, op: OperatingPoint, pade_order: int = 8) -> ct.StateSpace:
-        """Linearisation around ``op`` as a ``control.StateSpace``.
+    def linearize(self, op: OperatingPoint, pade_order: int = 8, *, delay: str = "pade"):
+        """Linearisation around ``op``: a ``control.StateSpace`` with Padé delays, or with
+        ``delay="exact"`` a :class:`~compressor_control.delays.DelayStateSpace`.
 
         See :func:`compressor_control.model.linear.linearize`.
 
@@ -490,8 +491,10 @@ class CompressionSystem:
             The equilibrium, from :meth:`equilibrium`.
         pade_order : int, default 8
             Padé order of the line's delays.
+        delay : {"pade", "exact"}, default "pade"
+            The delays by Padé approximants, or exact.
         """
-        return linear.linearize(self, op, pade_order)
+        return linear.linearize(self, op, pade_order, delay=delay)
 
     def frequency_response(self, op: OperatingPoint, omega, *, delay: str = "exact",
                            pade_order: int = 8) -> ct.FrequencyResponseData:

@@ -812,3 +812,51 @@ def test_rig_file_messages_name_the_file_once_and_show_no_internals(tmp_path, ca
     assert "required" not in err
     assert _checks.shown(np.float64(1.5)) == "1.5" and not re.search("np\\.", _checks.shown(
         [1.0]))
+
+
+STATE_SPACE_CONTROLLER = """
+[bleed_valve]
+type = "iec"
+kv = 300.0
+x_t = 0.7
+temperature = 302.6
+
+[actuators.bleed_opening]
+time_constant = 0.02
+
+[controller]
+type = "state_space"
+actuator = "bleed_opening"
+inputs = ["p_2"]
+A = [[-1.0]]
+B = {B}
+C = [[1e-4]]
+D = [[1e-4]]
+setpoint = {{ p_2 = 1.5e5 }}
+bias = 0.1
+"""
+
+
+def test_a_state_space_controller_whose_b_does_not_fit_a_is_named(tmp_path):
+    """It gave python-control's ControlDimension traceback."""
+    from compressor_control.config import load_config
+
+    good = short_rig_file(tmp_path)
+    good.write_text(good.read_text().replace(
+        "[run]", STATE_SPACE_CONTROLLER.format(B="[[1.0]]") + "\n[run]"))
+    _, run = load_config(good)
+    assert run.options["controller"].system.B.shape == (1, 1)
+    bad = short_rig_file(tmp_path)
+    bad.write_text(bad.read_text().replace(
+        "[run]", STATE_SPACE_CONTROLLER.format(B="[[1.0, 2.0]]") + "\n[run]"))
+    with pytest.raises(ConfigError, match=r"^controller\.B: must have shape \(1, 1\) for 1 "
+                                          r"states and 1 measurements \['p_2'\], got \(1, 2\)"):
+        load_config(bad)
+
+
+def test_a_shutoff_pressure_for_a_speed_the_map_lacks_is_refused():
+    from compressor_control import CompressorMap
+
+    points = [[13783.0, m, 4.5e4 - 2e3 * m * m] for m in (3.0, 3.5, 4.0, 4.5)]
+    with pytest.raises(ParameterError, match="^shutoff_pressure: no speed line at 12345"):
+        CompressorMap.from_points(points, shutoff_pressure={13783.0: 3e4, 12345.0: 3e4})

@@ -324,9 +324,13 @@ class CompressorMap:
                     speed / speeds[0]) ** 2
             lines.append(SpeedLine.fit(speed, rows[:, 1], rows[:, 2], shutoff_pressure=dp0,
                                        degree=degree, reverse_coefficient=reverse.get(speed)))
-        unused = sorted(set(reverse) - set(speeds.tolist()))
-        if unused:
-            raise ParameterError("reverse_coefficient", f"no speed line at {unused[0]:g}")
+        for name, given in (("reverse_coefficient", reverse), ("shutoff_pressure",
+                                                               shutoff_pressure)):
+            unused = sorted(set(given) - set(speeds.tolist())) if isinstance(
+                given, Mapping) else []
+            if unused:  # a speed the map does not have: a typo, not to be dropped silently
+                raise ParameterError(name, f"no speed line at {unused[0]:g} rev/min (the "
+                                     f"map's speeds: {speeds.tolist()})")
         return cls(tuple(lines), extrapolate=extrapolate)
 
     @classmethod

@@ -11,7 +11,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 
-import control as ct
 import numpy as np
 
 from .. import _atomic, _checks
@@ -539,7 +538,7 @@ def _controller(c, system, run):
     if kind == "anti_surge" or "scl_deviation" in inputs:
         options["control_line"] = _control_line(c, system)
     keys = _same("gain", "kp", "ki", "zero", "pole", "bias", "start_time", "anti_windup",
-                 "setpoint", "margin")
+                 "setpoint", "margin", "A", "B", "C", "D")
     keys["system"] = "A"
     if kind == "anti_surge":
         line = options.pop("control_line")
@@ -547,9 +546,9 @@ def _controller(c, system, run):
             line, c["kp"], c["ki"], actuator=valve, **options), keys)
     setpoint = _setpoint(c["setpoint"], inputs, system, run)
     if kind == "state_space":
-        return _checked("controller", lambda: sc.FeedbackController(
-            ct.ss(c["A"], c["B"], c["C"], c["D"], inputs=inputs, outputs=[valve]), setpoint,
-            c["bias"], **options), keys)
+        return _checked("controller", lambda: sc.state_space_controller(
+            c["A"], c["B"], c["C"], c["D"], inputs=inputs, actuator=valve, setpoint=setpoint,
+            bias=c["bias"], **options), keys)
     build = {"proportional": lambda: sc.proportional(c["gain"], **common),
              "pi": lambda: sc.pi_controller(c["kp"], c["ki"], **common),
              "lead_lag": lambda: sc.lead_lag(c["gain"], c["zero"], c["pole"], **common)}[kind]

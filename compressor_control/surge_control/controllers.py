@@ -33,6 +33,7 @@ __all__ = [
     "lead_lag",
     "pi_controller",
     "proportional",
+    "state_space_controller",
 ]
 
 
@@ -336,6 +337,47 @@ def lead_lag(gain, zero, pole, *, measurement, actuator, setpoint, bias, **optio
     z, p = _checks.positive("zero", zero), _checks.positive("pole", pole)
     return _controller(ct.tf([gain / z, gain], [1.0 / p, 1.0]), measurement, actuator, setpoint,
                        bias, **options)
+
+
+def state_space_controller(A, B, C, D, *, inputs, actuator, setpoint, bias, **options):
+    """A controller from the matrices of its state space: dx/dt = A x + B e, command = bias +
+    C x + D e, e the measurements ``inputs`` less their ``setpoint``.
+
+    Parameters
+    ----------
+    A, B, C, D : array_like
+        (n, n), (n, m), (1, n) and (1, m) for n states and m measurements (empty for n = 0).
+    inputs : sequence of str
+        The m measurements (:data:`MEASUREMENTS`).
+    actuator : str
+        The valve input driven.
+    setpoint : mapping
+        Each measurement's set-point.
+    bias : float
+        The command at zero error.
+    **options
+        As for :class:`FeedbackController`.
+
+    Raises
+    ------
+    ParameterError
+        Naming the matrix whose shape does not fit the others (``A``, ``B``, ``C``, ``D``).
+    """
+    inputs = list(inputs)
+    A = _checks.frozen_array("A", A)
+    n, m = (A.shape[0] if A.size else 0), len(inputs)
+    expected = {"A": (n, n), "B": (n, m), "C": (1, n), "D": (1, m)}
+    matrices = {}
+    for name, value in (("A", A), ("B", B), ("C", C), ("D", D)):
+        matrix = np.atleast_2d(_checks.frozen_array(name, value))
+        if matrix.size == 0 and 0 in expected[name]:
+            matrix = np.zeros(expected[name])  # no states: an empty matrix of any shape
+        if matrix.shape != expected[name]:
+            raise ParameterError(name, f"must have shape {expected[name]} for {n} states and "
+                                 f"{m} measurements {inputs}, got {matrix.shape}")
+        matrices[name] = matrix
+    system = ct.ss(*matrices.values(), inputs=inputs, outputs=[actuator])
+    return FeedbackController(system, setpoint, bias, **options)
 
 
 def anti_surge_controller(control_line, kp, ki, *, actuator="bleed_opening", **options):

@@ -179,8 +179,10 @@ PLANT_OMEGA = np.logspace(-1, 2.5, 400)
 
 
 def test_the_exact_linearisation_is_the_packages_frd_and_its_pade_the_padé_model(plant):
-    """One assembly, two closures: the exact FRD of frequency_response and the Padé model of
-    linearize(pade_order=12), both to 1e-9 of their largest entry (measured 1e-14)."""
+    """One assembly, two closures: with the delays exact it is what frequency_response gives
+    (the package's exact FRD now goes this way: a consistency check); closed with Padé
+    blocks by the other path (interconnect.state_space) it is linearize(pade_order=12), to
+    1e-9 of the largest entry (measured 7e-15): the independent check."""
     rig, op, G = plant
     assert G.input_labels == list(rig.inputs) and G.output_labels == list(rig.outputs)
     assert G.tau.size == 2 and G.tau == pytest.approx(rig.pipeline.tau, rel=1e-15)
@@ -210,8 +212,16 @@ def test_the_line_two_port_with_exact_delays(plant):
     assert two_port.input_labels == ["q_i", "p_j"] and two_port.output_labels == ["p_i", "q_j"]
     np.testing.assert_allclose(two_port(0.0).real, [[line.resistance, 1.0], [-1.0, 0.0]],
                                atol=1e-12 * line.resistance)  # DC gain [[R, 1], [-1, 0]]
-    np.testing.assert_allclose(two_port.frequency_response(PLANT_OMEGA).frdata,
-                               line.frequency_response(PLANT_OMEGA).frdata, rtol=1e-12)
+    # Lossless and without the low-pass the Krus structure is exact: Eq. 8's two-port, an
+    # independent formula (tanh, cosh), to 1e-9 of its largest entry.
+    import dataclasses
+    import math
+
+    lossless = dataclasses.replace(line, resistance=0.0, omega_l=math.inf)
+    omega = np.linspace(0.5, 12.0 * math.pi / line.tau, 300)
+    ours = lossless.two_port(delay="exact").frequency_response(omega).frdata
+    exact = lossless.frequency_response(omega, model="exact").frdata
+    assert np.max(np.abs(ours - exact)) <= 1e-9 * np.max(np.abs(exact))
 
 
 def test_an_open_loop_from_u_to_u_closes_with_pade():
@@ -224,3 +234,20 @@ def test_an_open_loop_from_u_to_u_closes_with_pade():
     s = 1j * np.array([0.5, 2.0])
     expected = (1.2 + 1 / s) * pade_tf(0.3, 6)(s) / (0.5 * s + 1)
     np.testing.assert_allclose(loop.pade(6)(s, squeeze=True), expected, rtol=1e-12)
+
+
+def test_a_frequency_on_a_pole_is_refused_not_nan():
+    """An integrator's FRD at ω = 0 came back NaN."""
+    L = ct.tf([1.0], [1.0, 0.0], inputs="u", outputs="y") * delay(0.1, inputs="v", outputs="u")
+    with pytest.raises(ParameterError, match="^s: 0.*is a pole"):
+        L.frequency_response([0.0, 1.0])
+    np.testing.assert_allclose(L(1j)[0, 0], np.exp(-0.1j) / 1j, rtol=1e-15)
+
+
+def test_a_frequency_on_a_root_of_the_delay_loop_is_refused_not_nan():
+    """1/(1 - e^{-s}) at s = 0, where 1 - e^{-s} vanishes."""
+    unit = ct.ss([], [], [], [[1.0]], inputs="e", outputs="y")
+    N = feedback(unit, delay(1.0, inputs="y", outputs="f"), sign=1)
+    with pytest.raises(ConvergenceError, match="characteristic root of the delay loop"):
+        N(0.0)
+    np.testing.assert_allclose(N(1j)[0, 0], 1.0 / (1.0 - np.exp(-1j)), rtol=1e-15)

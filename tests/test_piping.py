@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from compressor_control import ConfigError, ParameterError, analysis
 from compressor_control.components import interconnect, piping
 from compressor_control.components.delay import Delay
+from compressor_control.components.delay_systems import from_blocks
 from compressor_control.components.piping import Volume
 from compressor_control.config import load_config, save_rig
 from compressor_control.config.load import RunSettings
@@ -52,8 +53,8 @@ def test_a_lossless_line_split_in_halves_is_the_exact_whole(rig):
     half = dataclasses.replace(whole, length=whole.length / 2)
     system = dataclasses.replace(rig, pipeline=[half, half])
     omega = np.linspace(0.5, 12.0 * math.pi / whole.tau, 400)
-    fresp = interconnect.frequency_response(chains.chain_blocks(system), ["m_in", "p_2"],
-                                            ["p_c", "m_p"], omega).frdata
+    fresp = from_blocks(chains.chain_blocks(system), ["m_in", "p_2"],
+                        ["p_c", "m_p"]).frequency_response(omega).frdata
     rho = whole.density  # chain (ṁ_in, p_2) -> (p_c, ṁ_p); Eq. 8 (q_i, p_j) -> (p_i, q_j)
     chain = np.array([[fresp[0, 0] * rho, fresp[0, 1]], [-fresp[1, 0], -fresp[1, 1] / rho]])
     exact = whole.frequency_response(omega, model="exact").frdata
@@ -71,9 +72,8 @@ def test_a_lossy_krus_line_split_in_halves_against_the_exact_whole(rig):
     omega = np.linspace(0.25 * math.pi / whole.tau, 0.75 * math.pi / whole.tau, 4001)
 
     def peak(system):  # p_c per ṁ_in with p_2 held
-        z = np.abs(interconnect.frequency_response(chains.chain_blocks(system),
-                                                   ["m_in", "p_2"], ["p_c"],
-                                                   omega).frdata[0, 0])
+        z = np.abs(from_blocks(chains.chain_blocks(system), ["m_in", "p_2"],
+                               ["p_c"]).frequency_response(omega).frdata[0, 0])
         return omega[np.argmax(z)], z.max()
 
     exact = np.abs(whole.frequency_response(omega, model="exact").frdata[0, 0]) / whole.density

@@ -8,9 +8,11 @@ the static loop is solved exactly:
 
     u = M y + N w,   y = C x + D u   =>   y = (I - D M)^{-1} (C x + D N w).
 
-The same wiring is evaluated two ways: as a ``control.StateSpace`` with each
-:class:`~compressor_control.delay.Delay` replaced by its Padé realisation, and
-as a frequency response with the delays exact.
+The same wiring is closed two ways: here as a ``control.StateSpace`` with each
+:class:`~compressor_control.delay.Delay` replaced by its Padé realisation, and by
+:func:`~compressor_control.delays.from_blocks` as a
+:class:`~compressor_control.delays.DelayStateSpace` with the delays exact (its frequency
+response is the package's exact one).
 """
 
 from collections.abc import Sequence
@@ -22,8 +24,7 @@ from scipy.linalg import block_diag
 from ..errors import ConvergenceError
 from .delay import Delay
 
-__all__ = ["frequency_response", "linear_law_matrices", "read_only_copy", "state_space",
-           "transfer_matrix"]
+__all__ = ["linear_law_matrices", "read_only_copy", "state_space"]
 
 
 def state_space(blocks: Sequence, inputs: Sequence[str], outputs: Sequence[str], *,
@@ -64,66 +65,6 @@ def state_space(blocks: Sequence, inputs: Sequence[str], outputs: Sequence[str],
     kwargs = {"name": name} if name is not None else {}
     return ct.ss(Au, Bu, Cy[out_index], Dy[out_index], 0, inputs=list(inputs),
                  outputs=list(outputs), states=states, **kwargs)
-
-
-def frequency_response(blocks: Sequence, inputs: Sequence[str], outputs: Sequence[str],
-                       omega, *, name: str | None = None) -> ct.FrequencyResponseData:
-    """Frequency response of the interconnection, with every :class:`Delay` exact.
-
-    Parameters
-    ----------
-    blocks, inputs, outputs
-        As in :func:`state_space`.
-    omega : array_like
-        Angular frequencies in rad/s, >= 0, strictly increasing.
-    name : str, optional
-        Name of the FRD.
-
-    Returns
-    -------
-    control.FrequencyResponseData
-        Response of shape (len(outputs), len(inputs), len(omega)).
-    """
-    omega = np.asarray(omega, dtype=float)
-    response = transfer_matrix(blocks, inputs, outputs, 1j * omega)
-    kwargs = {"name": name} if name is not None else {}
-    return ct.frd(response, omega, inputs=list(inputs), outputs=list(outputs), **kwargs)
-
-
-def transfer_matrix(blocks: Sequence, inputs: Sequence[str], outputs: Sequence[str],
-                    s) -> np.ndarray:
-    """The interconnection's transfer matrix at the complex frequencies ``s`` (rad/s), every
-    :class:`Delay` exact: shape (len(outputs), len(inputs), len(s)).
-
-    Parameters
-    ----------
-    blocks : sequence
-        ``control.StateSpace`` blocks and :class:`Delay` blocks, connected by signal names.
-    inputs, outputs : sequence of str
-        External input and output signals.
-    s : array_like
-        Complex frequencies in rad/s.
-    """
-    s = np.asarray(s, dtype=complex).reshape(-1)
-    M, N, out_index = _wiring(blocks, inputs, outputs)
-    D = np.zeros((len(s), M.shape[1], M.shape[0]), dtype=complex)
-    row = col = 0
-    for b in blocks:
-        if isinstance(b, Delay):
-            resp = b.response(s)[:, None, None]
-            p = m = 1
-        else:
-            p, m = b.noutputs, b.ninputs
-            resp = np.moveaxis(b(s, squeeze=False), -1, 0)
-        D[:, row:row + p, col:col + m] = resp
-        row, col = row + p, col + m
-    # y = (I - D M)^{-1} D N w, one solve per frequency.
-    eye = np.eye(M.shape[1])
-    try:
-        Y = np.linalg.solve(eye - D @ M, D @ N)
-    except np.linalg.LinAlgError as exc:
-        raise ConvergenceError("the interconnection's static loop is singular") from exc
-    return np.moveaxis(Y[:, out_index, :], 0, -1)
 
 
 def read_only_copy(sys, *, inputs=None, outputs=None, states=None, name=None):

@@ -445,8 +445,8 @@ class TransmissionLine:
         if friction is not None and model != "exact":
             raise ParameterError("friction", 'applies to model="exact"')
         if model == "krus":
-            return _interconnect.frequency_response(self.blocks(name), TWO_PORT_INPUTS,
-                                                    TWO_PORT_OUTPUTS, omega, name=name)
+            return from_blocks(self.blocks(name), TWO_PORT_INPUTS,
+                               TWO_PORT_OUTPUTS).frequency_response(omega, name=name)
         return ct.frd(exact_two_port(self, omega, friction), omega, inputs=list(TWO_PORT_INPUTS),
                       outputs=list(TWO_PORT_OUTPUTS), name=name)
 

@@ -181,8 +181,7 @@ def frequency_response(system, op, omega, *, delay: str = "exact",
         _warn_if_pade_too_short(system, pade_order, omega)
         return ct.frd(sys(1j * omega, squeeze=False), omega, inputs=system.inputs,
                       outputs=system.outputs, name="linearized")
-    return interconnect.frequency_response(linear_blocks(system, op), system.inputs,
-                                           system.outputs, omega, name="linearized")
+    return linearize(system, op, delay="exact").frequency_response(omega, name="linearized")
 
 
 def _warn_if_pade_too_short(system, pade_order, omega):
@@ -216,5 +215,4 @@ def transfer_matrix(system, op, s) -> np.ndarray:
     s = np.asarray(s, dtype=complex).reshape(-1)
     if not np.all(np.isfinite(s)):
         raise ParameterError("s", "must be finite complex frequencies")
-    return interconnect.transfer_matrix(linear_blocks(system, op), system.inputs,
-                                        system.outputs, s)
+    return linearize(system, op, delay="exact")(s)

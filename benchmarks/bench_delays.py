@@ -1,10 +1,17 @@
-"""Benchmark: a 1000-point frequency response of the coupled preset's linearisation (issue
-#24 item 6), best of ``--repeat``: the exact-delay ``DelayStateSpace`` (8 states and the
-line's two delays), the package's exact ``frequency_response`` (its own interconnection), and
-python-control's FRD of the Padé-8 model (24 states) -- what a user would take instead.
-``--busy N`` beside N busy processes of its own.
+"""Benchmark: the coupled preset's linearisation with its delays exact (issue #24 item 6),
+best of ``--repeat``, beside ``--busy N`` busy processes of its own.
 
-Run by hand:  python benchmarks/bench_delays.py [--busy 2] [--repeat 5]
+* ``--what frd``: a 1000-point frequency response -- the exact-delay ``DelayStateSpace`` (8
+  states and the line's two delays), the package's exact ``frequency_response``, and
+  python-control's FRD of the Padé-8 model (24 states), what a user would take instead.
+* ``--what time``: a 5 s throttle step response at 512 Hz -- ``delays.step_response`` of the
+  exact model, ``ct.forced_response`` of the Padé-8 model on the same grid, and a method of
+  steps on ``scipy.integrate.solve_ivp`` (LSODA, one solve per delay interval, the delayed
+  signals from the previous intervals' dense output: PR #1148's way) at the tolerance that
+  first reaches the exact response's accuracy, both measured against the exact response at
+  τ/512.
+
+Run by hand:  python benchmarks/bench_delays.py [--what frd|time|all] [--busy 2] [--repeat 5]
 """
 
 import argparse
@@ -12,30 +19,98 @@ import argparse
 import control as ct
 import numpy as np
 from bench_startup import busy
+from scipy.integrate import solve_ivp
 from timing import best_of
 
+from compressor_control.delays import step_response
 from compressor_control.rigs import van_helvoirt_2007
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--what", choices=["frd", "time", "all"], default="all")
     parser.add_argument("--busy", type=int, default=0)
     parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args()
     rig = van_helvoirt_2007(pipeline=True)
     op = rig.equilibrium(15723.0, 0.5)
     exact, pade = rig.linearize(op, delay="exact"), rig.linearize(op, pade_order=8)
-    omega = np.logspace(-1, 2.5, 1000)
     with busy(args.busy):
-        ours, frd = best_of(lambda: exact.frequency_response(omega), args.repeat)
-        package, reference = best_of(lambda: rig.frequency_response(op, omega), args.repeat)
-        peer, _ = best_of(lambda: ct.frd(pade, omega), args.repeat)
+        if args.what in ("frd", "all"):
+            frequency_domain(rig, op, exact, pade, args)
+        if args.what in ("time", "all"):
+            time_domain(exact, pade, args)
+
+
+def frequency_domain(rig, op, exact, pade, args):
+    omega = np.logspace(-1, 2.5, 1000)
+    ours, frd = best_of(lambda: exact.frequency_response(omega), args.repeat)
+    package, reference = best_of(lambda: rig.frequency_response(op, omega), args.repeat)
+    peer, _ = best_of(lambda: ct.frd(pade, omega), args.repeat)
     apart = np.max(np.abs(frd.frdata - reference.frdata)) / np.max(np.abs(reference.frdata))
     print(f"1000-point FRD beside {args.busy} busy processes, best of {args.repeat}:")
     print(f"  DelayStateSpace ({exact.nstates} states, {exact.tau.size} delays), exact: "
           f"{1e3 * ours:.1f} ms")
     print(f"  rig.frequency_response, exact: {1e3 * package:.1f} ms ({apart:.1e} apart)")
     print(f"  ct.frd of the Padé-8 model ({pade.nstates} states): {1e3 * peer:.1f} ms")
+
+
+def time_domain(exact, pade, args):
+    t = np.arange(0.0, 5.0 + 1e-9, 1.0 / 512)
+    u = exact.input_labels.index("throttle_opening")
+    reference = step_response(exact, t, input=u, max_step=exact.tau.min() / 512).outputs[:, 0]
+    scale = np.max(np.abs(reference))
+
+    def error(y):
+        return np.max(np.abs(y - reference)) / scale
+
+    ours, r = best_of(lambda: step_response(exact, t, input=u), args.repeat)
+    U = np.zeros((pade.ninputs, t.size))
+    U[pade.input_labels.index("throttle_opening")] = 1.0
+    peer, p = best_of(lambda: ct.forced_response(pade, t, U), args.repeat)
+    print(f"5 s step response at 512 Hz beside {args.busy} busy processes, best of "
+          f"{args.repeat} (error: max |y - exact at τ/512| / max |y|):")
+    print(f"  delays.step_response, exact ({exact.nstates} states): {1e3 * ours:.1f} ms, "
+          f"error {error(r.outputs[:, 0]):.1e}")
+    print(f"  ct.forced_response of the Padé-8 model ({pade.nstates} states): "
+          f"{1e3 * peer:.1f} ms, error {error(p.outputs):.1e} (the Padé delays' own)")
+    for rtol in (1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11):
+        lsoda, y = best_of(lambda rtol=rtol: method_of_steps(exact, t, u, rtol), 1)
+        if error(y) <= error(r.outputs[:, 0]) or rtol == 1e-11:
+            break
+    print(f"  method of steps on solve_ivp(LSODA), rtol = atol·1e3 = {rtol:.0e}: "
+          f"{1e3 * lsoda:.0f} ms, error {error(y):.1e} ({lsoda / ours:.0f}x the exact one)")
+
+
+def method_of_steps(sys, t, u, rtol):
+    """The peer: x' = A x + B1 e_u + B2 z(t - tau), z = C2 x + D21 e_u (retarded: D22 = 0),
+    one LSODA solve per interval of length min(tau), zero past."""
+    P, nu, ny = sys.P, sys.ninputs, sys.noutputs
+    A, B, C, D = (np.asarray(M) for M in (P.A, P.B, P.C, P.D))
+    B1, B2, C1, C2 = B[:, u], B[:, nu:], C[:ny], C[ny:]
+    D11, D12, D21 = D[:ny, u], D[:ny, nu:], D[ny:, u]
+    assert not np.any(D[ny:, nu:]), "the peer takes retarded systems only"
+    tau, pieces = sys.tau, []
+
+    def z(s):
+        for t0, t1, sol in reversed(pieces):
+            if s >= t0:
+                return C2 @ sol(min(s, t1)) + D21
+        return np.zeros(tau.size)
+
+    def delayed(s):
+        return np.array([z(s - tk)[k] for k, tk in enumerate(tau)])
+
+    x, t0, step = np.zeros(A.shape[0]), 0.0, tau.min()
+    while t0 < t[-1]:
+        t1 = min(t0 + step, t[-1])
+        sol = solve_ivp(lambda s, x: A @ x + B1 + B2 @ delayed(s), (t0, t1), x,
+                        method="LSODA", rtol=rtol, atol=rtol * 1e-3, dense_output=True).sol
+        pieces.append((t0, t1, sol))
+        x, t0 = sol(t1), t1
+    states = np.array([next(sol for a, b, sol in pieces if a <= s <= b)(s) for s in t]).T
+    w = np.array([delayed(s) for s in t]).T
+    return (C1 @ states + D12 @ w + D11[:, None])
 
 
 if __name__ == "__main__":

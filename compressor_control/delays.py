@@ -4,7 +4,9 @@
 
 ``delay(tau)`` is e^{-tau s}; any python-control LTI system joins it by ``*``, ``+``,
 ``feedback`` or by signal name (``interconnect``); ``G(s)`` and
-``G.frequency_response(omega)`` are exact, ``G.pade(order)`` a ``control.StateSpace``.
+``G.frequency_response(omega)`` are exact, ``G.pade(order)`` a ``control.StateSpace``;
+``step_response``, ``impulse_response``, ``initial_response`` and ``forced_response`` march
+it in time with the delays exact (:mod:`.simulation.delay_response`).
 """
 
 from .components.delay import pade_ss, pade_tf
@@ -19,6 +21,13 @@ from .components.delay_systems import (
     parallel,
     series,
 )
+from .simulation.delay_response import (
+    forced_response,
+    impulse_response,
+    initial_response,
+    step_response,
+)
 
-__all__ = ["DelayStateSpace", "append", "as_delay_system", "delay", "feedback", "from_blocks",
-           "interconnect", "pade_ss", "pade_tf", "parallel", "series"]
+__all__ = ["DelayStateSpace", "append", "as_delay_system", "delay", "feedback",
+           "forced_response", "from_blocks", "impulse_response", "initial_response",
+           "interconnect", "pade_ss", "pade_tf", "parallel", "series", "step_response"]

@@ -6,7 +6,8 @@ echoes τ later are queued and stepped onto (:func:`next_kink`); events — rela
 actuator saturation and rate limits — are detected as sign changes of their switching
 functions over a step (:func:`crossing`) and located on the step's cubic Hermite interpolant
 by Illinois iteration (:func:`hermite`, :func:`illinois`). Used by
-:mod:`~compressor_control.simulation.kernel`.
+:mod:`~compressor_control.simulation.kernel`; the Hermite interpolant (and its slope) is also
+the dense output of :mod:`~compressor_control.simulation.delay_response`.
 """
 
 import math
@@ -25,6 +26,16 @@ def hermite(x0, f0, x1, f1, h, theta, out):
     c, d = -2 * t3 + 3 * t2, t3 - t2
     for i in range(x0.size):
         out[i] = a * x0[i] + b * h * f0[i] + c * x1[i] + d * h * f1[i]
+
+
+@njit(**KERNEL_INLINE)
+def hermite_slope(x0, f0, x1, f1, h, theta, out):
+    """The time derivative of :func:`hermite`'s interpolant at θ."""
+    t2 = theta * theta
+    a, b = (6 * t2 - 6 * theta) / h, 3 * t2 - 4 * theta + 1
+    c, d = (-6 * t2 + 6 * theta) / h, 3 * t2 - 2 * theta
+    for i in range(x0.size):
+        out[i] = a * x0[i] + b * f0[i] + c * x1[i] + d * f1[i]
 
 
 @njit(**KERNEL_INLINE)

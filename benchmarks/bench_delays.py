@@ -10,11 +10,18 @@ best of ``--repeat``, beside ``--busy N`` busy processes of its own.
   signals from the previous intervals' dense output: PR #1148's way) at the tolerance that
   first reaches the exact response's accuracy, both measured against the exact response at
   τ/512.
+* ``--what roots`` (issue #25 item 4): the exact characteristic roots of the preset's
+  linearisation (``poles()`` and ``is_stable()``) beside the eigenvalues of its Padé-8 and
+  Padé-20 models (24 and 48 states, what a user would take instead), the six rightmost
+  compared; and the exact root locus of a bleed-valve P gain on p_2 over 200 gains beside
+  the Padé-8 closed loop's eigenvalues at the same gains.
 
-Run by hand:  python benchmarks/bench_delays.py [--what frd|time|all] [--busy 2] [--repeat 5]
+Run by hand:  python benchmarks/bench_delays.py [--what frd|time|roots|all] [--busy 2]
+[--repeat 5]
 """
 
 import argparse
+import dataclasses
 
 import control as ct
 import numpy as np
@@ -22,13 +29,15 @@ from bench_startup import busy
 from scipy.integrate import solve_ivp
 from timing import best_of
 
+from compressor_control import Actuator, IECValve
+from compressor_control import surge_control as sc
 from compressor_control.delays import step_response
 from compressor_control.rigs import van_helvoirt_2007
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--what", choices=["frd", "time", "all"], default="all")
+    parser.add_argument("--what", choices=["frd", "time", "roots", "all"], default="all")
     parser.add_argument("--busy", type=int, default=0)
     parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args()
@@ -40,6 +49,9 @@ def main():
             frequency_domain(rig, op, exact, pade, args)
         if args.what in ("time", "all"):
             time_domain(exact, pade, args)
+        if args.what in ("roots", "all"):
+            roots(rig, op, exact, args)
+            locus(args)
 
 
 def frequency_domain(rig, op, exact, pade, args):
@@ -111,6 +123,37 @@ def method_of_steps(sys, t, u, rtol):
     states = np.array([next(sol for a, b, sol in pieces if a <= s <= b)(s) for s in t]).T
     w = np.array([delayed(s) for s in t]).T
     return (C1 @ states + D12 @ w + D11[:, None])
+
+
+def roots(rig, op, exact, args):
+    ours, found = best_of(exact.poles, args.repeat)
+    verdict, stable = best_of(exact.is_stable, args.repeat)
+    print(f"characteristic roots beside {args.busy} busy processes, best of {args.repeat}:")
+    print(f"  DelayStateSpace.poles() ({exact.nstates} states, {exact.tau.size} delays): "
+          f"{1e3 * ours:.0f} ms, {found.size} roots; is_stable(): {1e3 * verdict:.0f} ms "
+          f"({stable})")
+    for order in (8, 20):
+        model = rig.linearize(op, pade_order=order)
+        peer, eig = best_of(lambda model=model: np.linalg.eigvals(model.A), args.repeat)
+        apart = max(np.min(np.abs(eig - s)) / abs(s) for s in found[:6])
+        print(f"  eigenvalues of the Padé-{order} model ({model.nstates} states): "
+              f"{1e3 * peer:.1f} ms, six rightmost {apart:.1e} from the exact roots")
+
+
+def locus(args):
+    rig = dataclasses.replace(van_helvoirt_2007(pipeline=True),
+                              bleed_valve=IECValve(kv=300.0, x_t=0.7, temperature=302.6),
+                              actuators={"bleed_opening": Actuator(time_constant=0.02)})
+    op = rig.equilibrium(15723.0, 0.30, bleed_opening=0.1)
+    gains = np.concatenate([[0.0], np.geomspace(1e-6, 1e-2, 199)])
+    kwargs = {"actuator": "bleed_opening", "measurement": "p_2", "gains": gains}
+    ours, exact = best_of(lambda: sc.root_locus(rig, op, **kwargs), args.repeat)
+    peer, pade = best_of(lambda: sc.root_locus(rig, op, delay="pade", **kwargs),
+                         args.repeat)
+    print(f"200-gain root locus (bleed P gain on p_2, throttle 0.30) beside {args.busy} busy "
+          f"processes, best of {args.repeat}:")
+    print(f"  exact characteristic roots, traced: {ours:.2f} s ({exact.loci.shape[1]} loci)")
+    print(f"  eigenvalues of the Padé-8 closed loop ({pade.loci.shape[1]} loci): {peer:.2f} s")
 
 
 if __name__ == "__main__":

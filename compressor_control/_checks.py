@@ -194,3 +194,40 @@ def frequencies(name: str, omega):
     if np.any(np.diff(arr) <= 0):
         raise ParameterError(name, "must be strictly increasing")
     return arr
+
+
+def labels(name: str, given, n: int, default: str) -> list:
+    """``given`` (a name or n names) as a list, or n names ``default[k]``."""
+    if given is None:
+        return [f"{default}[{k}]" for k in range(n)]
+    names = [given] if isinstance(given, str) else list(given)
+    if len(names) != n or not all(isinstance(x, str) for x in names):
+        raise ParameterError(name, f"must be {n} names, got {shown(given)}")
+    return names
+
+
+def unique_names(name: str, labels, hint: str = "") -> None:
+    """Refuse, naming ``name``, labels used twice (``hint`` appended to the message)."""
+    twice = sorted({x for x in labels if labels.count(x) > 1})
+    if twice:
+        raise ParameterError(name, f"names {twice} are used twice{hint}")
+
+
+def picked(name: str, key, labels) -> list:
+    """Indices of ``key`` (a name, an index, a slice or a list of them) in ``labels``,
+    or ParameterError naming ``name``."""
+    if isinstance(key, slice):
+        return list(range(len(labels)))[key]
+    keys = key if isinstance(key, list | tuple) else [key]
+    out = []
+    for k in keys:
+        if isinstance(k, str):
+            if k not in labels:
+                raise ParameterError(name, f"{k!r} is not one of {labels}")
+            out.append(labels.index(k))
+        elif isinstance(k, numbers.Integral) and -len(labels) <= k < len(labels):
+            out.append(int(k) % len(labels))
+        else:
+            raise ParameterError(name, f"{shown(k)} is not a name or an index of "
+                                 f"{labels}")
+    return out

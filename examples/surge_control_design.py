@@ -2,18 +2,19 @@
 Surge-controller design on the coupled model
 ============================================
 
-A blow-off (bleed) valve at the compressor outlet, driven by a proportional controller on the
-plenum pressure p_2, stabilises the van Helvoirt & de Jager (2007) rig at 15,723 rev/min with
-the throttle at 0.30 — 3.3 % of compressor flow beyond the Greitzer model's natural surge line,
-2.7 % beyond the coupled model's. The design is done on the Greitzer model (Table 1) and on the
-coupled Greitzer-pipeline model (Table 2): root locus on the Padé model, Bode and Nyquist with
-exact delays, stability from closed-loop poles and from the Nyquist count with the open-loop
-unstable poles, and the sign of stable integral action on either side of the surge line. A
-gain chosen on the Greitzer
-model is then checked on the coupled one, a line-aware gain is designed, and both are verified
-by nonlinear simulation: holding the point beyond the surge line, quenching surge that is under
-way, and an industrial anti-surge PI on a surge control line holding the rig off surge while it
-is throttled. Prints the numbers and writes ``surge_control_*.png``.
+A blow-off (bleed) valve at the compressor outlet, driven by a proportional controller on
+the plenum pressure p_2, stabilises the van Helvoirt & de Jager (2007) rig at 15,723 rev/min
+with the throttle at 0.30 — 3.3 % of compressor flow beyond the Greitzer model's natural
+surge line, 2.7 % beyond the coupled model's. The design is done on the Greitzer model
+(Table 1) and on the coupled Greitzer-pipeline model (Table 2): the root locus of the exact
+characteristic roots (the line's delays exact), Bode and Nyquist with exact delays,
+stability from the exact roots beside the Padé model's closed-loop poles and the Nyquist
+count with the open-loop unstable poles, and the sign of stable integral action on either
+side of the surge line. A gain chosen on the Greitzer model is then checked on the coupled
+one, a line-aware gain is designed, and both are verified by nonlinear simulation: holding
+the point beyond the surge line, quenching surge that is under way, and an industrial anti-
+surge PI on a surge control line holding the rig off surge while it is throttled. Prints the
+numbers and writes ``surge_control_*.png``.
 
 Run: ``python examples/surge_control_design.py [--out DIR]``
 """
@@ -26,7 +27,6 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import control as ct
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -73,7 +73,8 @@ def main(out: Path) -> None:
     k_aggressive = 3e-4
     designs = {"Greitzer design": k_greitzer, "line-aware design": k_line,
                "aggressive Greitzer design": k_aggressive}
-    print("Loop analysis (P = open-loop RHP poles, N = CCW encirclements of -1, exact delays):")
+    print("Loop analysis (exact characteristic roots; P = open-loop RHP poles, N = CCW "
+          "encirclements of -1, exact delays; the Padé-8 poles):")
     analyses = {}
     for name, gain in designs.items():
         for key, r in rigs.items():
@@ -84,8 +85,9 @@ def main(out: Path) -> None:
                   f"N = {a.encirclements}, {'stable' if a.stable else 'UNSTABLE'}; gain range "
                   f"x{lo / gain:.2f} to x{hi / gain:.2f} "
                   f"({20 * np.log10(max(lo / gain, 1e-12)):+.1f} / "
-                  f"{20 * np.log10(hi / gain):+.1f} dB); dominant closed-loop pole "
-                  f"{a.closed_loop_poles[0]:.3f}")
+                  f"{20 * np.log10(hi / gain):+.1f} dB); rightmost exact root "
+                  f"{a.exact_roots[0]:.3f} (Padé 8: {a.closed_loop_poles[0]:.3f}); verdicts "
+                  f"{'agree' if not a.disagreeing else 'disagree: ' + ', '.join(a.disagreeing)}")
     y_cl, m_cl, found = sc.closed_loop_surge_opening(rigs["Greitzer + line"], SPEED,
                                                      p_control(k_line, ops["Greitzer + line"]))
     print(f"Stable range with the line-aware controller (coupled model): down to throttle "
@@ -94,7 +96,7 @@ def main(out: Path) -> None:
           f"natural surge line, {100 * (1 - m_cl / natural['Greitzer']):.1f} % below the "
           f"Greitzer model's{'' if found else '; the end of the scanned range'})")
     _integral_action(rigs["Greitzer + line"], k_line)
-    _root_locus(rigs, ops, designs, windows, out)
+    _root_locus(rigs, ops, designs, windows, analyses, out)
     _frequency_plots(analyses, out)
     _closed_loop(rigs, ops, k_line, k_aggressive, out)
     _anti_surge(out)
@@ -118,24 +120,23 @@ def _integral_action(coupled, kp):
               + "; ".join(verdicts))
 
 
-def _root_locus(rigs, ops, designs, windows, out):
+def _root_locus(rigs, ops, designs, windows, analyses, out):
     fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.5), layout="constrained", sharey=True)
     for ax, (key, r) in zip(axes, rigs.items(), strict=True):
-        G = sc.plant(r, ops[key], actuator="bleed_opening", measurement="p_2")
-        # From the closed loop's state matrix over the gains (the Padé-8 transfer function's
-        # coefficients span fifty decades): python-control's PoleZeroData.
-        gains = np.linspace(0.0, 2.0 * windows[key][1], 600)
+        # The exact characteristic roots over the gains, traced (python-control's
+        # PoleZeroData); the closed-loop roots of each design from its loop analysis.
+        gains = np.linspace(0.0, 2.0 * windows[key][1], 300)
         locus = sc.root_locus(r, ops[key], actuator="bleed_opening", measurement="p_2",
                               gains=gains)
         locus.plot(ax=ax, title=None)
         handles = []
         for name, gain in designs.items():
-            poles = ct.feedback(G, gain, sign=1).poles()
-            handles += ax.plot(poles.real, poles.imag, "o", mfc="none",
+            roots = analyses[name, key].exact_roots
+            handles += ax.plot(roots.real, roots.imag, "o", mfc="none",
                                label=f"{name}, K = {gain:.2g}")
         ax.set_xlim(-25, 10)
         ax.set_ylim(-45, 45)
-        ax.set_title(f"{key}: root locus of the P gain (Padé 8)")
+        ax.set_title(f"{key}: root locus of the P gain (exact roots)")
         ax.set_xlabel("Re s (rad/s)")
         ax.set_ylabel("Im s (rad/s)")
         ax.legend(handles=handles, fontsize="x-small", loc="lower left")

@@ -121,7 +121,7 @@ def test_pi_loops_get_one_verdict_from_nyquist_and_from_the_pade_poles(pipeline,
     pi = sc.pi_controller(kp, ki, measurement="p_2", actuator="bleed_opening",
                           setpoint=op.p_2, bias=0.1)
     a = sc.analyse_loop(rig, op, pi)
-    assert a.nyquist_stable == a.pole_stable
+    assert a.verdicts["exact roots"] == a.nyquist_stable == a.pole_stable
     assert a.indented.tolist() == [0.0] and a.loop.omega[0] > 0
     assert not np.isnan([a.gain_margin, a.phase_margin]).any()
     # The DC gain from bleed to p_2 changes sign at the surge line, and with it the sign of
@@ -146,16 +146,20 @@ def test_the_root_locus_from_the_state_space_is_python_controls_and_plots():
     # accurate there, and the two agree (sorted roots, 1e-9 of the largest, ~50 rad/s).
     G = sc.plant(greitzer, op, actuator="bleed_opening", measurement="p_2")
     ref = ct.root_locus_map(-G, gains=rl.gains)
-    np.testing.assert_allclose(np.sort_complex(rl.loci), np.sort_complex(ref.loci), atol=5e-8)
+    # Without a line the exact locus is the eigenvalues' (rounded to 1e-9 before sorting, so
+    # that a conjugate pair whose real parts differ by rounding sorts alike).
+    np.testing.assert_allclose(np.sort_complex(rl.loci.round(9)),
+                               np.sort_complex(ref.loci.round(9)), atol=5e-8)
     # The Padé-8 coupled plant: the loci cross into the left half-plane exactly over the
     # stable gain range.
     op = coupled.equilibrium(SPEED, 0.30, bleed_opening=0.1)
-    lo, hi = sc.stable_gain_range(coupled, op, actuator="bleed_opening", measurement="p_2")
-    rl = sc.root_locus(coupled, op, actuator="bleed_opening", measurement="p_2")
+    lo, hi = sc.stable_gain_range(coupled, op, actuator="bleed_opening", measurement="p_2",
+                                  delay="pade")
+    rl = sc.root_locus(coupled, op, actuator="bleed_opening", measurement="p_2", delay="pade")
     stable = np.max(rl.loci.real, axis=1) < 0
     np.testing.assert_array_equal(stable, (rl.gains > lo) & (rl.gains < hi))
     edges = sc.root_locus(coupled, op, actuator="bleed_opening", measurement="p_2",
-                          gains=[lo, hi])
+                          gains=[lo, hi], delay="pade")
     np.testing.assert_allclose(np.max(edges.loci.real, axis=1), 0.0, atol=1e-7)
     rl.plot()
 

@@ -316,3 +316,15 @@ def test_the_gain_range_is_finite_and_says_where_the_scan_ended(rigs):
         short = sc.stable_gain_range(rig, op, actuator="bleed_opening", measurement="p_2",
                                      gains=inside)
     assert short == (inside[0], inside[-1])
+
+
+@pytest.mark.parametrize("form", ["tf", "ss"])
+def test_a_sampled_controller_is_never_read_as_continuous(form):
+    """A ct.c2d PI as a TransferFunction was converted to a continuous StateSpace (its pole at
+    z = 1 became s = +1); as a StateSpace it was refused. Both are refused by name until
+    sampled controllers are simulated (issue #26)."""
+    pi = ct.tf([1e-4, 1e-6], [1.0, 0.0], inputs="p_2", outputs="bleed_opening")
+    sampled = ct.c2d(pi, 0.01, method="tustin")
+    sampled = ct.ss(sampled) if form == "ss" else sampled
+    with pytest.raises(ParameterError, match=r"^system: is discrete-time \(dt = 0.01\)"):
+        sc.FeedbackController(sampled, setpoint={"p_2": 1e5}, bias=0.1)

@@ -24,8 +24,12 @@ import numpy as np
 
 from .. import _checks
 from ..errors import ConvergenceError, ParameterError
+from . import delay_roots as _roots
 from . import interconnect as _interconnect
 from .delay import Delay, pade_ss
+
+#: Said when a name is used twice: the delay channels' own names.
+_CHANNELS_HINT = " (w[k] and z[k] name the delay channels)"
 
 __all__ = ["DelayStateSpace", "append", "as_delay_system", "delay", "feedback", "from_blocks",
            "interconnect", "parallel", "series"]
@@ -67,8 +71,8 @@ class DelayStateSpace:
         self._nu, self._ny = P.ninputs - n, P.noutputs - n
         inputs = [*P.input_labels[:self._nu], *_channels("w", n)]
         outputs = [*P.output_labels[:self._ny], *_channels("z", n)]
-        _unique("inputs", inputs)
-        _unique("outputs", outputs)
+        _checks.unique_names("inputs", inputs, _CHANNELS_HINT)
+        _checks.unique_names("outputs", outputs, _CHANNELS_HINT)
         self._name = P.name if name is None else _checks.instance("name", name, str)
         self._P = _interconnect.read_only_copy(P, inputs=inputs, outputs=outputs,
                                                name=self._name)
@@ -195,6 +199,49 @@ class DelayStateSpace:
                      outputs=self.output_labels, states=list(closed.state_labels),
                      name=self._name)
 
+    # -- characteristic roots (issue #25) ------------------------------------------------
+    def poles(self, sigma_min=None, omega_max=None) -> np.ndarray:
+        """The characteristic roots (the delays exact) with Re s >= ``sigma_min``, abs(Im s) <=
+        ``omega_max``, rightmost first, to rounding (:mod:`~.delay_roots`).
+
+        Parameters
+        ----------
+        sigma_min, omega_max : float, optional
+            The region in rad/s (defaults: :func:`~.delay_roots.default_region`).
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex roots, conjugate pairs exact, a multiple root once.
+        """
+        return _roots.roots_of(self, sigma_min, omega_max)[0]
+
+    def spectral_abscissa(self, sigma_min=None, omega_max=None) -> float:
+        """max Re s over the roots and, for a neutral system, the essential abscissa.
+
+        Parameters
+        ----------
+        sigma_min, omega_max : float, optional
+            The region in rad/s.
+
+        Returns
+        -------
+        float
+            In 1/s; -inf without roots in the region.
+        """
+        return _roots.abscissa_of(self, sigma_min, omega_max)
+
+    def is_stable(self) -> bool:
+        """Whether every characteristic root has Re s < 0 (a neutral system: strongly, its
+        difference operator stable for every ratio of the delays); the count of roots
+        found in Re s > 0 is checked against the argument principle's.
+
+        Returns
+        -------
+        bool
+        """
+        return _roots.stable(self)
+
     # -- subsystems and algebra ------------------------------------------------------------
     def __getitem__(self, key):
         """The subsystem from some inputs to some outputs: ``G["p_2", "bleed_opening"]``,
@@ -207,8 +254,8 @@ class DelayStateSpace:
         """
         if not isinstance(key, tuple) or len(key) != 2:
             raise ParameterError("key", "index as G[outputs, inputs]")
-        rows = _picked("outputs", key[0], self.output_labels)
-        columns = _picked("inputs", key[1], self.input_labels)
+        rows = _checks.picked("outputs", key[0], self.output_labels)
+        columns = _checks.picked("inputs", key[1], self.input_labels)
         n = self._tau.size
         keep_in = [*columns, *range(self._nu, self._nu + n)]
         keep_out = [*rows, *range(self._ny, self._ny + n)]
@@ -286,8 +333,8 @@ def delay(tau, *, inputs=None, outputs=None, name=None) -> DelayStateSpace:
     """
     tau = np.atleast_1d(_checks.finite_values("tau", tau))
     n = tau.size
-    inputs = _labels("inputs", inputs, n, "u")
-    outputs = _labels("outputs", outputs, n, "y")
+    inputs = _checks.labels("inputs", inputs, n, "u")
+    outputs = _checks.labels("outputs", outputs, n, "y")
     eye, zero = np.eye(n), np.zeros((n, n))
     P = ct.ss(np.zeros((0, 0)), np.zeros((0, 2 * n)), np.zeros((2 * n, 0)),
               np.block([[zero, eye], [eye, zero]]), inputs=[*inputs, *_channels("w", n)],
@@ -523,43 +570,8 @@ def _channels(kind, n, first=0):
             for k in range(first, first + n)]
 
 
-def _labels(name, given, n, default):
-    if given is None:
-        return [f"{default}[{k}]" for k in range(n)]
-    labels = [given] if isinstance(given, str) else list(given)
-    if len(labels) != n or not all(isinstance(x, str) for x in labels):
-        raise ParameterError(name, f"must be {n} names, got {_checks.shown(given)}")
-    return labels
-
-
-def _unique(name, labels):
-    twice = sorted({x for x in labels if labels.count(x) > 1})
-    if twice:
-        raise ParameterError(name, f"names {twice} are used twice (w[k] and z[k] name the "
-                             "delay channels)")
-
-
 def _clash(systems, state):
     return sum(state in s.state_labels for s in systems) > 1
-
-
-def _picked(name, key, labels):
-    """Indices of ``key`` (a name, an index, a slice or a list of them) in ``labels``."""
-    if isinstance(key, slice):
-        return list(range(len(labels)))[key]
-    keys = key if isinstance(key, list | tuple) else [key]
-    out = []
-    for k in keys:
-        if isinstance(k, str):
-            if k not in labels:
-                raise ParameterError(name, f"{k!r} is not one of {labels}")
-            out.append(labels.index(k))
-        elif isinstance(k, numbers.Integral) and -len(labels) <= k < len(labels):
-            out.append(int(k) % len(labels))
-        else:
-            raise ParameterError(name, f"{_checks.shown(k)} is not a name or an index of "
-                                 f"{labels}")
-    return out
 
 
 def _renamed(system, *, inputs, outputs):

@@ -26,7 +26,7 @@ from numba import njit
 
 from .. import _checks
 from .._jit import LAW
-from ..components.delay_systems import _picked, as_delay_system
+from ..components.delay_systems import as_delay_system
 from ..errors import ParameterError
 from .history import locate
 from .kinks import hermite, hermite_slope
@@ -535,7 +535,7 @@ def initial_response(sys, timepts, initial_state, *, output=None, past="zero",
     """
     sys = as_delay_system(sys)
     r = forced_response(sys, timepts, 0.0, initial_state, past=past, max_step=max_step)
-    rows = list(range(sys.noutputs)) if output is None else _picked("output", output,
+    rows = list(range(sys.noutputs)) if output is None else _checks.picked("output", output,
                                                                      sys.output_labels)
     return ct.TimeResponseData(
         r.time, r.outputs.reshape(sys.noutputs, -1)[rows], r.states, None,
@@ -548,9 +548,9 @@ def _traces(sys, timepts, kind, initial_state, input, output, past, max_step):
     sys = as_delay_system(sys)
     T = _timepts(timepts)
     M = _matrices(sys)
-    columns = list(range(sys.ninputs)) if input is None else _picked("input", input,
+    columns = list(range(sys.ninputs)) if input is None else _checks.picked("input", input,
                                                                      sys.input_labels)
-    rows = list(range(sys.noutputs)) if output is None else _picked("output", output,
+    rows = list(range(sys.noutputs)) if output is None else _checks.picked("output", output,
                                                                     sys.output_labels)
     y = np.empty((len(rows), len(columns), T.size))
     x = np.empty((sys.nstates, len(columns), T.size))

@@ -127,6 +127,10 @@ class FeedbackController:
 
     def __post_init__(self):
         sys = self.system
+        if isinstance(sys, ct.LTI) and sys.isdtime(strict=True):  # never read as continuous
+            raise ParameterError("system", f"is discrete-time (dt = {sys.dt}): sampled "
+                                 "controllers are not simulated yet; give the continuous "
+                                 "controller (ct.d2c) or its continuous design")
         if isinstance(sys, ct.TransferFunction):
             sys = ct.ss(sys)
             sys = ct.ss(sys.A, sys.B, sys.C, sys.D, inputs=self.system.input_labels,

@@ -1,10 +1,12 @@
 """Loop analysis of a surge controller on the linearised, coupled model.
 
-Stability of a loop around an unstable plant is judged two ways, never by
-margins alone (``ct.margin`` ignores open-loop right-half-plane poles): the
-closed-loop poles of the Padé model, and the Nyquist criterion on the
-exact-delay frequency response with the open-loop unstable poles counted,
-Z = P - N (N counter-clockwise encirclements of -1).
+Stability of a loop around an unstable plant is never judged by margins alone
+(``ct.margin`` ignores open-loop right-half-plane poles). With ``delay="exact"`` (the
+default) it is the closed loop's characteristic roots with the line's delays exact
+(:mod:`.delay_loop`); :func:`analyse_loop` puts beside them the closed-loop poles of the
+Padé model and the Nyquist criterion on the exact-delay frequency response with the
+open-loop unstable poles counted, Z = P - N (N counter-clockwise encirclements of -1),
+and says which verdicts disagree.
 """
 
 import warnings
@@ -17,7 +19,11 @@ from scipy.optimize import brentq
 from .. import _checks
 from ..errors import ApproximationWarning, ConvergenceError, ParameterError
 from ..model import linear
+from . import delay_loop
 from .controllers import FeedbackController
+
+#: How the line's delays enter a loop analysis.
+DELAY_MODELS = ("exact", "pade")
 
 __all__ = [
     "LoopAnalysis",
@@ -32,8 +38,10 @@ __all__ = [
 ]
 
 
-def plant(system, op, *, actuator, measurement, pade_order=8):
-    """The SISO plant from valve command ``actuator`` to output ``measurement`` (Padé model).
+def plant(system, op, *, actuator, measurement, pade_order=8, delay="pade"):
+    """The SISO plant from valve command ``actuator`` to output ``measurement``: the Padé
+    model (a ``control.StateSpace``), or with ``delay="exact"`` a
+    :class:`~compressor_control.delays.DelayStateSpace`.
 
     Parameters
     ----------
@@ -47,13 +55,18 @@ def plant(system, op, *, actuator, measurement, pade_order=8):
         The output (``"p_2"``, ...).
     pade_order : int, default 8
         Padé order of the line's delays.
+    delay : {"pade", "exact"}, default "pade"
+        The delays as Padé forms or exact.
     """
+    delay = _checks.choice("delay", delay, DELAY_MODELS)
     if actuator not in system.valve_inputs:
         raise ParameterError("actuator", f"{actuator!r} is not a valve input "
                              f"{list(system.valve_inputs)}")
     if measurement not in system.outputs:
         raise ParameterError("measurement", f"{measurement!r} is not an output "
                              f"{system.outputs}")
+    if delay == "exact":
+        return system.linearize(op, delay="exact")[measurement, actuator]
     return system.linearize(op, pade_order=pade_order)[measurement, actuator]
 
 
@@ -117,6 +130,15 @@ class LoopAnalysis:
     indented : numpy.ndarray
         Frequencies ω >= 0 in rad/s of the open-loop poles on the imaginary axis, which the
         Nyquist contour passes on the right by ``indent_radius``; they do not count in P.
+    delay : {"exact", "pade"}
+        Whether the exact characteristic roots were computed.
+    exact_roots : numpy.ndarray
+        The closed loop's characteristic roots with the delays exact, rightmost first, in
+        the default region of :meth:`DelayStateSpace.poles
+        <compressor_control.delays.DelayStateSpace.poles>` (empty for ``delay="pade"``).
+    exact_stable : bool
+        Every characteristic root in Re s < 0 (checked against the argument principle);
+        False for ``delay="pade"``, where it is not a verdict.
     """
 
     open_loop_unstable: int
@@ -127,15 +149,21 @@ class LoopAnalysis:
     crossover: float
     loop: ct.FrequencyResponseData
     indented: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    delay: str = "pade"
+    exact_roots: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=complex))
+    exact_stable: bool = False
 
     def __post_init__(self):
         _checks.freeze(self, "closed_loop_poles")
         _checks.freeze(self, "indented")
+        _checks.freeze(self, "exact_roots")
 
     def __repr__(self):  # the verdicts and margins; the FRD and poles by size only
-        return (f"LoopAnalysis(stable={self.stable}, P={self.open_loop_unstable}, "
-                f"N={self.encirclements}, gain_margin={self.gain_margin:.4g}, "
-                f"phase_margin={self.phase_margin:.4g}, crossover={self.crossover:.4g}, "
+        return (f"LoopAnalysis(stable={self.stable}, verdicts={self.verdicts}, "
+                f"P={self.open_loop_unstable}, N={self.encirclements}, "
+                f"gain_margin={self.gain_margin:.4g}, phase_margin={self.phase_margin:.4g}, "
+                f"crossover={self.crossover:.4g}, "
+                f"exact_roots=<{self.exact_roots.size}>, "
                 f"closed_loop_poles=<{self.closed_loop_poles.size}>, "
                 f"loop=<FRD at {self.loop.omega.size} frequencies>)")
 
@@ -150,9 +178,24 @@ class LoopAnalysis:
         return bool(self.closed_loop_poles[0].real < 0)
 
     @property
+    def verdicts(self) -> dict:
+        """Each method's verdict by name: "exact roots" (with ``delay="exact"``), "Nyquist"
+        (exact delays, Z = P - N) and "Padé poles"."""
+        out = {"exact roots": self.exact_stable} if self.delay == "exact" else {}
+        return {**out, "Nyquist": self.nyquist_stable, "Padé poles": self.pole_stable}
+
+    @property
     def stable(self) -> bool:
-        """Stable by both verdicts (tests check that the two agree)."""
+        """The exact roots' verdict; for ``delay="pade"``, stable by both others."""
+        if self.delay == "exact":
+            return self.exact_stable
         return self.nyquist_stable and self.pole_stable
+
+    @property
+    def disagreeing(self) -> tuple:
+        """The verdicts that differ from the exact one ("exact roots", else "Nyquist")."""
+        reference = self.verdicts["exact roots" if self.delay == "exact" else "Nyquist"]
+        return tuple(name for name, verdict in self.verdicts.items() if verdict != reference)
 
 
 def default_omega(system):
@@ -170,7 +213,7 @@ def default_omega(system):
 
 
 def analyse_loop(system, op, controller, *, omega=None, pade_order=8,
-                 indent_radius=1e-6) -> LoopAnalysis:
+                 indent_radius=1e-6, delay="exact") -> LoopAnalysis:
     """Stability and margins of ``controller`` around ``system`` linearised at ``op``.
 
     Parameters
@@ -187,6 +230,10 @@ def analyse_loop(system, op, controller, *, omega=None, pade_order=8,
         Radius in rad/s of the semicircles by which the Nyquist contour passes open-loop
         poles on the imaginary axis (the integrator of a PI at s = 0): a closed-loop pole
         closer than this to one is not counted (the Padé poles still show it).
+    delay : {"exact", "pade"}, default "exact"
+        With "exact", the closed loop's characteristic roots with the delays exact are
+        computed and decide ``stable``; an :class:`ApproximationWarning` names the verdicts
+        that disagree with them.
 
     Notes
     -----
@@ -204,6 +251,7 @@ def analyse_loop(system, op, controller, *, omega=None, pade_order=8,
     measurement, actuator = K.input_labels[0], controller.actuator
     omega = default_omega(system) if omega is None else _checks.frequencies("omega", omega)
     radius = _checks.positive("indent_radius", indent_radius)
+    delay = _checks.choice("delay", delay, DELAY_MODELS)
     G = plant(system, op, actuator=actuator, measurement=measurement, pade_order=pade_order)
     open_poles = np.concatenate([np.linalg.eigvals(G.A), np.linalg.eigvals(K.A)])
     on_axis = np.abs(open_poles.real) <= 1e-10 * np.maximum(1.0, np.abs(open_poles))
@@ -222,7 +270,18 @@ def analyse_loop(system, op, controller, *, omega=None, pade_order=8,
     poles = poles[np.argsort(-poles.real, kind="stable")]
     gm, pm, wgc = _margins(loop)
     encircled = _winding(loop_gain(_contour(omega, axis, radius)))
-    return LoopAnalysis(p_open, encircled, poles, gm, pm, wgc, loop, axis)
+    exact = {}
+    if delay == "exact":
+        closed_exact = delay_loop.closed_loop(
+            plant(system, op, actuator=actuator, measurement=measurement, delay="exact"),
+            ct.ss(K.A, K.B, K.C, K.D), 1.0)
+        exact = {"exact_roots": closed_exact.poles(), "exact_stable": closed_exact.is_stable()}
+    result = LoopAnalysis(p_open, encircled, poles, gm, pm, wgc, loop, axis, delay=delay,
+                          **exact)
+    if result.disagreeing:
+        warnings.warn(ApproximationWarning(
+            f"analyse_loop: the verdicts disagree {result.verdicts}"), stacklevel=2)
+    return result
 
 
 def _contour(omega, axis, radius, arc_points=65):
@@ -269,9 +328,9 @@ def _abscissa(G, K, gain):
     return float(np.max(np.linalg.eigvals(closed.A).real))
 
 
-def _gain_loop(system, op, controller, actuator, measurement, pade_order):
-    """(plant G, controller K as a StateSpace, its name): the P controller u = k (y - y0)
-    when no ``controller`` is given."""
+def _gain_loop(system, op, controller, actuator, measurement, pade_order, delay):
+    """(plant G as ``delay`` models it, controller K as a StateSpace, the measurement's
+    name): the P controller u = k (y - y0) when no ``controller`` is given."""
     if controller is None:
         if actuator is None or measurement is None:
             raise ParameterError("controller", "give a FeedbackController, or the actuator "
@@ -288,7 +347,8 @@ def _gain_loop(system, op, controller, actuator, measurement, pade_order):
         actuator, measurement = controller.actuator, controller.system.input_labels[0]
         K = controller.system
         K = ct.ss(K.A, K.B, K.C, K.D)
-    G = plant(system, op, actuator=actuator, measurement=measurement, pade_order=pade_order)
+    G = plant(system, op, actuator=actuator, measurement=measurement, pade_order=pade_order,
+              delay=delay)
     return G, K, measurement
 
 
@@ -299,17 +359,53 @@ def _gains(gains):
     return gains
 
 
+def _pade_window(G, K, grid):
+    """:func:`.delay_loop.gain_window` on the Padé model: the run of gains where the
+    closed-loop spectral abscissa is negative, its edges by Brent's method."""
+    alpha = np.array([_abscissa(G, K, k) for k in grid])
+    stable = np.flatnonzero(alpha < 0)
+    if stable.size == 0:
+        raise ConvergenceError("no gain on the grid stabilises the loop")
+    first = last = stable[0]
+    while last + 1 < grid.size and alpha[last + 1] < 0:
+        last += 1
+
+    def abscissa(k):
+        return _abscissa(G, K, k)
+
+    unseen = []
+    if first > 0:
+        lo = brentq(abscissa, grid[first - 1], grid[first], xtol=1e-12 * abs(grid[first]),
+                    rtol=1e-10)
+    elif abscissa(0.0) < 0:  # the range starts at k = 0
+        lo = 0.0
+    else:
+        lo = float(grid[0])
+        unseen.append(lo)
+    if last < grid.size - 1:
+        hi = brentq(abscissa, grid[last], grid[last + 1], xtol=1e-12 * abs(grid[last]),
+                    rtol=1e-10)
+    else:
+        hi = float(grid[-1])
+        unseen.append(hi)
+    return lo, hi, unseen
+
+
 def stable_gain_range(system, op, *, actuator=None, measurement=None, controller=None,
-                      gains=None, pade_order=8):
+                      gains=None, pade_order=8, delay="exact"):
     """The interval of gains k that stabilise the loop u = k K (y - y0).
 
     K is a proportional gain of 1 (give ``actuator`` and ``measurement``), or any dynamic
     ``controller`` (a :class:`FeedbackController`, whose valve and measurement it takes),
-    scaled by k: k = 1 is the controller as designed. The closed-loop spectral abscissa is
-    scanned over ``gains`` (default: 400 log-spaced magnitudes, both signs, from 1e-4 to 1e3
-    divided by the measurement's value at ``op`` for a proportional gain, from 1e-3 to 1e3
-    for a controller) and each edge of the first stable interval is solved with Brent's
-    method.
+    scaled by k: k = 1 is the controller as designed. The scan runs over ``gains``
+    (default: 400 log-spaced magnitudes, positive then negative, from 1e-4 to 1e3 divided by
+    the measurement's value at ``op`` for a proportional gain, from 1e-3 to 1e3 for a
+    controller) to the first stable run. With the delays exact (the default) the gains
+    k = 1/L(iω) where L = K G is real split the gain line into intervals of constant root
+    count; each interval the scan visits gets one verdict from the exact characteristic
+    roots, and the run's ends are those crossing gains, exact. With ``delay="pade"`` the
+    closed-loop spectral abscissa of the Padé model is computed at every scanned gain and
+    each end solved by Brent's method.
 
     Parameters
     ----------
@@ -324,7 +420,9 @@ def stable_gain_range(system, op, *, actuator=None, measurement=None, controller
     gains : array_like, optional
         The gains k to scan.
     pade_order : int, default 8
-        Padé order of the line's delays.
+        Padé order of the line's delays (``delay="pade"``).
+    delay : {"exact", "pade"}, default "exact"
+        The delays exact or as Padé forms.
 
     Returns
     -------
@@ -338,7 +436,9 @@ def stable_gain_range(system, op, *, actuator=None, measurement=None, controller
     ConvergenceError
         If no scanned gain stabilises the loop.
     """
-    G, K, measurement = _gain_loop(system, op, controller, actuator, measurement, pade_order)
+    delay = _checks.choice("delay", delay, DELAY_MODELS)
+    G, K, measurement = _gain_loop(system, op, controller, actuator, measurement, pade_order,
+                                   delay)
     if gains is None:
         if controller is None:
             scale = abs(operating_values(op, [measurement])[measurement]) or 1.0
@@ -348,42 +448,35 @@ def stable_gain_range(system, op, *, actuator=None, measurement=None, controller
         candidates = [sign * magnitudes for sign in (1.0, -1.0)]
     else:
         candidates = [_gains(gains)]
+    window = delay_loop.gain_window if delay == "exact" else _pade_window
     for grid in candidates:
-        alpha = np.array([_abscissa(G, K, k) for k in grid])
-        stable = np.flatnonzero(alpha < 0)
-        if stable.size == 0:
+        try:
+            lo, hi, unseen = window(G, K, grid)
+        except ConvergenceError:  # none on this grid: the other sign's
             continue
-        first = stable[0]
-        last = first
-        while last + 1 < grid.size and alpha[last + 1] < 0:
-            last += 1
-
-        def abscissa(k):
-            return _abscissa(G, K, k)
-
-        open_stable = first == 0 and abscissa(0.0) < 0  # the range starts at k = 0
-        lo = (0.0 if open_stable else grid[first]) if first == 0 else brentq(
-            abscissa, grid[first - 1], grid[first], xtol=1e-12 * abs(grid[first]), rtol=1e-10)
-        hi = grid[last] if last == grid.size - 1 else brentq(
-            abscissa, grid[last], grid[last + 1], xtol=1e-12 * abs(grid[last]), rtol=1e-10)
-        for k, edge in ((0, first), (grid.size - 1, last)):
-            if edge == k and not (k == 0 and open_stable):  # an edge the scan has not seen
-                warnings.warn(ApproximationWarning(
-                    f"stable_gain_range: still stable at the scan's end k = {grid[k]:.4g}; the "
-                    f"stable range reaches at least that far (give gains to scan further)"),
-                    stacklevel=2)
+        for k in unseen:
+            warnings.warn(ApproximationWarning(
+                f"stable_gain_range: still stable at the scan's end k = {k:.4g}; the "
+                f"stable range reaches at least that far (give gains to scan further)"),
+                stacklevel=2)
         return (lo, hi) if abs(lo) <= abs(hi) else (hi, lo)
     raise ConvergenceError("no gain on the grid stabilises the loop")
 
 
 def root_locus(system, op, controller=None, *, actuator=None, measurement=None, gains=None,
-               pade_order=8) -> ct.PoleZeroData:
-    """Root locus of the loop u = k K (y - y0) around ``system`` linearised at ``op``, from the
-    state space: the closed loop's eigenvalues at each gain k.
+               pade_order=8, delay="exact") -> ct.PoleZeroData:
+    """Root locus of the loop u = k K (y - y0) around ``system`` linearised at ``op``: the
+    closed loop's characteristic roots with the delays exact at each gain k (the default),
+    or the eigenvalues of the Padé model's closed-loop state matrix.
 
-    python-control's ``root_locus_map`` works on the transfer function, whose coefficients
-    for a Padé model of the line span fifty decades; the eigenvalues of the closed-loop
-    state matrix stay accurate.
+    The exact loci come from :func:`~compressor_control.components.delay_locus.trace`: the
+    roots in the open loop's default region (:meth:`DelayStateSpace.poles
+    <compressor_control.delays.DelayStateSpace.poles>`) by the spectral discretisation at
+    the first gain and at check gains, carried between them by Newton's method, each locus
+    NaN where it is outside the region. A loop with delays has infinitely many zeros; none
+    are drawn. python-control's ``root_locus_map`` works on the transfer function, whose
+    coefficients for a Padé model of the line span fifty decades; the eigenvalues of the
+    closed-loop state matrix stay accurate.
 
     Parameters
     ----------
@@ -392,25 +485,32 @@ def root_locus(system, op, controller=None, *, actuator=None, measurement=None, 
     controller : FeedbackController, optional
         K, scaled by k; or a proportional gain of 1 from ``measurement`` to ``actuator``.
     gains : array_like, optional
-        The gains k (either sign); default 0 and 300 log-spaced gains from 1e-2 to 1e2 of the
-        gain at which the loop's largest gain, max over ω of abs(K(jω) G(jω)), is 1.
+        The gains k (either sign, in the order of the path); default 0 and 300 log-spaced
+        gains from 1e-2 to 1e2 of the gain at which the loop's largest gain, max over ω of
+        abs(K(jω) G(jω)), is 1.
     pade_order : int, default 8
+        Padé order of the line's delays (``delay="pade"``).
     actuator, measurement : str, optional
         The valve and the measured output of a proportional gain (without ``controller``).
+    delay : {"exact", "pade"}, default "exact"
+        The delays exact or as Padé forms.
 
     Returns
     -------
     control.PoleZeroData
-        As ``ct.root_locus_map`` returns it: ``poles`` and ``zeros`` of the loop K G,
-        ``gains``, ``loci`` (gain index, locus index); ``.plot()`` draws it.
+        As ``ct.root_locus_map`` returns it: ``poles`` and ``zeros`` of the loop K G (for
+        the exact loop its roots in the region and no zeros), ``gains``, ``loci`` (gain
+        index, locus index); ``.plot()`` draws it.
     """
-    G, K, _ = _gain_loop(system, op, controller, actuator, measurement, pade_order)
-    loop = ct.series(K, G)
+    delay = _checks.choice("delay", delay, DELAY_MODELS)
+    G, K, _ = _gain_loop(system, op, controller, actuator, measurement, pade_order, delay)
+    loop = ct.series(K, G) if delay == "pade" else delay_loop.open_loop(G, K)
     if gains is None:
-        omega = default_omega(system)
-        peak = np.max(np.abs(loop(1j * omega, squeeze=True)))
+        peak = np.max(np.abs(loop.frequency_response(default_omega(system)).frdata))
         gains = np.concatenate([[0.0], np.geomspace(1e-2, 1e2, 300) / peak])
     gains = _gains(gains)
+    if delay == "exact":
+        return delay_loop.locus(G, K, gains)
     loci = np.array([np.linalg.eigvals(ct.feedback(G, k * K, sign=+1).A) for k in gains])
     return ct.PoleZeroData(loop.poles(), loop.zeros(), gains, loci, sysname="L", sys=-loop)
 

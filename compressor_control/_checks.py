@@ -231,3 +231,12 @@ def picked(name: str, key, labels) -> list:
             raise ParameterError(name, f"{shown(k)} is not a name or an index of "
                                  f"{labels}")
     return out
+
+
+def uniform_step(name: str, t) -> float:
+    """The sample step of strictly increasing, uniformly spaced times ``t`` (steps equal to
+    1e-6 of their mean), or a ParameterError naming ``name``."""
+    dt = np.diff(np.asarray(t, dtype=float))
+    if dt.size == 0 or dt.min() <= 0 or np.ptp(dt) > 1e-6 * dt.mean():
+        raise ParameterError(name, "must be uniformly sampled (increasing times)")
+    return float(dt.mean())

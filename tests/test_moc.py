@@ -243,10 +243,10 @@ def test_moc_with_vardy_brown_friction_about_a_turbulent_flow():
     exact = turbulent_input_impedance(line, omegas, vardy)
     errors = {n: np.abs(np.array([moc(om, vardy, n) for om in omegas]) / exact - 1)
               for n in (32, 64)}
-    # Measured at 32 reaches: 0.07-0.9 % (first order, as for Zielke: 0.04-0.4 % at 64).
+    # Measured at 32 reaches: 0.09-0.9 % (first order, as for Zielke: 0.05-0.4 % at 64).
     assert np.max(errors[32]) < 0.015
     assert np.all(errors[64] < 0.6 * errors[32])
-    assert abs(moc(first, blasius, 32) / exact[1] - 1) > 0.25  # steady friction alone: 32 %
+    assert abs(moc(first, blasius, 32) / exact[1] - 1) > 0.25  # steady friction alone: 50 %
 
 
 # -- the compression system with an MOC line -----------------------------------------------------

@@ -140,10 +140,7 @@ def power_spectrum(response, output: str = "p_c", *, t_start=None,
         resolution 1/segment Hz.
     """
     t, y = _window(*_output(response, output), t_start)
-    dt = np.diff(t)
-    if np.ptp(dt) > 1e-6 * dt.mean():
-        raise ParameterError("response", "must be uniformly sampled for a PSD")
-    fs = 1.0 / dt.mean()
+    fs = 1.0 / _checks.uniform_step("response", t)
     nperseg = min(len(y), round(_checks.positive("segment", segment) * fs))
     f, pxx = signal.welch(y - y.mean(), fs=fs, nperseg=nperseg)
     return PowerSpectrum(f, pxx, output)

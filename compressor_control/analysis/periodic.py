@@ -17,7 +17,6 @@ from .. import _checks
 from .._blas import one_blas_thread
 from ..errors import ConvergenceError
 from .features import _output, _window
-from .transients import _uniform_step
 
 __all__ = ["PeriodicFeatures", "periodic_features"]
 
@@ -127,7 +126,7 @@ def periodic_features(response, output: str = "p_c", *, harmonics: int = 16,
     """
     count = _checks.integer("harmonics", harmonics, 1)
     t, y = _window(*_output(response, output), t_start)
-    step = _uniform_step("response", t)
+    step = _checks.uniform_step("response", t)
     span = step * (t.size - 1)
     spectrum = np.abs(np.fft.rfft((y - y.mean()) * np.hanning(y.size)))
     frequencies = np.fft.rfftfreq(y.size, span / (y.size - 1))

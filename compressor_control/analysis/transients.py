@@ -174,7 +174,7 @@ def damped_modes(time, values, order: int = 8) -> DampedModes:
                              f"the window holds {y.size}")
     if not np.all(np.isfinite(y)):
         raise ParameterError("values", "hold NaN or infinite samples")
-    poles = _pencil_poles(t, y, order, _uniform_step("time", t))
+    poles = _pencil_poles(t, y, order, _checks.uniform_step("time", t))
     return DampedModes(poles, _amplitudes(t - t[0], y, poles), float(t[-1] - t[0]))
 
 
@@ -199,14 +199,6 @@ def _frequency(poles):
 
 def _damping_ratio(poles):
     return -poles.real / np.abs(poles)
-
-
-def _uniform_step(name, t):
-    """The sample step of uniformly increasing times ``t``, or a ParameterError naming ``name``."""
-    dt = np.diff(t)
-    if dt.min() <= 0 or np.ptp(dt) > 1e-6 * dt.mean():
-        raise ParameterError(name, "must be uniformly sampled (increasing times)")
-    return float(dt.mean())
 
 
 #: Modes that grow or decay by more than e^40 over the window fit single samples (noise),
@@ -432,7 +424,7 @@ def reversal_transients(response, output: str = "p_c", *, t_start=None, window=N
     """
     t, m = _window(*_output(response, "m_c"), t_start)
     _, y = _window(*_output(response, output), t_start)  # (finite: _output checks)
-    step = _uniform_step("response", t)
+    step = _checks.uniform_step("response", t)
     down, up = _crossings(t, m, upward=False), _crossings(t, m, upward=True)
     if down.size < 2:
         raise ConvergenceError("fewer than two flow reversals: the response is not in surge")

@@ -197,13 +197,11 @@ def _window(record, outputs, t_start):
     keep = time >= (time[0] if t_start is None else _checks.real("t_start", t_start))
     if keep.sum() < 16:
         raise ParameterError("t_start", "leaves fewer than 16 samples of the record")
-    steps = np.diff(time[keep])
-    if np.ptp(steps) > 1e-6 * np.mean(steps):
-        raise ParameterError("record", "must be uniformly sampled")
+    step = _checks.uniform_step("record", time[keep])
     rows = np.atleast_2d(np.asarray(record.outputs))[[labels.index(n) for n in outputs]]
     window = ct.TimeResponseData(time[keep] - time[keep][0], rows[:, keep],
                                  output_labels=list(outputs), issiso=False)
-    return window, float(time[keep][-1] - time[keep][0]), float(1.0 / np.mean(steps))
+    return window, float(time[keep][-1] - time[keep][0]), 1.0 / step
 
 
 def _jacobian(objective, executor):

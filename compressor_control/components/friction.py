@@ -18,7 +18,17 @@ from scipy.special import jn_zeros, jve, polygamma
 from .. import _checks
 from ..errors import ApproximationWarning, ParameterError
 
-__all__ = ["FIT_BAND", "KINDS", "MAX_LOSS", "BlasiusFriction", "LinearFriction",
+#: Blasius' smooth-pipe law, the paper's Eq. 15: R' = BLASIUS_COEFFICIENT Re^BLASIUS_EXPONENT
+#: μ / D², the resistance per unit length for the mean velocity (Darcy's f = 0.3164 Re^(-1/4)).
+BLASIUS_COEFFICIENT = 0.1582
+BLASIUS_EXPONENT = 0.75
+#: Blasius' tangent over its secant: Δp ∝ Q^(1 + 3/4), so ∂Δp/∂Q = 1.75 Δp/Q.
+BLASIUS_TANGENT = 1.0 + BLASIUS_EXPONENT
+#: The Reynolds number of a pipe flow's laminar-turbulent transition.
+CRITICAL_REYNOLDS = 2300.0
+
+__all__ = ["BLASIUS_COEFFICIENT", "BLASIUS_EXPONENT", "BLASIUS_TANGENT", "CRITICAL_REYNOLDS",
+           "FIT_BAND", "KINDS", "MAX_LOSS", "BlasiusFriction", "LinearFriction",
            "QuadraticFriction", "VardyBrownFriction", "ZielkeFriction", "blasius_resistance",
            "check_regime", "checked_resistance", "diameter_of", "friction_factor", "secant",
            "steady_resistance", "unsteady_filters"]
@@ -89,7 +99,7 @@ class QuadraticFriction:
 @dataclass(frozen=True)
 class BlasiusFriction:
     """Blasius' smooth-pipe turbulent friction, f = 0.316 Re^(-1/4) (roughly 4e3 < Re < 1e5):
-    j = 0.158 Re^(3/4) μ V / D² (the paper's Eq. 15) with V = Q/A and Re = ρ abs(V) D / μ.
+    j = 0.1582 Re^(3/4) μ V / D² (the paper's Eq. 15) with V = Q/A and Re = ρ abs(V) D / μ.
 
     Parameters
     ----------
@@ -107,7 +117,7 @@ class BlasiusFriction:
         _optional_diameter(self)
 
     def secant(self, q, density: float, area: float):
-        """j(Q)/Q = 0.158 Re^(3/4) μ / (D² A) in Pa·s/m⁴ (zero at Q = 0).
+        """j(Q)/Q = 0.1582 Re^(3/4) μ / (D² A) in Pa·s/m⁴ (zero at Q = 0).
 
         Parameters
         ----------
@@ -118,7 +128,8 @@ class BlasiusFriction:
         """
         d = diameter_of(self, area)
         reynolds = density * np.abs(np.asarray(q, dtype=float)) / area * d / self.viscosity
-        return 0.158 * reynolds**0.75 * self.viscosity / (d**2 * area)
+        return (BLASIUS_COEFFICIENT * reynolds**BLASIUS_EXPONENT * self.viscosity
+                / (d**2 * area))
 
 
 @dataclass(frozen=True)
@@ -224,7 +235,7 @@ class VardyBrownFriction:
     def __post_init__(self):
         _checks.positive("viscosity", self.viscosity)
         _optional_diameter(self)
-        if _checks.positive("reynolds", self.reynolds) <= 2300.0:
+        if _checks.positive("reynolds", self.reynolds) <= CRITICAL_REYNOLDS:
             warnings.warn(ApproximationWarning(
                 f"reynolds: {self.reynolds:g} is laminar, where Vardy–Brown's turbulent "
                 "weighting function does not hold (ZielkeFriction is the laminar model)"),
@@ -380,8 +391,8 @@ def blasius_resistance(*, density: float, velocity: float, diameter: float,
     u = abs(_checks.real("velocity", velocity))
     d = _checks.positive("diameter", diameter)
     mu = _checks.positive("viscosity", viscosity)
-    reynolds = rho * u * d / mu
-    return 0.1582 * reynolds**0.75 * mu / d**2
+    area = math.pi * d**2 / 4.0  # the secant per volume flow, times A: per velocity
+    return float(BlasiusFriction(mu, d).secant(u * area, rho, area)) * area
 
 
 def secant(friction, q, *, density: float, area: float, length: float):
@@ -458,7 +469,7 @@ def steady_resistance(friction, *, length: float, area: float, density: float) -
         return float(friction.secant(0.0, density, area)) * length
     if isinstance(friction, VardyBrownFriction):
         mean = friction.mean_flow(density, area)
-        return 1.75 * float(friction.secant(mean, density, area)) * length
+        return BLASIUS_TANGENT * float(friction.secant(mean, density, area)) * length
     raise ParameterError("friction", f"{type(friction).__name__} is nonlinear without a mean "
                          "flow: give LinearFriction(resistance=its tangent), ZielkeFriction or "
                          "VardyBrownFriction")
@@ -538,7 +549,7 @@ def check_regime(friction, q, *, density: float, area: float, where: str) -> Non
         return
     reynolds = density * float(np.max(np.abs(q))) / area * diameter_of(friction, area) \
         / friction.viscosity
-    if reynolds > 2300.0:
+    if reynolds > CRITICAL_REYNOLDS:
         warnings.warn(ApproximationWarning(
             f"friction: {where} reached Re = {reynolds:.3g}, turbulent, where Zielke's laminar "
             "friction does not hold (VardyBrownFriction is the turbulent model)"), stacklevel=3)

@@ -39,6 +39,7 @@ from .delay import Delay, checked_order, pade_tf
 from .delay_systems import from_blocks
 from .exact_line import exact_two_port
 from .friction import (
+    BLASIUS_TANGENT,
     LinearFriction,
     VardyBrownFriction,
     ZielkeFriction,
@@ -229,7 +230,7 @@ class TransmissionLine:
         r_prime = _checks.nonnegative("resistance_per_length", resistance_per_length)
         length = _checks.positive("length", length)
         area = _checks.positive("area", area)
-        factor = 1.75 if _checks.boolean("tangent", tangent) else 1.0
+        factor = BLASIUS_TANGENT if _checks.boolean("tangent", tangent) else 1.0
         return cls(length=length, area=area, resistance=factor * r_prime * length / area,
                    **kwargs)
 

@@ -58,11 +58,27 @@ def _square_root_flow(v, p_up, p_down, opening):
 
 
 @njit(**LAW)
+def _trim(v, opening):
+    """(Kv(y)/Kv, its derivative in y) of an IEC valve's inherent trim: y (linear) or
+    R^(y - 1) (equal percentage)."""
+    if v.equal_percentage:
+        trim = math.exp((opening - 1.0) * v.log_rangeability)
+        return trim, trim * v.log_rangeability
+    return opening, 1.0
+
+
+@njit(**LAW)
+def _trims(v, openings, out):
+    for i in range(openings.size):
+        out[i] = _trim(v, openings[i])[0]
+
+
+@njit(**LAW)
 def _iec_flow(v, p_up, p_down, opening):
     """IEC 60534-2-1: ṁ = c Kv(y) p_hi g(x), g = Y(x) √x, x = 1 - p_lo/p_hi, c = N6/√(R T)."""
-    trim = math.exp((opening - 1.0) * v.log_rangeability) if v.equal_percentage else opening
+    trim, dtrim = _trim(v, opening)
     kv = v.kv * trim
-    dkv = kv * v.log_rangeability if v.equal_percentage else v.kv
+    dkv = v.kv * dtrim
     direction = 1.0 if p_up >= p_down else -1.0
     hi = max(p_up, p_down)
     lo = min(p_up, p_down)
@@ -338,9 +354,9 @@ class IECValve(_Valve):
             Valve opening in [0, 1].
         """
         y = _opening(opening)
-        if self.characteristic == "linear":
-            return self.kv * y
-        return self.kv * np.exp((y - 1.0) * math.log(self.rangeability))
+        out = np.empty(y.size)
+        _trims(self.law(), np.ascontiguousarray(y, dtype=float).reshape(-1), out)
+        return self.kv * out.reshape(y.shape)
 
     def upstream_pressure(self, m_dot, p_down, opening):
         """p_up in Pa that passes ``m_dot`` >= 0 (kg/s) at ``opening`` into ``p_down``.

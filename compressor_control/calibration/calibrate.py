@@ -283,8 +283,9 @@ def calibrate(system: CompressionSystem, record, *, speed: float, throttle_openi
         scale = float(np.ptp(np.asarray(window.outputs)[list(window.output_labels)
                                                         .index(name)]))
         measured.append((found.frequency, found.mean, found.harmonics, scale))
-    objective = _Objective(system, names, low, high, throttle_opening, speed, outputs, span,
-                           rate, harmonics, tuple(measured))
+    objective = _Objective(system=system, names=names, low=low, high=high,
+                           throttle_opening=throttle_opening, speed=speed, outputs=outputs,
+                           span=span, rate=rate, harmonics=harmonics, measured=tuple(measured))
     cache, runs = {}, [0]
     progress = _checks.boolean("progress", progress)
 

@@ -439,8 +439,10 @@ class CompressionSystem:
         m_t, p_c, m_c = (float(v) for v in state(p2))
         g = self.throttle.flow_derivatives(p2, p1, y)[0] if p2 > p1 else math.inf
         torque = 0.0 if self.rotor is None else self.compressor_torque(m_c, speed)
-        return OperatingPoint(speed, y, m_c, p_c, p2, p1, float(self.compressor.slope(m_c, speed)),
-                              float(g), y_b, y_c, m_c - m_t, torque)
+        return OperatingPoint(speed=speed, throttle_opening=y, m_dot=m_c, p_c=p_c, p_2=p2, p_1=p1,
+                              compressor_slope=float(self.compressor.slope(m_c, speed)),
+                              throttle_slope=float(g), bleed_opening=y_b, ccv_opening=y_c,
+                              m_bleed=m_c - m_t, drive_torque=torque)
 
     # -- models ---------------------------------------------------------------------------
     def greitzer_block(self, inlet_impedance: float | None = None) -> ct.NonlinearIOSystem:

@@ -39,7 +39,9 @@ from .structures import (
 
 __all__ = ["PiecewiseLinear", "piecewise_linear"]
 
-_NO_LINE = LineLaw(1.0, 1.0, 1.0, 1.0, 0.0, 1.0, 1.4, False, np.zeros(0), np.zeros(0))
+_NO_LINE = LineLaw(density=1.0, sound_speed=1.0, area=1.0, length=1.0, resistance=0.0,
+                   kappa=1.0, gamma=1.4, pressure_dependent=False,
+                   friction_rates=np.zeros(0), friction_ratios=np.zeros(0))
 
 
 class PiecewiseLinear:
@@ -265,16 +267,17 @@ def model(system, *, h, pressure_dependent, switched_cutoff, feedback, actuators
           first_controller, rotor_state=-1) -> Model:
     """The kernel's :class:`Model` of ``system`` (``rotor_state``: the index of its speed
     state, -1 without a rotor)."""
-    relay = Relay(False, 1.0, 1.0, 0.0)
+    relay = Relay(enabled=False, positive=1.0, negative=1.0, hysteresis=0.0)
     if switched_cutoff is not None:
-        relay = Relay(True, switched_cutoff.positive, switched_cutoff.negative,
-                      switched_cutoff.hysteresis)
+        relay = Relay(enabled=True, positive=switched_cutoff.positive,
+                      negative=switched_cutoff.negative, hysteresis=switched_cutoff.hysteresis)
     chains = pack_chains(system, h, pressure_dependent)
-    return canonical(Model(system.law(), bool(system.discharge), chains, relay, actuators,
-                           feedback if feedback is not None else no_feedback(),
-                           first_controller, float(np.max(chains.delay)), h,
-                           system.rotor_law(), rotor_state, plenum_state(system),
-                           speed_range(system.compressor)))
+    return canonical(Model(
+        greitzer=system.law(), coupled=bool(system.discharge), chains=chains, relay=relay,
+        actuators=actuators, feedback=feedback if feedback is not None else no_feedback(),
+        first_controller_state=first_controller, delay_steps=float(np.max(chains.delay)),
+        h=h, rotor=system.rotor_law(), rotor_state=rotor_state,
+        plenum_state=plenum_state(system), speed_range=speed_range(system.compressor)))
 
 
 def canonical(value):

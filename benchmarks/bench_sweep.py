@@ -1,19 +1,23 @@
-"""A 1,000-run sweep of 128 s records and a calibration's wall time (issue #10, item 7).
+"""A 1,000-run sweep of 128 s records and a calibration's wall time (issue #10, item 7;
+issue #22: beside busy processes).
 
-    python benchmarks/bench_sweep.py
+    python benchmarks/bench_sweep.py [--what sweep|calibration|all] [--record 30] [--busy 2]
 
 The sweep: the paper's coupled rig into surge at 15,723 rev/min, a 10 x 10 x 10 grid of line
 length, plenum volume and throttle opening, 128 s each (analysis from 20 s), run in series,
 on a thread pool of two (the kernel releases the GIL) and on a Dask LocalCluster of two
 single-threaded worker processes (when dask.distributed is installed). The calibration: the
 tests' case (four parameters from ±30 % on a 30 s record with 1 % noise), in series and with
-the Jacobian's runs on two threads.
+the Jacobian's runs on two threads; ``--record`` sets the record's length in s (issue #22
+asks a 52 s record beside two busy processes in <= 30 s).
 """
 
+import argparse
 import time
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
+from bench_startup import busy
 
 from compressor_control.calibration import calibrate, grid, sweep, with_parameters
 from compressor_control.calibration.calibrate import into_surge
@@ -32,9 +36,20 @@ def timed_sweep(executor):
 
 
 def main():
-    import control as ct
-
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--what", choices=["sweep", "calibration", "all"], default="all")
+    parser.add_argument("--record", type=float, default=30.0)
+    parser.add_argument("--busy", type=int, default=0)
+    args = parser.parse_args()
     sweep(RIG, CASES[:4], speed=SPEED, throttle_opening=0.25)  # compile / load the kernel
+    with busy(args.busy):
+        if args.what in ("sweep", "all"):
+            sweeps()
+        if args.what in ("calibration", "all"):
+            calibration(args.record, args.busy)
+
+
+def sweeps():
     serial = timed_sweep(_Serial())
     with ThreadPoolExecutor(2) as pool:
         threads = timed_sweep(pool)
@@ -52,10 +67,15 @@ def main():
             sweep(RIG, CASES[:4], speed=SPEED, throttle_opening=0.25, executor=executor)
             dask = timed_sweep(executor)
         print(f"Dask LocalCluster, 2 workers: {dask[0]:.1f} s ({dask[0] / serial[0]:.2f})")
+
+
+def calibration(seconds, busy_count):
+    import control as ct
+
     hidden = {"duct_length": 1.1 * RIG.duct_length, "plenum_volume": 0.92 * RIG.plenum_volume,
               "pipeline.length": 1.07 * RIG.pipeline.length, "throttle_opening": 0.26}
     system, opening = with_parameters(RIG, hidden)
-    res = system.simulate(50.0, SPEED, into_surge(opening), output_rate=256.0)
+    res = system.simulate(20.0 + seconds, SPEED, into_surge(opening), output_rate=256.0)
     keep = res.time >= 20.0
     p_c = np.asarray(res.outputs)[1][keep]
     p_c = p_c + 0.01 * np.ptp(p_c) * np.random.default_rng(7).standard_normal(p_c.size)
@@ -67,7 +87,8 @@ def main():
         start = time.perf_counter()
         fit = calibrate(RIG, record, speed=SPEED, throttle_opening=0.25, parameters=bounds,
                         executor=executor)
-        print(f"calibration, {label}: {time.perf_counter() - start:.1f} s, "
+        print(f"calibration of a {seconds:g} s record beside {busy_count} busy processes, "
+              f"{label}: {time.perf_counter() - start:.1f} s, "
               f"{fit.evaluations} model runs, converged {fit.converged}")
         if executor is not None:
             executor.shutdown()

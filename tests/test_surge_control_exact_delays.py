@@ -131,3 +131,28 @@ def test_an_unknown_delay_model_is_refused_by_name(loop, call):
             sc.analyse_loop(rig, op, p_control(op, 1e-4), delay="pade8")
         else:
             getattr(sc, call)(rig, op, **kwargs)
+
+
+def test_a_loop_with_a_direct_path_is_traced_too():
+    """G = 0.5 + e^{-s}/(s + 1) has a feedthrough: u = k G u is not affine in k, so the locus
+    closes the loop at every gain. Its roots are -1 + W_j(b e), b = k/(1 - k/2), Lambert W
+    (tolerance 1e-10: Newton to rounding, measured 4e-16). The region must come from the
+    closed loops: the open loop's (k = 0, the delay only in series) is abs(Im s) <= 1."""
+    import math
+
+    import control as ct
+    from scipy.special import lambertw
+
+    from compressor_control.delays import delay, parallel
+    from compressor_control.surge_control.delay_loop import locus
+
+    G = parallel(ct.ss([], [], [], [[0.5]]), ct.tf([1.0], [1.0, 1.0]) * delay(1.0))
+    gains = np.linspace(0.1, 1.5, 40)
+    rl = locus(G, ct.ss([], [], [], [[1.0]]), gains)
+    for k, row in zip(gains, rl.loci, strict=True):
+        b = k / (1.0 - 0.5 * k)
+        exact = -1.0 + lambertw(b * math.e, k=np.arange(-8, 9))
+        exact = exact[(exact.real >= -2.0) & (np.abs(exact.imag) <= 20.0)]
+        found = row[np.isfinite(row)]
+        assert found.size == exact.size
+        assert np.max(np.min(np.abs(found[:, None] - exact[None, :]), axis=1)) <= 1e-10

@@ -14,6 +14,7 @@ solves, not an eigenvalue problem of the discretisation's size.
 
 import numpy as np
 
+from .._blas import one_blas_thread
 from .delay_roots import characteristic_roots, refine, refine_many
 
 __all__ = ["trace"]
@@ -101,6 +102,7 @@ def _continue(system_at, gains, loci, active, start, stop, step, sigma_min, omeg
                 active.discard(c)
 
 
+@one_blas_thread()
 def trace(system_at, gains, *, sigma_min, omega_max, checks=_CHECKS):
     """The characteristic roots of ``system_at(k)`` for each gain k in ``gains``, as loci.
 

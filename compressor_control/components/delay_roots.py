@@ -34,6 +34,7 @@ import scipy.linalg
 import scipy.optimize
 
 from .. import _checks
+from .._blas import one_blas_thread
 from ..errors import ConvergenceError, ParameterError
 from .difference_operator import essential_abscissa, strong_stability_radius
 
@@ -318,6 +319,7 @@ def _solved(J, rhs):
         return out, solved
 
 
+@one_blas_thread()
 def characteristic_roots(P, nu, ny, tau, *, sigma_min, omega_max, nodes=None):
     """The characteristic roots with Re s >= sigma_min and abs(Im s) <= omega_max, sorted by
     real part (largest first), each to rounding, and their multiplicities.
@@ -428,6 +430,7 @@ def default_region(P, nu, ny, tau, sigma_min=None, omega_max=None):
     return float(sigma_min), float(omega_max)
 
 
+@one_blas_thread()
 def rhp_count(P, nu, ny, tau):
     """The number of characteristic roots in Re s > 0 by the argument principle, from
     M(iω) alone (independent of the discretisation): the phase of det M(iω)/(iω + a)^n,

@@ -16,7 +16,7 @@ import numpy as np
 from ..components.delay_locus import trace
 from ..components.delay_margins import crossing_gains
 from ..components.delay_roots import characteristic_roots, default_region
-from ..components.delay_systems import as_delay_system, feedback, series
+from ..components.delay_systems import DelayStateSpace, as_delay_system, feedback, series
 from ..errors import ConvergenceError
 
 __all__ = ["closed_loop", "gain_window", "locus", "open_loop"]
@@ -119,6 +119,37 @@ def gain_window(G, K, grid):
     return lo, hi, unseen
 
 
+def _args(system):
+    return system.P, system.ninputs, system.noutputs, system.tau
+
+
+def _matrix(P):
+    return np.block([[P.A, P.B], [P.C, P.D]])
+
+
+def _family(G, K):
+    """k -> the closed loop u = k K y around G. Where no direct path closes the loop (the
+    static loop D_K D11 is zero: G's or K's feedthrough zero, the usual case) its rational
+    part is affine in k, so it is formed at k = 0 and 1 and interpolated (a loop through
+    ``feedback`` costs ~5 ms, the root locus hundreds of them); else by ``feedback`` at
+    every gain."""
+    D11 = np.asarray(G.P.D)[:G.noutputs, :G.ninputs]
+    if np.any(np.asarray(K.D) @ D11 != 0):
+        return lambda k: closed_loop(G, K, k)
+    at = [closed_loop(G, K, k) for k in (0.0, 1.0)]
+    P0, P1 = (_matrix(system.P) for system in at)
+    slope, n, nu = P1 - P0, at[0].nstates, at[0].P.ninputs
+    labels = {"inputs": at[0].P.input_labels, "outputs": at[0].P.output_labels,
+              "states": at[0].P.state_labels}
+
+    def system_at(k):
+        M = P0 + k * slope
+        return DelayStateSpace(ct.ss(M[:n, :n], M[:n, n:n + nu], M[n:, :n], M[n:, n:n + nu],
+                                     **labels), at[0].tau)
+
+    return system_at
+
+
 def locus(G, K, gains):
     """The exact root locus over ``gains``.
 
@@ -134,17 +165,22 @@ def locus(G, K, gains):
     Returns
     -------
     control.PoleZeroData
-        ``loci`` the closed loop's characteristic roots in the open loop's default region
-        (the whole plane without delays), NaN where a locus has left it; ``poles`` the open
+        ``loci`` the closed loop's characteristic roots in a region that holds the default
+        region of the closed loop at the first, the last and seven gains between (the
+        whole plane without delays), NaN where a locus has left it; ``poles`` the open
         loop's roots in that region; ``zeros`` empty (a loop with delays has infinitely
         many zeros).
     """
-    open_loop = closed_loop(G, K, 0.0)
-    args = (open_loop.P, open_loop.ninputs, open_loop.noutputs, open_loop.tau)
-    sigma_min, omega_max = default_region(*args)
-    loci = trace(lambda k: closed_loop(G, K, k), gains, sigma_min=sigma_min,
-                 omega_max=omega_max)
-    roots, multiplicity = characteristic_roots(*args, sigma_min=sigma_min, omega_max=omega_max)
+    family = _family(G, K)
+    # The region holds every gain's default one (a delay in series with the plant closes
+    # its loop only with k != 0: the open loop's own region can be a sliver).
+    regions = [default_region(*_args(family(k)))
+               for k in np.unique(gains[np.linspace(0, gains.size - 1, 9).round().astype(int)])]
+    sigma_min = min(r[0] for r in regions)
+    omega_max = max(r[1] for r in regions)
+    loci = trace(family, gains, sigma_min=sigma_min, omega_max=omega_max)
+    roots, multiplicity = characteristic_roots(*_args(closed_loop(G, K, 0.0)),
+                                               sigma_min=sigma_min, omega_max=omega_max)
     poles = np.repeat(roots, multiplicity)
     return ct.PoleZeroData(poles, np.zeros(0, dtype=complex), gains, loci, sysname="L",
                            sort_loci=False)

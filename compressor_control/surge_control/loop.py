@@ -470,8 +470,9 @@ def root_locus(system, op, controller=None, *, actuator=None, measurement=None, 
     or the eigenvalues of the Padé model's closed-loop state matrix.
 
     The exact loci come from :func:`~compressor_control.components.delay_locus.trace`: the
-    roots in the open loop's default region (:meth:`DelayStateSpace.poles
-    <compressor_control.delays.DelayStateSpace.poles>`) by the spectral discretisation at
+    roots in a region holding the closed loop's default region (:meth:`DelayStateSpace.poles
+    <compressor_control.delays.DelayStateSpace.poles>`) at nine gains of the path, by the
+    spectral discretisation at
     the first gain and at check gains, carried between them by Newton's method, each locus
     NaN where it is outside the region. A loop with delays has infinitely many zeros; none
     are drawn. python-control's ``root_locus_map`` works on the transfer function, whose

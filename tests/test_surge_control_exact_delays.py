@@ -122,15 +122,30 @@ def test_a_dynamic_controllers_exact_window_scales_it(loop):
 
 
 @pytest.mark.parametrize("call", ["plant", "analyse_loop", "stable_gain_range",
-                                  "root_locus"])
+                                  "root_locus", "closed_loop_surge_opening"])
 def test_an_unknown_delay_model_is_refused_by_name(loop, call):
     rig, op, _ = loop
     kwargs = {"actuator": "bleed_opening", "measurement": "p_2", "delay": "pade8"}
     with pytest.raises(ParameterError, match="^delay:"):
         if call == "analyse_loop":
             sc.analyse_loop(rig, op, p_control(op, 1e-4), delay="pade8")
+        elif call == "closed_loop_surge_opening":
+            sc.closed_loop_surge_opening(rig, SPEED, p_control(op, 1e-4), delay="pade8")
         else:
             getattr(sc, call)(rig, op, **kwargs)
+
+
+def test_the_closed_loop_surge_opening_is_the_pade_ones(loop):
+    """The line-aware P gain holds the linearisation stable down to throttle 0.2902 (docs):
+    the exact roots' boundary and the Padé-8 poles' agree to 1e-9 (measured 3e-15; Padé 8
+    is exact to 2e-10 on the dominant roots, which decide here)."""
+    rig, op, _ = loop
+    ctrl = p_control(op, 1.08e-4)
+    exact = sc.closed_loop_surge_opening(rig, SPEED, ctrl)
+    pade = sc.closed_loop_surge_opening(rig, SPEED, ctrl, delay="pade")
+    assert exact[2] and pade[2]
+    np.testing.assert_allclose(exact[:2], pade[:2], rtol=1e-9)
+    assert exact[0] == pytest.approx(0.2902, abs=1e-4)
 
 
 def test_a_loop_with_a_direct_path_is_traced_too():

@@ -531,14 +531,16 @@ def operating_values(op, names):
     return {name: table[name] for name in names}
 
 
-def closed_loop_surge_opening(system, speed, controller, *, openings=None, pade_order=8):
+def closed_loop_surge_opening(system, speed, controller, *, openings=None, pade_order=8,
+                              delay="exact"):
     """The smallest throttle opening at which ``controller`` keeps the linearisation stable.
 
     Scans openings downwards (default 60 points from 0.5 to 0.02), linearising
     at each equilibrium with the controller's valve at its ``bias`` (the
-    set-point does not enter a linearisation), judging stability by the
-    closed-loop poles of the Padé model, and solves the boundary by Brent's
-    method.
+    set-point does not enter a linearisation), judging stability by the closed
+    loop's spectral abscissa — of its exact characteristic roots, or with
+    ``delay="pade"`` of the Padé model's poles — and solves the boundary by
+    Brent's method.
 
     Parameters
     ----------
@@ -551,7 +553,9 @@ def closed_loop_surge_opening(system, speed, controller, *, openings=None, pade_
     openings : array_like, optional
         Decreasing throttle openings to scan.
     pade_order : int, default 8
-        Padé order of the line's delays.
+        Padé order of the line's delays (``delay="pade"``).
+    delay : {"exact", "pade"}, default "exact"
+        The delays exact or as Padé forms.
 
     Returns
     -------
@@ -562,6 +566,7 @@ def closed_loop_surge_opening(system, speed, controller, *, openings=None, pade_
     """
     grid = (np.linspace(0.5, 0.02, 60) if openings is None
             else _checks.numbers_array("openings", openings))
+    delay = _checks.choice("delay", delay, DELAY_MODELS)
     valve = controller.actuator
     kwargs = {} if valve == "throttle_opening" else {valve: controller.bias}
     K = controller.system
@@ -570,9 +575,10 @@ def closed_loop_surge_opening(system, speed, controller, *, openings=None, pade_
     def abscissa(y):
         op = system.equilibrium(speed, y, **kwargs)
         G = plant(system, op, actuator=valve, measurement=K.input_labels[0],
-                  pade_order=pade_order)
-        closed = ct.feedback(G, feedback, sign=+1)
-        return float(np.max(np.linalg.eigvals(closed.A).real))
+                  pade_order=pade_order, delay=delay)
+        if delay == "exact":
+            return delay_loop.closed_loop(G, feedback, 1.0).spectral_abscissa()
+        return _abscissa(G, feedback, 1.0)
 
     if abscissa(grid[0]) >= 0:
         raise ConvergenceError(f"unstable already at opening {grid[0]:g}")

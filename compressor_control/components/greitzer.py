@@ -39,6 +39,18 @@ class GreitzerLaw(NamedTuple):
     ccv_gain: float       #: k of the close-coupled valve in series; 0 if none
 
 
+class GreitzerRates(NamedTuple):
+    """What :func:`greitzer_rates` gives, by name."""
+
+    d_m: float    #: dṁ_c/dt in kg/s²
+    d_p: float    #: dp_2/dt in Pa/s (0 without a plenum)
+    p_c: float    #: compressor-outlet pressure in Pa
+    m_b: float    #: bleed flow in kg/s
+    m_t: float    #: throttle flow in kg/s
+    m_p: float    #: flow into the plenum in kg/s
+    status: int   #: CONVERGED, or NOT_CONVERGED where the outlet junction failed
+
+
 @njit(**INLINE)
 def greitzer_core(g, rise, p_c, p_s, m_p, m_t):
     """(dṁ_c/dt, dp_2/dt) of Eqs. 1-2 from the compressor rise, outlet and inlet pressures,
@@ -100,7 +112,7 @@ def outlet_junction(g, psi, k, m_c, bleed_opening):
 @njit(**INLINE)
 def greitzer_rates(g, m_c, p_2, speed, c, dc, throttle_opening, bleed_opening, ccv_opening,
                    coupled, psi, k, line_inflow, p_s):
-    """The Greitzer block: (dṁ_c/dt, dp_2/dt, p_c, ṁ_b, ṁ_t, ṁ_p, status).
+    """The Greitzer block's rates and signals, a :class:`GreitzerRates`.
 
     Valve openings are the actual positions. With ``coupled`` the outlet junction is solved
     with the line's ψ_i and k = Z0/ρ and the plenum receives ``line_inflow``; otherwise
@@ -116,4 +128,4 @@ def greitzer_rates(g, m_c, p_2, speed, c, dc, throttle_opening, bleed_opening, c
         m_p = m_c - m_b
     rise = compressor_rise(g, m_c, speed, c, dc, ccv_opening)[0]
     d_m, d_p = greitzer_core(g, rise, p_c, p_s, m_p, m_t)
-    return d_m, d_p, p_c, m_b, m_t, m_p, status
+    return GreitzerRates(d_m, d_p, p_c, m_b, m_t, m_p, status)

@@ -93,16 +93,18 @@ def _greitzer(system, k, flow_output, flow_scale, feedthrough=None):
         result = greitzer_rates(law, float(x[0]), p_2, speed, weights[0], weights[1],
                                 float(u[1]), float(y_b), float(y_c), coupled, psi, k,
                                 m_p, float(p_s))
-        if result[-1] != CONVERGED:
+        if result.status != CONVERGED:
             raise ConvergenceError("the compressor-outlet junction (bleed valve) did not "
                                    "converge")
         return result, p_2
 
     def rhs(t, x, u, params):
-        return np.array(evaluate(x, u)[0][:2 if plenum else 1])
+        result = evaluate(x, u)[0]
+        return np.array([result.d_m, result.d_p][:2 if plenum else 1])
 
     def out(t, x, u, params):
-        (_, _, p_c, m_b, m_t, _, _), p_2 = evaluate(x, u, rates=False)
+        result, p_2 = evaluate(x, u, rates=False)
+        p_c, m_b, m_t = result.p_c, result.m_b, result.m_t
         values = [x[0], p_c, p_2, m_t, *([m_b] if bleed else [])]
         if coupled:
             values.append((x[0] - m_b) * flow_scale)

@@ -27,7 +27,7 @@ from numba import njit
 from .._jit import KERNEL, KERNEL_INLINE
 from ..components.actuators import ActuatorLaw, actuator_rate, actuator_switching
 from ..components.feedback import feedback, feedback_errors
-from ..components.greitzer import CONVERGED, greitzer_rates
+from ..components.greitzer import CONVERGED, GreitzerRates, greitzer_rates
 from ..components.map_law import map_weights
 from ..components.rotor import rotor_rate
 from ..signals import (
@@ -162,7 +162,7 @@ def rhs(m, inputs, grid, last, u, regime, mode, x, dx, row, work, full):
     ends = work.ends
     psi = k = m_p = 0.0
     p_s = g.p_ambient
-    result = (0.0, 0.0, p_2, 0.0, 0.0, 0.0, CONVERGED)
+    result = GreitzerRates(0.0, 0.0, p_2, 0.0, 0.0, 0.0, CONVERGED)
     # A line that follows the pressure has its parameters at p_c, which its waves set: a
     # fixed point, iterated from the last sample's p_c until it is still to 1e-12.
     iterations = 30 if c.n_lines == 1 and c.laws[0].pressure_dependent else 1
@@ -191,8 +191,8 @@ def rhs(m, inputs, grid, last, u, regime, mode, x, dx, row, work, full):
             m_p = -ends[last_line, RHO] * ends[last_line, Q_J]
         result = greitzer_rates(g, x[0], p_2, speed, work.weights[0], work.weights[1],
                                 y_0, y_1, y_2, m.coupled, psi, k, m_p, p_s)
-        settled = abs(result[2] - p_c) <= 1e-12 * abs(p_c)
-        p_c = result[2]
+        settled = abs(result.p_c - p_c) <= 1e-12 * abs(p_c)
+        p_c = result.p_c
         if iterations > 1 and settled:
             break
         if iteration == iterations - 1 and iterations > 1:

@@ -385,7 +385,7 @@ def simulate_system(system, times, values, *, reaches: int = 32, friction=None):
         m_p = rho * (c_plus - p_2) / b_plus
         result = greitzer_rates(law, m_c, p_2, speed, weights[0], weights[1], y_t, y_b, y_c,
                                 True, c_minus, b_minus / rho, m_p, law.p_ambient)
-        if result[6] != CONVERGED:
+        if result.status != CONVERGED:
             raise ConvergenceError(f"simulation (MOC line) failed at t = {t:.6g} s: the "
                                    "compressor-outlet junction did not converge")
         return result
@@ -402,7 +402,7 @@ def simulate_system(system, times, values, *, reaches: int = 32, friction=None):
     record = np.empty((len(names), steps + 1))
 
     def row(m, pp, r):  # the outputs, in the order of ``names``
-        return [m, r[2], pp, r[4], r[5], *([r[3]] if system.bleed_valve else [])]
+        return [m, r.p_c, pp, r.m_t, r.m_p, *([r.m_b] if system.bleed_valve else [])]
 
     cp, bp, cm, bm, _, _ = _characteristics(p, q, slope(q), j_u, z, dx)
     record[:, 0] = row(m_c, p_2, rates(0.0, m_c, p_2, cm[0], bm[0], cp[-1], bp[-1]))
@@ -413,7 +413,7 @@ def simulate_system(system, times, values, *, reaches: int = 32, friction=None):
 
         def f(t, m, pp, ends=ends):
             r = rates(t, m, pp, *ends)
-            return r[0], r[1]
+            return r.d_m, r.d_p
 
         k1 = f(t0, m_c, p_2)
         k2 = f(t0 + dt / 2, m_c + dt / 2 * k1[0], p_2 + dt / 2 * k1[1])
@@ -422,8 +422,8 @@ def simulate_system(system, times, values, *, reaches: int = 32, friction=None):
         m_c += dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
         p_2 += dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
         r = rates(t0 + dt, m_c, p_2, *ends)
-        q_new[0] = (m_c - r[3]) / rho
-        p_new[0] = r[2]
+        q_new[0] = (m_c - r.m_b) / rho
+        p_new[0] = r.p_c
         q_new[-1] = (cp[-1] - p_2) / bp[-1]
         p_new[-1] = p_2
         if unsteady:

@@ -25,7 +25,20 @@ from ..components.piping import (
     junction_pressure,
 )
 from .history import interpolate, locate, stencil
-from .structures import END_SIGNALS, JUNCTION, LONG_DELAY, OK, SHORT_DELAY, WAVE_I, WAVE_J
+from .structures import (
+    CACHED_C_I,
+    CACHED_C_J,
+    CACHED_LAST,
+    CACHED_Q,
+    END_SIGNALS,
+    JUNCTION,
+    LINE_CURSORS,
+    LONG_DELAY,
+    OK,
+    SHORT_DELAY,
+    WAVE_I,
+    WAVE_J,
+)
 
 
 @njit(**KERNEL_INLINE)
@@ -33,16 +46,17 @@ def _delayed(grid, last, q, work, line):
     """(c_i, c_j) leaving the ends of ``line`` at step time q (in the stored history); each
     line's last look-up is kept, for the two mid-step stages read the same time."""
     cache = work.delay_cache
-    if q == cache[line, 0] and last == cache[line, 3]:
-        return cache[line, 1], cache[line, 2]
+    if q == cache[line, CACHED_Q] and last == cache[line, CACHED_LAST]:
+        return cache[line, CACHED_C_I], cache[line, CACHED_C_J]
     if q < grid.T[0]:
         return math.nan, math.nan  # beyond the kept history: caught as LONG_DELAY
-    k = locate(grid.T, 0, last, q, work.cursors[4 + line])
-    work.cursors[4 + line] = k
+    k = locate(grid.T, 0, last, q, work.cursors[LINE_CURSORS + line])
+    work.cursors[LINE_CURSORS + line] = k
     count = stencil(grid.T, grid.K, 0, last, 1.0, q, k, work.nodes, work.w)
     c_i = interpolate(grid.Y, WAVE_I + 2 * line, work.nodes, work.w, count)
     c_j = interpolate(grid.Y, WAVE_J + 2 * line, work.nodes, work.w, count)
-    cache[line, 0], cache[line, 1], cache[line, 2], cache[line, 3] = q, c_i, c_j, last
+    cache[line, CACHED_Q], cache[line, CACHED_C_I], cache[line, CACHED_C_J] = q, c_i, c_j
+    cache[line, CACHED_LAST] = last
     return c_i, c_j
 
 

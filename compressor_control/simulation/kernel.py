@@ -61,6 +61,8 @@ from .chain_rhs import (
 from .history import MIN_GAP, interpolate, locate, stencil
 from .structures import (
     BAD_PRESSURE,
+    CACHED_LAST,
+    EVENTS_PER_SLOT,
     GRID_FULL,
     JUNCTION,
     K1_VALID,
@@ -68,12 +70,15 @@ from .structures import (
     KEEP_MARGIN,
     KINKS,
     LAST,
+    LINE_CURSORS,
     LINE_PRESSURE,
     MODE,
+    N_INPUTS,
     NEXT_ROW,
     NONFINITE,
     OK,
     QUEUE_FULL,
+    RELAY_EVENT,
     ROW_CURSOR,
     SAMPLES,
     SPEED_RANGE,
@@ -123,7 +128,7 @@ def _actuate(table, a, command, x, dx, events, full):
     i = table.state[a]
     dx[i] = actuator_rate(law, command, x[i])
     if full:
-        j = 1 + 4 * a
+        j = RELAY_EVENT + 1 + EVENTS_PER_SLOT * a
         events[j], events[j + 1], events[j + 2], events[j + 3] = actuator_switching(
             law, command, x[i])
 
@@ -236,7 +241,8 @@ def rhs(m, inputs, grid, last, u, regime, mode, x, dx, row, work, full):
                 u_2 = command
     if full:
         Y[row, OUT_COMMAND], Y[row, OUT_COMMAND + 1], Y[row, OUT_COMMAND + 2] = u_0, u_1, u_2
-        work.events[0] = x[0] + m.relay.hysteresis if mode > 0 else x[0] - m.relay.hysteresis
+        work.events[RELAY_EVENT] = (x[0] + m.relay.hysteresis if mode > 0
+                                    else x[0] - m.relay.hysteresis)
     if states[0] >= 0:
         _actuate(m.actuators, 0, u_0, x, dx, work.events, full)
     if states[1] >= 0:
@@ -329,8 +335,8 @@ def _slide(m, grid, p, work):
     p.ints[LAST] = last - d
     p.ints[ROW_CURSOR] = max(p.ints[ROW_CURSOR] - d, 0)
     for line in range(m.chains.n_lines):  # the wave histories' (inputs keep theirs)
-        work.cursors[4 + line] = max(work.cursors[4 + line] - d, 0)
-        work.delay_cache[line, 3] = -1.0  # the cached look-up indexed the old window
+        work.cursors[LINE_CURSORS + line] = max(work.cursors[LINE_CURSORS + line] - d, 0)
+        work.delay_cache[line, CACHED_LAST] = -1.0  # the cached look-up indexed the old window
 
 
 # Phases of run(): what the one evaluation site computes next.
@@ -350,7 +356,7 @@ def run(m, inputs, grid, p, work, st, record, u_stop, final):
     x = st.x
     n = x.size
     events = kinks.live(m)
-    for a in range(4):  # constant inputs, read once
+    for a in range(N_INPUTS):  # constant inputs, read once
         if inputs.first[a + 1] - inputs.first[a] == 1:
             work.inputs[a] = inputs.values[inputs.first[a]]
     phase = START

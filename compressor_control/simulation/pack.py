@@ -19,11 +19,15 @@ from ..components.valves import NO_VALVE
 from ..errors import ParameterError
 from ..signals import POSITIONS, ROTOR_STATE, VALVE_INPUTS, greitzer_states, line_states
 from .structures import (
+    CACHED_LAST,
+    CACHED_Q,
     DECLARED,
     K1_VALID,
+    LINE_CURSORS,
     MAX_LINES,
     MODE,
     N_EVENTS,
+    N_INPUTS,
     Actuators,
     Chains,
     Grid,
@@ -410,11 +414,13 @@ def progress(n_states, last, mode, declared_time, declared_order, fifo_capacity=
 def work(system, n_errors) -> Work:
     """Scratch space for the kernel."""
     speed_lines = len(system.compressor.lines)
-    cache = np.tile(np.array([np.nan, 0.0, 0.0, -1.0]), (MAX_LINES, 1))
-    return Work(np.zeros((2, speed_lines)), np.array([math.nan]),
-                np.zeros(4 + MAX_LINES, dtype=np.int64), np.zeros(4, dtype=np.int64),
-                np.zeros(4), np.zeros(max(n_errors, 1)), np.zeros(4), cache,
-                np.zeros((MAX_LINES, 12)), np.zeros(5), np.zeros(N_EVENTS))
+    cache = np.zeros((MAX_LINES, 4))
+    cache[:, CACHED_Q], cache[:, CACHED_LAST] = np.nan, -1.0  # nothing looked up yet
+    return Work(weights=np.zeros((2, speed_lines)), speed=np.array([math.nan]),
+                cursors=np.zeros(LINE_CURSORS + MAX_LINES, dtype=np.int64),
+                nodes=np.zeros(4, dtype=np.int64), w=np.zeros(4),
+                errors=np.zeros(max(n_errors, 1)), inputs=np.zeros(N_INPUTS), delay_cache=cache,
+                ends=np.zeros((MAX_LINES, 12)), signals=np.zeros(5), events=np.zeros(N_EVENTS))
 
 
 def stages(n_states) -> Stages:

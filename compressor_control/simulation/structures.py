@@ -12,7 +12,7 @@ import numpy as np
 from ..components.feedback import FeedbackLaw
 from ..components.greitzer import GreitzerLaw
 from ..components.rotor import RotorLaw
-from ..signals import N_OUTPUTS
+from ..signals import N_OUTPUTS, VALVE_INPUTS
 
 # Status codes returned by run().
 (OK, NONFINITE, BAD_PRESSURE, SHORT_DELAY, JUNCTION, LONG_DELAY, TOO_MANY_KINKS,
@@ -33,8 +33,18 @@ END_SIGNALS = 4
 def n_columns(n_lines: int) -> int:
     """The sample rows' width for ``n_lines`` lines."""
     return N_OUTPUTS + (2 + END_SIGNALS) * n_lines
-#: Event functions: the relay, then four per actuator slot.
-N_EVENTS = 13
+#: The tabulated inputs (Inputs.first): the speed (or the drive torque), then one command per
+#: actuator slot (signals.VALVE_INPUTS).
+N_SLOTS = len(VALVE_INPUTS)
+N_INPUTS = 1 + N_SLOTS
+#: Event functions (Work.events): the relay's, then EVENTS_PER_SLOT per actuator slot.
+RELAY_EVENT, EVENTS_PER_SLOT = 0, 4
+N_EVENTS = 1 + EVENTS_PER_SLOT * N_SLOTS
+#: Work.cursors: one per input schedule, then one per line's wave history from LINE_CURSORS.
+LINE_CURSORS = N_INPUTS
+#: Columns of Work.delay_cache, per line: the step time looked up, the waves c_i and c_j read
+#: there, and the last sample then (-1: none).
+CACHED_Q, CACHED_C_I, CACHED_C_J, CACHED_LAST = range(4)
 #: Kinks are echoed while their order (the derivative that jumps) is at most this.
 MAX_KINK_ORDER = 3
 #: Fields of Progress.ints.
@@ -154,12 +164,12 @@ class Work(NamedTuple):
 
     weights: np.ndarray    #: map weights c (row 0) and dc/dN (row 1)
     speed: np.ndarray      #: the speed the weights were computed for
-    cursors: np.ndarray    #: search cursors: 4 schedules, then per line its wave history
+    cursors: np.ndarray    #: search cursors: N_INPUTS schedules, then per line its waves
     nodes: np.ndarray
     w: np.ndarray
     errors: np.ndarray
-    inputs: np.ndarray     #: the inputs read: speed and the three valve commands
-    delay_cache: np.ndarray  #: per line, its last delayed look-up: q, c_i, c_j, sample count
+    inputs: np.ndarray     #: the N_INPUTS inputs read: speed, then the valve commands
+    delay_cache: np.ndarray  #: per line, its last delayed look-up (columns CACHED_*)
     ends: np.ndarray       #: per line: ψ_i, ψ_j, the arriving waves, q_i, q_j, p_i, p_j
     signals: np.ndarray    #: measured signals, in signals.MEASUREMENTS order
     events: np.ndarray

@@ -221,3 +221,21 @@ def test_a_bad_region_is_refused_by_name(kwargs, name):
 def test_margins_of_a_mimo_loop_are_refused():
     with pytest.raises(ParameterError, match="one input and one output"):
         delay_margin(delay([0.1, 0.2]))
+
+
+def test_margins_refuse_a_bad_frequency_grid_by_name():
+    L = ct.tf([2.0], [1.0, 0.0]) * delay(0.1)
+    for call in (delay_margin, stability_margins, crossing_gains):
+        with pytest.raises(ParameterError, match="^omega:"):
+            call(L, omega=[1.0, np.nan])
+
+
+def test_a_zero_of_the_loop_on_the_axis_is_no_crossing_gain():
+    """L = (s² + 1) e^{-s}/(s + 1)³ is 0 at ω = 1: Im L changes sign there but no finite k
+    reaches it (it gave k = 1.9e16, from L's rounding). The other crossings are k = 1/L(iω)
+    to rounding."""
+    L = ct.tf([1.0, 0.0, 1.0], [1.0, 3.0, 3.0, 1.0]) * delay(1.0)
+    gains, omega = crossing_gains(L)
+    assert np.all(np.abs(omega - 1.0) > 1e-6) and np.max(np.abs(gains)) < 1e6
+    for k, w in zip(gains, omega, strict=True):
+        assert abs(k * L(1j * w)[0, 0] - 1.0) <= 1e-9

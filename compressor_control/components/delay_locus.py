@@ -15,7 +15,7 @@ solves, not an eigenvalue problem of the discretisation's size.
 import numpy as np
 
 from .._blas import one_blas_thread
-from .delay_roots import characteristic_roots, refine, refine_many
+from .delay_roots import characteristic_roots, lft_parts, refine, refine_many
 
 __all__ = ["trace"]
 
@@ -23,12 +23,8 @@ _HALVINGS = 8
 _CHECKS = 8
 
 
-def _args(system):
-    return system.P, system.ninputs, system.noutputs, system.tau
-
-
 def _all_roots(system, sigma_min, omega_max):
-    roots, multiplicity = characteristic_roots(*_args(system), sigma_min=sigma_min,
+    roots, multiplicity = characteristic_roots(*lft_parts(system), sigma_min=sigma_min,
                                                omega_max=omega_max)
     return np.repeat(roots, multiplicity)
 
@@ -47,7 +43,7 @@ def _solve(system, start, taken, repeats):
     have met and left it as a pair) that ``taken`` holds at most ``repeats`` times already
     (a multiple root that the gain does not move is traced once per multiplicity); None
     if none."""
-    args = _args(system)
+    args = lft_parts(system)
     scale = max(1.0, abs(start))
     for offset in (0.0, 1e-3, -1e-3, 1e-2, -1e-2, 1e-1, -1e-1):
         s, ok = refine(*args, start + 1j * offset * scale)
@@ -61,7 +57,7 @@ def _step(system_at, k0, k1, previous, before, depth=0):
     for the prediction, or None); a NaN-free array or None where continuation failed."""
     system = system_at(k1)
     predicted = previous if before is None else 2.0 * previous - before
-    newton, converged = refine_many(*_args(system), predicted)  # all at once
+    newton, converged = refine_many(*lft_parts(system), predicted)  # all at once
     out = []
     for i, (start, guess) in enumerate(zip(previous, predicted, strict=True)):
         others = previous[np.abs(previous - start) > 1e-8 * max(1.0, abs(start))]

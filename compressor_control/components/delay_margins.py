@@ -17,6 +17,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
+from .. import _checks
 from ..errors import ConvergenceError, ParameterError
 from .delay_systems import as_delay_system, feedback
 
@@ -33,7 +34,7 @@ def _loop(L):
 
 def _grid(L, omega):
     if omega is not None:
-        return np.asarray(omega, dtype=float)
+        return _checks.frequencies("omega", omega)
     tau = float(L.tau.max()) if L.tau.size else 1.0
     top = max(1e3 / tau, 10.0 * float(np.max(np.abs(np.linalg.eigvals(
         np.asarray(L.P.A))))) if L.nstates else 1.0)
@@ -52,6 +53,22 @@ def _crossings(g, omega, values):
 
 def _response(L, omega):
     return L(1j * omega)[0, 0]
+
+
+def _unit_gain(L, grid, response):
+    """The ω where abs(L(iω)) = 1."""
+    return _crossings(lambda w: math.log(abs(_response(L, w))), grid,
+                      np.log(np.abs(response)))
+
+
+def _real_axis(L, grid, response):
+    """The ω where L(iω) is real (Im L = 0)."""
+    return _crossings(lambda w: _response(L, w).imag, grid, response.imag)
+
+
+def _phase_lead(L, w):
+    """π + arg L(iω), in [0, 2π): the phase a unit loop has to spare at ω."""
+    return (math.pi + np.angle(_response(L, w))) % (2.0 * math.pi)
 
 
 def delay_margin(L, *, omega=None) -> float:
@@ -79,17 +96,10 @@ def delay_margin(L, *, omega=None) -> float:
     0.685398163
     """
     L = _loop(L)
+    grid = _grid(L, omega)
     if not feedback(L, 1.0).is_stable():
         return 0.0
-
-    def excess(w):
-        return math.log(abs(L(1j * w)[0, 0]))
-
-    grid = _grid(L, omega)
-    margins = []
-    for w in _crossings(excess, grid, np.log(np.abs(_response(L, grid)))):
-        phase = (math.pi + np.angle(L(1j * w)[0, 0])) % (2.0 * math.pi)
-        margins.append(phase / w)
+    margins = [_phase_lead(L, w) / w for w in _unit_gain(L, grid, _response(L, grid))]
     return min(margins) if margins else math.inf
 
 
@@ -113,19 +123,14 @@ def stability_margins(L, *, omega=None):
     L = _loop(L)
     grid = _grid(L, omega)
     response = _response(L, grid)
-
-    def imaginary(w):  # arg L = ±180° where Im L = 0 and Re L < 0
-        return L(1j * w)[0, 0].imag
-
     gm, wg = math.inf, math.nan
-    for w in _crossings(imaginary, grid, response.imag):
-        value = L(1j * w)[0, 0]
+    for w in _real_axis(L, grid, response):  # arg L = ±180° where Im L = 0 and Re L < 0
+        value = _response(L, w)
         if value.real < 0 and 1.0 / abs(value) < gm:
             gm, wg = 1.0 / abs(value), w
     pm, wp = math.inf, math.nan
-    for w in _crossings(lambda w: math.log(abs(L(1j * w)[0, 0])), grid,
-                        np.log(np.abs(response))):
-        margin = math.degrees((math.pi + np.angle(L(1j * w)[0, 0])) % (2 * math.pi))
+    for w in _unit_gain(L, grid, response):
+        margin = math.degrees(_phase_lead(L, w))
         margin = margin - 360.0 if margin > 180.0 else margin
         if abs(margin) < abs(pm):
             pm, wp = margin, w
@@ -153,12 +158,10 @@ def crossing_gains(L, *, omega=None):
     L = _loop(L)
     grid = _grid(L, omega)
     grid = grid[grid > 0]
-
-    def imaginary(w):
-        return L(1j * w)[0, 0].imag
-
-    found = [(1.0 / L(1j * w)[0, 0].real, w)
-             for w in _crossings(imaginary, grid, _response(L, grid).imag)]
+    response = _response(L, grid)
+    tiny = 1e-12 * np.max(np.abs(response))  # a zero of L on the axis: no finite k
+    found = [(1.0 / value.real, w) for w in _real_axis(L, grid, response)
+             if abs(value := _response(L, w)) > tiny]
     try:
         at_zero = L(0.0)[0, 0]
     except (ParameterError, ConvergenceError):  # a pole at s = 0 (integral action): k = 0

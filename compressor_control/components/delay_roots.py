@@ -31,7 +31,6 @@ import math
 
 import numpy as np
 import scipy.linalg
-import scipy.optimize
 
 from .. import _checks
 from .._blas import one_blas_thread
@@ -39,12 +38,28 @@ from ..errors import ConvergenceError, ParameterError
 from .difference_operator import essential_abscissa, strong_stability_radius
 
 __all__ = ["characteristic_matrices", "characteristic_matrix", "characteristic_roots",
-           "default_region", "refine", "refine_many", "rhp_count", "root_bound"]
+           "default_region", "lft_parts", "refine", "refine_many", "rhp_count", "root_bound"]
 
 #: The most Chebyshev nodes of the discretisation (its matrix has (N + 1) n + N m rows).
 MAX_NODES = 400
 
 _NEWTON_STEPS = 40
+
+
+def lft_parts(system):
+    """(P, nu, ny, tau) of a DelayStateSpace: the arguments of this module's functions.
+
+    Parameters
+    ----------
+    system : DelayStateSpace
+        The system.
+
+    Returns
+    -------
+    tuple
+        Its rational part, its external inputs and outputs, and its delays in s.
+    """
+    return system.P, system.ninputs, system.noutputs, system.tau
 
 
 def _blocks(P, nu, ny):
@@ -502,7 +517,7 @@ def rhp_count(P, nu, ny, tau):
 
 def roots_of(system, sigma_min=None, omega_max=None):
     """(roots, multiplicities) of a DelayStateSpace in its region (defaults filled in)."""
-    args = (system.P, system.ninputs, system.noutputs, system.tau)
+    args = lft_parts(system)
     if sigma_min is not None:
         sigma_min = _checks.real("sigma_min", sigma_min)
     if omega_max is not None:
@@ -516,7 +531,7 @@ def roots_of(system, sigma_min=None, omega_max=None):
 def abscissa_of(system, sigma_min=None, omega_max=None):
     """max Re over the roots in the region and, if neutral, the essential abscissa."""
     roots, _ = roots_of(system, sigma_min, omega_max)
-    D22 = _blocks(system.P, system.ninputs, system.noutputs)[3]
+    D22 = _blocks(*lft_parts(system)[:3])[3]
     essential = essential_abscissa(D22, system.tau) if system.tau.size else -math.inf
     found = float(np.max(roots.real)) if roots.size else -math.inf
     return max(found, essential)
@@ -525,7 +540,7 @@ def abscissa_of(system, sigma_min=None, omega_max=None):
 def stable(system):
     """Re s < 0 for every root (neutral: strongly); where the discretisation finds none in
     Re s > 0, that is checked against the argument principle's count (retarded systems)."""
-    args = (system.P, system.ninputs, system.noutputs, system.tau)
+    args = lft_parts(system)
     D22 = _blocks(*args[:3])[3]
     if system.tau.size and strong_stability_radius(D22, system.tau) >= 1.0:
         return False
@@ -538,8 +553,9 @@ def stable(system):
     if np.any(D22 != 0):  # neutral: no independent count
         return True
     counted = rhp_count(*args)
-    if counted != found:
-        raise ConvergenceError(f"the discretisation found {found} roots in Re s > 0 and the "
-                               f"argument principle counts {counted}: give poles() a wider "
-                               "region (omega_max)")
-    return found == 0
+    if counted:
+        raise ConvergenceError(f"is_stable: the argument principle counts {counted} roots in "
+                               f"Re s > 0 and the discretisation found none within "
+                               f"abs(Im s) <= {omega_max:.4g} rad/s; look further out with "
+                               "poles(sigma_min=0, omega_max=...)")
+    return True

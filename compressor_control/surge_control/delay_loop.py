@@ -15,7 +15,7 @@ import numpy as np
 
 from ..components.delay_locus import trace
 from ..components.delay_margins import crossing_gains
-from ..components.delay_roots import characteristic_roots, default_region
+from ..components.delay_roots import characteristic_roots, default_region, lft_parts
 from ..components.delay_systems import DelayStateSpace, as_delay_system, feedback, series
 from ..errors import ConvergenceError
 
@@ -60,7 +60,7 @@ def closed_loop(G, K, k):
 
 def _edge(crossings, outer, inner):
     """The crossing gain between grid gains ``outer`` and ``inner`` nearest ``inner``."""
-    between = crossings[(crossings - outer) * (crossings - inner) < 0]
+    between = crossings[(crossings - outer) * (crossings - inner) <= 0]
     return float(between[np.argmin(np.abs(between - inner))])
 
 
@@ -119,10 +119,6 @@ def gain_window(G, K, grid):
     return lo, hi, unseen
 
 
-def _args(system):
-    return system.P, system.ninputs, system.noutputs, system.tau
-
-
 def _matrix(P):
     return np.block([[P.A, P.B], [P.C, P.D]])
 
@@ -174,12 +170,12 @@ def locus(G, K, gains):
     family = _family(G, K)
     # The region holds every gain's default one (a delay in series with the plant closes
     # its loop only with k != 0: the open loop's own region can be a sliver).
-    regions = [default_region(*_args(family(k)))
+    regions = [default_region(*lft_parts(family(k)))
                for k in np.unique(gains[np.linspace(0, gains.size - 1, 9).round().astype(int)])]
     sigma_min = min(r[0] for r in regions)
     omega_max = max(r[1] for r in regions)
     loci = trace(family, gains, sigma_min=sigma_min, omega_max=omega_max)
-    roots, multiplicity = characteristic_roots(*_args(closed_loop(G, K, 0.0)),
+    roots, multiplicity = characteristic_roots(*lft_parts(family(0.0)),
                                                sigma_min=sigma_min, omega_max=omega_max)
     poles = np.repeat(roots, multiplicity)
     return ct.PoleZeroData(poles, np.zeros(0, dtype=complex), gains, loci, sysname="L",

@@ -18,7 +18,6 @@ from scipy.optimize import brentq
 
 from .. import _checks
 from ..errors import ApproximationWarning, ConvergenceError, ParameterError
-from ..model import linear
 from . import delay_loop
 from .controllers import FeedbackController
 
@@ -257,11 +256,10 @@ def analyse_loop(system, op, controller, *, omega=None, pade_order=8,
     on_axis = np.abs(open_poles.real) <= 1e-10 * np.maximum(1.0, np.abs(open_poles))
     axis = np.unique(np.round(np.abs(open_poles[on_axis].imag), 12))
     p_open = int(np.sum((open_poles.real > 0) & ~on_axis))
-    row, col = system.outputs.index(measurement), system.inputs.index(actuator)
+    exact_plant = plant(system, op, actuator=actuator, measurement=measurement, delay="exact")
 
     def loop_gain(s):
-        g = linear.transfer_matrix(system, op, s)[row, col]
-        return -K(s, squeeze=False)[0, 0] * g
+        return -K(s, squeeze=False)[0, 0] * exact_plant(s)[0, 0]
 
     away = np.all(np.abs(omega[:, None] - axis[None, :]) > radius, axis=1)
     loop = ct.frd(loop_gain(1j * omega[away]), omega[away], name="L")
@@ -272,9 +270,7 @@ def analyse_loop(system, op, controller, *, omega=None, pade_order=8,
     encircled = _winding(loop_gain(_contour(omega, axis, radius)))
     exact = {}
     if delay == "exact":
-        closed_exact = delay_loop.closed_loop(
-            plant(system, op, actuator=actuator, measurement=measurement, delay="exact"),
-            ct.ss(K.A, K.B, K.C, K.D), 1.0)
+        closed_exact = delay_loop.closed_loop(exact_plant, ct.ss(K.A, K.B, K.C, K.D), 1.0)
         exact = {"exact_roots": closed_exact.poles(), "exact_stable": closed_exact.is_stable()}
     result = LoopAnalysis(p_open, encircled, poles, gm, pm, wgc, loop, axis, delay=delay,
                           **exact)

@@ -68,7 +68,7 @@ def test_growing_the_window_and_the_queue_changes_nothing(coupled, monkeypatch):
     # Start from the smallest window that holds the initial history, and a queue of 4.
     monkeypatch.setattr(pack, "grid", lambda capacity, *a: grid((capacity - 1024) // 2 + 3,
                                                                   *a))
-    monkeypatch.setattr(pack, "progress", lambda *a: progress(*a, fifo_capacity=4))
+    monkeypatch.setattr(pack, "progress", lambda *a, **k: progress(*a, **k, fifo_capacity=4))
     monkeypatch.setattr(pack, "grown_grid", count("grid", grown_grid))
     monkeypatch.setattr(pack, "grown_queue", count("queue", grown_queue))
     small = coupled.simulate(0.5, SPEED, throttle)

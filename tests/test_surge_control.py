@@ -321,10 +321,12 @@ def test_the_gain_range_is_finite_and_says_where_the_scan_ended(rigs):
 @pytest.mark.parametrize("form", ["tf", "ss"])
 def test_a_sampled_controller_is_never_read_as_continuous(form):
     """A ct.c2d PI as a TransferFunction was converted to a continuous StateSpace (its pole at
-    z = 1 became s = +1); as a StateSpace it was refused. Both are refused by name until
-    sampled controllers are simulated (issue #26)."""
+    z = 1 became s = +1); as a StateSpace it was refused. Both are sampled controllers now
+    (issue #26): the law the kernel steps has the sample period and the discrete matrices."""
     pi = ct.tf([1e-4, 1e-6], [1.0, 0.0], inputs="p_2", outputs="bleed_opening")
     sampled = ct.c2d(pi, 0.01, method="tustin")
     sampled = ct.ss(sampled) if form == "ss" else sampled
-    with pytest.raises(ParameterError, match=r"^system: is discrete-time \(dt = 0.01\)"):
-        sc.FeedbackController(sampled, setpoint={"p_2": 1e5}, bias=0.1)
+    ctrl = sc.FeedbackController(sampled, setpoint={"p_2": 1e5}, bias=0.1)
+    law = ctrl._law()
+    assert ctrl.sample_time == law.sample_time == 0.01
+    np.testing.assert_allclose(np.linalg.eigvals(law.A), 1.0)  # the integrator at z = 1

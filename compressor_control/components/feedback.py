@@ -1,4 +1,5 @@
-"""The linear feedback law u = bias + C x + D e, dx/dt = A x + B e, with anti-windup.
+"""The linear feedback law u = bias + C x + D e, dx/dt = A x + B e, with anti-windup; sampled,
+x[k+1] = A x[k] + B e[k] at the sample instants and u held between them (zero-order hold).
 
 Compiled once; the simulator's kernel and the python-control block of
 :meth:`~compressor_control.surge_control.FeedbackController.io_system` call it.
@@ -26,7 +27,9 @@ class FeedbackLaw(NamedTuple):
     slot: int                #: actuator slot of the valve commanded (signals.VALVE_INPUTS)
     bias: float              #: command at zero error
     anti_windup: bool        #: stop integrating while saturated and pushing further
-    A: np.ndarray
+    sample_time: float       #: s; 0 for a continuous controller, else the sample period
+    computation_delay: float  #: s from a sample to its command reaching the valve
+    A: np.ndarray            #: continuous: dx/dt = A x + B e; sampled: x[k+1] = A x[k] + B e[k]
     B: np.ndarray
     C: np.ndarray            #: shape (1, n)
     D: np.ndarray            #: shape (1, m)
@@ -38,9 +41,18 @@ class FeedbackLaw(NamedTuple):
 
 def no_feedback() -> FeedbackLaw:
     """The law of a system without a controller (never active)."""
-    return FeedbackLaw(math.inf, 0, 0.0, False, np.zeros((0, 0)), np.zeros((0, 1)),
-                       np.zeros((1, 0)), np.zeros((1, 1)), np.zeros(1, dtype=np.int64),
-                       np.zeros(1), np.array([0.0, 1.0]), np.zeros(2))
+    return control_line_law(np.array([0.0, 1.0]), np.zeros(2))
+
+
+def control_line_law(pressure_rise, flow) -> FeedbackLaw:
+    """A law that is never active and carries only a surge control line (Δp_c in Pa,
+    increasing; ṁ_SCL in kg/s): for its compiled look-up."""
+    return FeedbackLaw(start_time=math.inf, slot=0, bias=0.0, anti_windup=False,
+                       sample_time=0.0, computation_delay=0.0, A=np.zeros((0, 0)),
+                       B=np.zeros((0, 1)), C=np.zeros((1, 0)), D=np.zeros((1, 1)),
+                       measurements=np.zeros(1, dtype=np.int64), setpoint=np.zeros(1),
+                       scl_pressure=np.ascontiguousarray(pressure_rise, dtype=float),
+                       scl_flow=np.ascontiguousarray(flow, dtype=float))
 
 
 @njit(**INLINE)
@@ -106,6 +118,33 @@ def feedback(f, t, x, first, errors, dx):
         for i in range(n):
             dx[first + i] = 0.0
     return u, active
+
+
+@njit(**INLINE)
+def sample(f, state, scratch, errors):
+    """A sampled controller at a sample instant: returns its command u[k] = bias + C x[k] +
+    D e[k] and advances ``state`` in place to x[k+1] = A x[k] + B e[k] (``scratch``: n
+    floats). Anti-windup by conditional update: while the command is beyond the travel
+    [0, 1] and the update pushes it further, the state is kept."""
+    n = f.A.shape[0]
+    u = f.bias
+    for i in range(n):
+        u += f.C[0, i] * state[i]
+    for j in range(errors.size):
+        u += f.D[0, j] * errors[j]
+    push = 0.0
+    for i in range(n):
+        d = 0.0
+        for m in range(n):
+            d += f.A[i, m] * state[m]
+        for j in range(errors.size):
+            d += f.B[i, j] * errors[j]
+        scratch[i] = d
+        push += f.C[0, i] * (d - state[i])
+    if not (f.anti_windup and ((u > 1.0 and push > 0.0) or (u < 0.0 and push < 0.0))):
+        for i in range(n):
+            state[i] = scratch[i]
+    return u
 
 
 @njit(**LAW)

@@ -69,7 +69,8 @@ def state_space(blocks: Sequence, inputs: Sequence[str], outputs: Sequence[str],
 
 def read_only_copy(sys, *, inputs=None, outputs=None, states=None, name=None):
     """A copy of the state space ``sys`` whose matrices cannot be written to (a frozen object
-    that holds it cannot be changed through it), its signals renamed where given.
+    that holds it cannot be changed through it), its signals renamed where given; its time
+    base (``dt``) kept.
 
     Parameters
     ----------
@@ -81,7 +82,7 @@ def read_only_copy(sys, *, inputs=None, outputs=None, states=None, name=None):
         New system name (default the system's).
     """
     matrices = [np.array(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D)]
-    copy = ct.ss(*matrices, inputs=list(sys.input_labels) if inputs is None else inputs,
+    copy = ct.ss(*matrices, sys.dt, inputs=list(sys.input_labels) if inputs is None else inputs,
                  outputs=list(sys.output_labels) if outputs is None else outputs,
                  states=list(sys.state_labels) if states is None else states,
                  name=sys.name if name is None else name)

@@ -533,12 +533,14 @@ def _controller(c, system, run):
     if "m_b" in inputs and system.bleed_valve is None:
         raise ConfigError("controller.measurement" if c.get("measurement") else
                           "controller.inputs", "m_b needs a [bleed_valve]")
-    options = {"start_time": c["start_time"], "anti_windup": c["anti_windup"]}
+    options = {"start_time": c["start_time"], "anti_windup": c["anti_windup"],
+               "computation_delay": c["computation_delay"], "dt": c["sample_time"]}
     kind = c["type"]
     if kind == "anti_surge" or "scl_deviation" in inputs:
         options["control_line"] = _control_line(c, system)
     keys = _same("gain", "kp", "ki", "zero", "pole", "bias", "start_time", "anti_windup",
-                 "setpoint", "margin", "A", "B", "C", "D")
+                 "setpoint", "margin", "A", "B", "C", "D", "computation_delay")
+    keys["dt"] = keys["system.dt"] = "sample_time"
     keys["system"] = "A"
     if kind == "anti_surge":
         line = options.pop("control_line")

@@ -225,6 +225,9 @@ def _controller(controller):
            "inputs": list(K.input_labels), "A": _rows(K.A), "B": _rows(K.B), "C": _rows(K.C),
            "D": _rows(K.D), "setpoint": dict(controller.setpoint), "bias": controller.bias,
            "start_time": controller.start_time, "anti_windup": controller.anti_windup}
+    if controller.sample_time > 0.0:  # the matrices are the discrete ones
+        out["sample_time"] = controller.sample_time
+        out["computation_delay"] = controller.computation_delay
     if controller.control_line is not None:
         out["margin"] = controller.control_line.margin
         out["surge_line_speeds"] = [float(s) for s in controller.control_line.surge_line.speed]

@@ -297,21 +297,30 @@ SCHEMA = (
         Key("start_time", "nonnegative", "s", "active from this time", 0.0, "start_time"),
         Key("anti_windup", "boolean", "", "stop integrating while the command is beyond "
             "[0, 1] and pushing further", True, "anti_windup"),
+        Key("sample_time", "positive", "s", "sampled controller: its sample period (the "
+            "gains' design discretised by Tustin's method; state_space: A, B, C, D are the "
+            "discrete x[k+1] = A x[k] + B e[k]); continuous if not given", None),
+        Key("computation_delay", "nonnegative", "s", "sampled controller: from a sample to "
+            "its command at the valve", 0.0, "computation_delay"),
         Key("margin", "nonnegative", "1", "surge control line: relative flow margin to the "
             "surge line (anti_surge, or scl_deviation)", 0.1, "margin"),
         Key("surge_line_speeds", "numbers", "rev/min", "speeds at which this rig's surge line "
             "is computed for the control line (default: the map's speed lines)", None)),
         variants={"proportional": ("type", "actuator", "measurement", "gain", "setpoint", "bias",
-                                   "start_time", "anti_windup"),
+                                   "start_time", "anti_windup",
+                                   "sample_time", "computation_delay"),
                   "pi": ("type", "actuator", "measurement", "kp", "ki", "setpoint", "bias",
-                         "start_time", "anti_windup"),
+                         "start_time", "anti_windup",
+                                   "sample_time", "computation_delay"),
                   "lead_lag": ("type", "actuator", "measurement", "gain", "zero", "pole",
-                               "setpoint", "bias", "start_time", "anti_windup"),
+                               "setpoint", "bias", "start_time", "anti_windup",
+                                   "sample_time", "computation_delay"),
                   "anti_surge": ("type", "actuator", "kp", "ki", "start_time", "anti_windup",
-                                 "margin", "surge_line_speeds"),
+                                 "sample_time", "computation_delay", "margin",
+                                 "surge_line_speeds"),
                   "state_space": ("type", "actuator", "inputs", "A", "B", "C", "D", "setpoint",
-                                  "bias", "start_time", "anti_windup", "margin",
-                                  "surge_line_speeds")},
+                                  "bias", "start_time", "anti_windup", "sample_time",
+                                  "computation_delay", "margin", "surge_line_speeds")},
         derived={"system": "from type and its gains (state_space: A, B, C, D, inputs)",
                  "control_line": "margin and surge_line_speeds",
                  "surge_line": "this rig's, at surge_line_speeds"}),

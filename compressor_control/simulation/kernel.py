@@ -43,7 +43,7 @@ from ..signals import (
     OUT_SPEED,
     OUT_TORQUE,
 )
-from . import kinks
+from . import kinks, sampler
 from .chain_rhs import (
     INV_RHO,
     P_I,
@@ -59,9 +59,11 @@ from .chain_rhs import (
     state_of,
 )
 from .history import MIN_GAP, interpolate, locate, stencil
+from .sampler import AT_INSTANT
 from .structures import (
     BAD_PRESSURE,
     CACHED_LAST,
+    CONTROLLER_INSTANT,
     EVENTS_PER_SLOT,
     GRID_FULL,
     JUNCTION,
@@ -134,12 +136,13 @@ def _actuate(table, a, command, x, dx, events, full):
 
 
 @njit(**KERNEL_INLINE)
-def rhs(m, inputs, grid, last, u, regime, mode, x, dx, row, work, full):
+def rhs(m, inputs, grid, last, u, regime, p, x, dx, row, work, full):
     """Derivatives ``dx`` at step time u and, with ``full``, the outputs and waves into sample
     row ``row`` of ``grid.Y`` and the event functions into ``work.events`` (only a step's end
-    needs them). ``regime``
-    is the step time that decides discrete choices (the controller's start); ``mode`` the
-    relay state. Returns a status code."""
+    needs them). ``regime`` is the step time that decides discrete choices (the controller's
+    start); the relay's mode and a sampled controller's held command are read from ``p``.
+    Returns a status code."""
+    mode = p.ints[MODE]
     plenum = m.plenum_state >= 0
     p_2 = x[m.plenum_state] if plenum else 0.0  # without a plenum: the throttle junction's
     if plenum and not p_2 > 0.0:
@@ -227,11 +230,16 @@ def rhs(m, inputs, grid, last, u, regime, mode, x, dx, row, work, full):
         Y[row, OUT_SPEED], Y[row, OUT_TORQUE] = speed, torque
     f = m.feedback
     if f.start_time < math.inf:  # a controller overrides its valve's command
-        signals = work.signals
-        signals[0], signals[1], signals[2], signals[3], signals[4] = x[0], p_c, p_2, m_t, m_b
-        feedback_errors(f, signals, p_c - g.p_ambient, work.errors)
-        command, active = feedback(f, regime * m.h, x, m.first_controller_state, work.errors,
-                                   dx)
+        if f.sample_time > 0.0:  # sampled: the command it holds (none before its first)
+            command = p.held[0]
+            active = not math.isnan(command)
+        else:
+            signals = work.signals
+            signals[0], signals[1], signals[2], signals[3], signals[4] = (x[0], p_c, p_2, m_t,
+                                                                          m_b)
+            feedback_errors(f, signals, p_c - g.p_ambient, work.errors)
+            command, active = feedback(f, regime * m.h, x, m.first_controller_state,
+                                       work.errors, dx)
         if active:
             if f.slot == 0:
                 u_0 = command
@@ -385,13 +393,18 @@ def run(m, inputs, grid, p, work, st, record, u_stop, final):
             nxt = math.floor(u) + 1.0
             if nxt - u < MIN_GAP:
                 nxt += 1.0
-            t_kink, order, source = kinks.next_kink(p)
+            t_kink, order, source = kinks.next_kink(m, p)
             # Room in the queue for the echoes of every kink this step lands on: one call of
             # echo (n_lines echoes) at its end, and one per kink at this very sample.
             lines = m.chains.n_lines
             if not kinks.room(p, lines):
                 return QUEUE_FULL
-            while source >= 0 and t_kink <= u + 1e-9:  # a kink at this very sample
+            while source >= 0 and t_kink <= u + AT_INSTANT:  # a kink at this very sample
+                if source == CONTROLLER_INSTANT:  # sample; a new command is a kink here
+                    if not sampler.act(m, p, grid, last, x, work, u):
+                        t_kink, order, source = kinks.next_kink(m, p)
+                        continue
+                    p.ints[K1_VALID] = 0  # its right limit is evaluated again
                 if not kinks.room(p, 2 * lines):
                     return QUEUE_FULL
                 if grid.K[last] == 0:
@@ -401,7 +414,9 @@ def run(m, inputs, grid, p, work, st, record, u_stop, final):
                 status = kinks.echo(m, p, u, order)
                 if status != OK:
                     return status
-                t_kink, order, source = kinks.next_kink(p)
+                t_kink, order, source = kinks.next_kink(m, p)
+            if p.ints[K1_VALID] == 0:
+                continue
             at_kink = source >= 0 and (t_kink <= nxt or t_kink - nxt < MIN_GAP)
             target = t_kink if at_kink else nxt
             if final and target > u_stop:  # the last step ends on the end of the run
@@ -447,20 +462,23 @@ def run(m, inputs, grid, p, work, st, record, u_stop, final):
                 u_e, regime, dst = end, end + 1e-9, st.f_new  # the right limit
             if status != OK:
                 return status
-            status = rhs(m, inputs, grid, last, u_e, regime, mode, st.xs, dst, row, work, e == 3)
+            status = rhs(m, inputs, grid, last, u_e, regime, p, st.xs, dst, row, work, e == 3)
             if status != OK:
                 return status
         if phase == START:  # the first sample's outputs (in its row) and derivative
             _copy(p.k1, st.f_new)
             kinks.accept_events(p, work.events, -1)
             p.ints[K1_VALID] = 1
-            _hold_history(grid, last, m.chains.n_lines)
+            if p.ints[SAMPLES] == 0:  # the very first sample (not a command's right limit)
+                _hold_history(grid, last, m.chains.n_lines)
             continue
         if phase == STEP:
             crossed = kinks.crossing(m, p, work.events) if events else -1
             if crossed < 0:
                 if events:
                     kinks.accept_events(p, work.events, -1)
+                if source == CONTROLLER_INSTANT:  # the next START acts there (and flags
+                    at_kink = False               # the sample a kink if the command changes)
                 _store(grid, p, target, st.x_new, at_kink)
                 if at_kink:
                     kinks.pop(p, source)

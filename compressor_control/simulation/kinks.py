@@ -15,7 +15,20 @@ import math
 from numba import njit
 
 from .._jit import KERNEL, KERNEL_INLINE
-from .structures import DECLARED, HEAD, MAX_KINK_ORDER, N_EVENTS, OK, TAIL, TOO_MANY_KINKS
+from . import sampler
+from .structures import (
+    CONTROLLER_INSTANT,
+    DECLARED,
+    DECLARED_KINK,
+    ECHO,
+    HEAD,
+    MAX_KINK_ORDER,
+    N_EVENTS,
+    NO_KINK,
+    OK,
+    TAIL,
+    TOO_MANY_KINKS,
+)
 
 
 @njit(**KERNEL_INLINE)
@@ -132,23 +145,30 @@ def _queue(p, t, order):
 
 
 @njit(**KERNEL_INLINE)
-def next_kink(p):
-    """(time, order, source) of the next kink: source 0 declared, 1 echo, -1 none."""
-    t, order, source = math.inf, 0, -1
+def next_kink(m, p):
+    """(time, order, source) of the next step end that is or may be a kink: a declared
+    kink, an echo or a sampled controller's instant (which wins a tie: the others at the
+    same time are taken at the sample it ends on), or (inf, 0, NO_KINK)."""
+    t, order, source = math.inf, 0, NO_KINK
     d = p.ints[DECLARED]
     if d < p.declared_time.size:
-        t, order, source = p.declared_time[d], p.declared_order[d], 0
+        t, order, source = p.declared_time[d], p.declared_order[d], DECLARED_KINK
     head = p.ints[HEAD]
     if head < p.ints[TAIL] and p.fifo_time[head] < t:
-        t, order, source = p.fifo_time[head], p.fifo_order[head], 1
-    return t, order, source
+        t, order, source = p.fifo_time[head], p.fifo_order[head], ECHO
+    instant = sampler.next_instant(m, p)
+    if instant <= t:
+        t, order, source = instant, 1, CONTROLLER_INSTANT  # a new command: a jump in the
+    return t, order, source                               # actuator's rate
 
 
 @njit(**KERNEL_INLINE)
 def pop(p, source):
-    if source == 0:
+    """Take a declared kink or an echo off its list (a controller's instants are taken by
+    sampler.act)."""
+    if source == DECLARED_KINK:
         p.ints[DECLARED] += 1
-    else:
+    elif source == ECHO:
         p.ints[HEAD] += 1
 
 

@@ -18,16 +18,19 @@ from ..components.piping import INLET, OUTLET, PLENUM, THROTTLE
 from ..components.valves import NO_VALVE
 from ..errors import ParameterError
 from ..signals import POSITIONS, ROTOR_STATE, VALVE_INPUTS, greitzer_states, line_states
+from . import sampler
 from .structures import (
     CACHED_LAST,
     CACHED_Q,
     DECLARED,
     K1_VALID,
+    LAST,
     LINE_CURSORS,
     MAX_LINES,
     MODE,
     N_EVENTS,
     N_INPUTS,
+    N_PROGRESS,
     Actuators,
     Chains,
     Grid,
@@ -194,7 +197,8 @@ def declared_kinks(corners, feedback, explicit_start, t_final, h):
     for points in corners.values():
         times += list(points)
         orders += [1] * len(points)
-    if feedback is not None and 0.0 < feedback.start_time <= t_final:
+    if (feedback is not None and feedback.sample_time == 0.0
+            and 0.0 < feedback.start_time <= t_final):  # (a sampled one: at its instants)
         times.append(feedback.start_time)
         orders.append(0)  # the command jumps
     if explicit_start:
@@ -238,6 +242,14 @@ def _returned(name, value, t):
         raise ParameterError(name, f"a function of time must return a real number; at "
                              f"t = {t:g} s it returned {result!r}")
     return float(result)
+
+
+def controller_states(feedback) -> int:
+    """How many states a controller's law adds to the kernel's vector: a continuous one's
+    (a sampled one keeps its state in Progress.discrete)."""
+    if feedback is None or feedback.sample_time > 0.0:
+        return 0
+    return feedback.A.shape[0]
 
 
 def state_layout(system, n_controller: int):
@@ -401,18 +413,27 @@ def record(times, state_columns, output_columns) -> Record:
                   np.empty((output_columns.size, times.size)), state_columns, output_columns)
 
 
-def progress(n_states, last, mode, declared_time, declared_order, fifo_capacity=2048):
-    """A fresh :class:`Progress` starting from sample ``last``."""
-    ints = np.zeros(10, dtype=np.int64)
-    ints[0], ints[MODE], ints[DECLARED], ints[K1_VALID] = last, mode, 0, 0
-    return Progress(ints, np.zeros(n_states), np.zeros(N_EVENTS), np.zeros(N_EVENTS),
-                    np.zeros(fifo_capacity), np.zeros(fifo_capacity, dtype=np.int64),
-                    np.ascontiguousarray(declared_time, dtype=float),
-                    np.ascontiguousarray(declared_order, dtype=np.int64))
+def progress(n_states, last, mode, declared_time, declared_order, feedback=None,
+             fifo_capacity=2048):
+    """A fresh :class:`Progress` starting from sample ``last`` (``feedback``: the law of a
+    sampled controller, whose state starts at zero and which holds no command yet)."""
+    ints = np.zeros(N_PROGRESS, dtype=np.int64)
+    ints[LAST], ints[MODE], ints[DECLARED], ints[K1_VALID] = last, mode, 0, 0
+    n_discrete = feedback.A.shape[0] if feedback is not None and feedback.sample_time else 0
+    return Progress(ints=ints, k1=np.zeros(n_states), events=np.zeros(N_EVENTS),
+                    signs=np.zeros(N_EVENTS), fifo_time=np.zeros(fifo_capacity),
+                    fifo_order=np.zeros(fifo_capacity, dtype=np.int64),
+                    declared_time=np.ascontiguousarray(declared_time, dtype=float),
+                    declared_order=np.ascontiguousarray(declared_order, dtype=np.int64),
+                    discrete=np.zeros(n_discrete),
+                    pending=np.zeros(sampler.ring_size(feedback)),
+                    held=np.array([math.nan]))
 
 
-def work(system, n_errors) -> Work:
-    """Scratch space for the kernel."""
+def work(system, feedback=None) -> Work:
+    """Scratch space for the kernel (``feedback``: the controller's law, if any)."""
+    n_errors = feedback.measurements.size if feedback is not None else 1
+    n_discrete = feedback.A.shape[0] if feedback is not None else 0
     speed_lines = len(system.compressor.lines)
     cache = np.zeros((MAX_LINES, 4))
     cache[:, CACHED_Q], cache[:, CACHED_LAST] = np.nan, -1.0  # nothing looked up yet
@@ -420,7 +441,8 @@ def work(system, n_errors) -> Work:
                 cursors=np.zeros(LINE_CURSORS + MAX_LINES, dtype=np.int64),
                 nodes=np.zeros(4, dtype=np.int64), w=np.zeros(4),
                 errors=np.zeros(max(n_errors, 1)), inputs=np.zeros(N_INPUTS), delay_cache=cache,
-                ends=np.zeros((MAX_LINES, 12)), signals=np.zeros(5), events=np.zeros(N_EVENTS))
+                ends=np.zeros((MAX_LINES, 12)), signals=np.zeros(5), events=np.zeros(N_EVENTS),
+                scratch=np.zeros(n_discrete))
 
 
 def stages(n_states) -> Stages:

@@ -61,7 +61,7 @@ def derivatives(system, state, *, speed, throttle_opening, bleed_opening=0.0, cc
     if switched_cutoff is not None and not isinstance(switched_cutoff, SwitchedCutoff):
         raise ParameterError("switched_cutoff", "must be a SwitchedCutoff or None")
     feedback = controller.law(system) if controller is not None else None
-    n_controller = 0 if feedback is None else feedback.A.shape[0]
+    n_controller = pack.controller_states(feedback)
     names, actuators, first = pack.state_layout(system, n_controller)
     x = np.asarray(state, dtype=float)
     if x.shape != (len(names),):
@@ -98,7 +98,7 @@ def derivatives(system, state, *, speed, throttle_opening, bleed_opening=0.0, cc
         for k, (c_i, c_j) in enumerate(waves):
             grid.Y[: pre + 1, WAVE_I + 2 * k], grid.Y[: pre + 1, WAVE_J + 2 * k] = c_i, c_j
     grid.Y[: pre + 1, SIMULATION_OUTPUTS.index("p_c")] = p_2 if p_c_guess is None else p_c_guess
-    work = pack.work(system, n_controller or 1)
+    work = pack.work(system, feedback)
     state = pack.progress(len(names), pre, -1 if reverse_mode else 1, np.zeros(0),
                           np.zeros(0, dtype=np.int64))
     # The kernel's first act, the outputs and derivative at its first sample, and no step.

@@ -252,7 +252,7 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
             raise ParameterError("controller", "must be a FeedbackController (see "
                                  "compressor_control.surge_control)")
         feedback = law(system)
-    n_controller = 0 if feedback is None else feedback.A.shape[0]
+    n_controller = pack.controller_states(feedback)
     names, actuators, first_controller = pack.state_layout(system, n_controller)
     rotor_state = names.index(ROTOR_STATE) if system.rotor is not None else -1
     model = pack.model(system, h=h, pressure_dependent=pressure_dependent,
@@ -275,11 +275,11 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     t = _output_times(T, t_final, output_rate, n_rows)
     result = pack.record(t / h, keep, columns)
     mode = 1 if x0[0] >= 0 else -1
-    state = pack.progress(len(names), pre, mode, *declared)
+    state = pack.progress(len(names), pre, mode, *declared, feedback=feedback)
     if dry_run:
         return RunPlan(n_grid, h, t.size)
     state = _run(model, pack.inputs(tables), grid, state,
-                 pack.work(system, n_controller or 1), pack.stages(len(names)), result, n_grid,
+                 pack.work(system, feedback), pack.stages(len(names)), result, n_grid,
                  h, progress)
     response = _response(system, result, state, h, t, values, wanted,
                          [names[k] for k in keep], steps_per_delay, output_rate)

@@ -47,8 +47,14 @@ LINE_CURSORS = N_INPUTS
 CACHED_Q, CACHED_C_I, CACHED_C_J, CACHED_LAST = range(4)
 #: Kinks are echoed while their order (the derivative that jumps) is at most this.
 MAX_KINK_ORDER = 3
-#: Fields of Progress.ints.
-LAST, HEAD, TAIL, MODE, DECLARED, K1_VALID, NEXT_ROW, ROW_CURSOR, SAMPLES, KINKS = range(10)
+#: Fields of Progress.ints (SAMPLED, APPLIED: a sampled controller's samples taken and
+#: commands applied).
+(LAST, HEAD, TAIL, MODE, DECLARED, K1_VALID, NEXT_ROW, ROW_CURSOR, SAMPLES, KINKS, SAMPLED,
+ APPLIED) = range(12)
+N_PROGRESS = 12
+#: Sources of the next kink (kinks.next_kink): none, declared, an echo, the sampled
+#: controller's next sample or command.
+NO_KINK, DECLARED_KINK, ECHO, CONTROLLER_INSTANT = -1, 0, 1, 2
 #: Steps of history kept behind the last sample (twice the delay, for a line that follows the
 #: pressure, and the stencils' reach).
 KEEP_DELAYS, KEEP_MARGIN = 2.0, 16.0
@@ -157,6 +163,10 @@ class Progress(NamedTuple):
     fifo_order: np.ndarray
     declared_time: np.ndarray  #: declared kinks (step units), sorted
     declared_order: np.ndarray
+    discrete: np.ndarray      #: a sampled controller's state x[k] (empty: none)
+    pending: np.ndarray       #: its commands computed, not yet applied (a ring: sample k at
+    #                           k % size)
+    held: np.ndarray          #: [the command it holds]; NaN before its first one
 
 
 class Work(NamedTuple):
@@ -173,6 +183,7 @@ class Work(NamedTuple):
     ends: np.ndarray       #: per line: ψ_i, ψ_j, the arriving waves, q_i, q_j, p_i, p_j
     signals: np.ndarray    #: measured signals, in signals.MEASUREMENTS order
     events: np.ndarray
+    scratch: np.ndarray    #: a sampled controller's next state while it is computed
 
 
 class Stages(NamedTuple):

@@ -3,12 +3,18 @@
 Controllers (:mod:`~compressor_control.surge_control.controllers`) command one valve from
 measured outputs; the loop analysis (:mod:`~compressor_control.surge_control.loop`) judges a
 loop around the linearised plant by its closed-loop poles and by the Nyquist criterion with
-exact delays.
+exact delays; the gain scans (:mod:`~compressor_control.surge_control.gain_scan`) give the
+stabilising gain range and the root locus; a sampled controller's loop is judged with the
+plant as it sees it (:mod:`~compressor_control.surge_control.sampled_loop`).
 """
 
 from .controllers import *  # noqa: F403
 from .controllers import __all__ as _controllers
+from .gain_scan import *  # noqa: F403
+from .gain_scan import __all__ as _gain_scan
 from .loop import *  # noqa: F403
 from .loop import __all__ as _loop
+from .sampled_loop import *  # noqa: F403
+from .sampled_loop import __all__ as _sampled_loop
 
-__all__ = [*_controllers, *_loop]
+__all__ = [*_controllers, *_loop, *_gain_scan, *_sampled_loop]

@@ -10,7 +10,6 @@ the measured output. The law itself (with anti-windup) is compiled once
 simulator both evaluate it.
 """
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -19,7 +18,14 @@ import control as ct
 import numpy as np
 
 from .. import _checks
-from ..components.feedback import FeedbackLaw, _control_line_flows, feedback, feedback_errors
+from ..components.feedback import (
+    FeedbackLaw,
+    _control_line_flows,
+    control_line_law,
+    feedback,
+    feedback_errors,
+    sample,
+)
 from ..components.interconnect import read_only_copy
 from ..errors import ParameterError
 from ..model.stability import SurgeLine
@@ -90,10 +96,7 @@ class SurgeControlLine:
 
     def _law(self):
         """A feedback law carrying only this control line (for the compiled table look-up)."""
-        dp, m = self.table
-        return FeedbackLaw(math.inf, 0, 0.0, False, np.zeros((0, 0)), np.zeros((0, 1)),
-                           np.zeros((1, 0)), np.zeros((1, 1)), np.zeros(1, dtype=np.int64),
-                           np.zeros(1), dp, m)
+        return control_line_law(*self.table)
 
 
 @dataclass(frozen=True, eq=False)
@@ -106,16 +109,30 @@ class FeedbackController:
         K in deviation variables: inputs named after measurements in
         :data:`MEASUREMENTS` (SI units), one output named after the valve input
         it drives (``"bleed_opening"``, ``"throttle_opening"``, ``"ccv_opening"``).
+        Continuous, or sampled (``dt > 0``, e.g. from ``ct.c2d``): then it samples its
+        measurements every ``dt`` seconds from ``start_time`` and its command is held
+        between samples (zero-order hold) from ``computation_delay`` after each.
     setpoint : mapping of str to float
         y0 for every input (``scl_deviation``: 0 unless given).
     bias : float
         The opening commanded at zero deviation.
     start_time : float, default 0.0
-        Before it the valve follows its open-loop command; from it the controller.
+        Before it the valve follows its open-loop command; from it the controller (sampled:
+        from its first command, ``computation_delay`` later).
     anti_windup : bool, default True
-        Stop integrating while the command is outside [0, 1] and pushing further.
+        Stop integrating while the command is outside [0, 1] and pushing further (sampled:
+        the state is not updated at such a sample).
     control_line : SurgeControlLine, optional
         Needed for the ``scl_deviation`` measurement.
+    computation_delay : float, default 0.0
+        Sampled controllers: seconds from a sample to its command at the valve (the
+        controller's computation and output latency; one sample is a common worst case).
+
+    Raises
+    ------
+    ParameterError
+        Naming the argument: a discrete system without a sample period (``dt=True``), a
+        computation delay on a continuous controller, inputs that are not measurements, ...
     """
 
     system: object
@@ -124,20 +141,26 @@ class FeedbackController:
     start_time: float = 0.0
     anti_windup: bool = True
     control_line: SurgeControlLine | None = None
+    computation_delay: float = 0.0
 
     def __post_init__(self):
         sys = self.system
-        if isinstance(sys, ct.LTI) and sys.isdtime(strict=True):  # never read as continuous
-            raise ParameterError("system", f"is discrete-time (dt = {sys.dt}): sampled "
-                                 "controllers are not simulated yet; give the continuous "
-                                 "controller (ct.d2c) or its continuous design")
+        if isinstance(sys, ct.LTI) and sys.dt is True:  # never guess a sample period
+            raise ParameterError("system", "is discrete-time without a sample period (dt = "
+                                 "True): give dt in seconds (ct.c2d(K, dt) or ct.ss(..., dt))")
         if isinstance(sys, ct.TransferFunction):
             sys = ct.ss(sys)
-            sys = ct.ss(sys.A, sys.B, sys.C, sys.D, inputs=self.system.input_labels,
-                        outputs=self.system.output_labels)
-        if not isinstance(sys, ct.StateSpace) or not sys.isctime():
-            raise ParameterError("system", "must be a continuous-time StateSpace or "
-                                 "TransferFunction")
+            sys = ct.ss(sys.A, sys.B, sys.C, sys.D, self.system.dt,
+                        inputs=self.system.input_labels, outputs=self.system.output_labels)
+        if not isinstance(sys, ct.StateSpace):
+            raise ParameterError("system", "must be a python-control StateSpace or "
+                                 "TransferFunction, continuous or sampled (dt > 0)")
+        if sys.isdtime(strict=True):
+            _checks.positive("system.dt", sys.dt)
+            _checks.nonnegative("computation_delay", self.computation_delay)
+        elif self.computation_delay != 0.0:
+            raise ParameterError("computation_delay", "applies to a sampled controller (a "
+                                 "system with dt > 0); a continuous one acts at once")
         sys = read_only_copy(sys)  # the caller's system edited later changes nothing here
         if sys.noutputs != 1:
             raise ParameterError("system", "must have exactly one output (the valve command)")
@@ -174,6 +197,11 @@ class FeedbackController:
             _checks.instance("control_line", self.control_line, SurgeControlLine)
         object.__setattr__(self, "system", sys)
         object.__setattr__(self, "setpoint", MappingProxyType(setpoint))
+
+    @property
+    def sample_time(self) -> float:
+        """The sample period in s (0.0: a continuous controller)."""
+        return float(self.system.dt) if self.system.isdtime(strict=True) else 0.0
 
     @property
     def actuator(self) -> str:
@@ -213,14 +241,16 @@ class FeedbackController:
         def matrix(a, rows, cols):
             return np.ascontiguousarray(np.asarray(a, dtype=float).reshape(rows, cols))
 
-        return FeedbackLaw(float(self.start_time), slot, float(self.bias),
-                           bool(self.anti_windup), matrix(K.A, n, n), matrix(K.B, n, m),
-                           matrix(K.C, 1, n), matrix(K.D, 1, m),
-                           np.array([MEASUREMENTS.index(name) for name in K.input_labels],
-                                    dtype=np.int64),
-                           np.array([self.setpoint[name] for name in K.input_labels]),
-                           np.ascontiguousarray(dp, dtype=float),
-                           np.ascontiguousarray(flow, dtype=float))
+        return FeedbackLaw(
+            start_time=float(self.start_time), slot=slot, bias=float(self.bias),
+            anti_windup=bool(self.anti_windup), sample_time=self.sample_time,
+            computation_delay=float(self.computation_delay), A=matrix(K.A, n, n),
+            B=matrix(K.B, n, m), C=matrix(K.C, 1, n), D=matrix(K.D, 1, m),
+            measurements=np.array([MEASUREMENTS.index(name) for name in K.input_labels],
+                                  dtype=np.int64),
+            setpoint=np.array([self.setpoint[name] for name in K.input_labels]),
+            scl_pressure=np.ascontiguousarray(dp, dtype=float),
+            scl_flow=np.ascontiguousarray(flow, dtype=float))
 
     def io_system(self, p_ambient: float = 101325.0,
                   name: str = "controller") -> ct.NonlinearIOSystem:
@@ -232,6 +262,10 @@ class FeedbackController:
         the valve follows its open-loop command until then). For
         ``ct.interconnect`` with :meth:`CompressionSystem.nonlinear_system` by
         signal names. It evaluates the same compiled law as the simulator.
+        A sampled controller gives a discrete system (``dt`` its sample period) whose
+        states are its own, then the commands computed but not yet at the valve (a
+        ``computation_delay`` of whole samples; another delay is refused): to interconnect
+        with a plant discretised at the same ``dt``.
 
         Parameters
         ----------
@@ -239,6 +273,12 @@ class FeedbackController:
             p_1 in Pa, for Δp_c of the surge control line.
         name : str, default "controller"
             The system's name.
+
+        Raises
+        ------
+        ParameterError
+            ``computation_delay``, for a sampled controller whose delay is not a whole
+            number of samples.
         """
         labels = list(self.system.input_labels)
         inputs = [n for n in labels if n != "scl_deviation"]
@@ -249,11 +289,17 @@ class FeedbackController:
         n = self.system.nstates
         signals, errors = np.zeros(5), np.zeros(len(labels))
 
-        def evaluate(t, x, u):
+        def measure(u):
             values = dict(zip(inputs, u, strict=True))
             for k, signal in enumerate(MEASUREMENTS[:5]):
                 signals[k] = values.get(signal, 0.0)
             feedback_errors(law, signals, signals[1] - p1, errors)
+
+        if self.sample_time > 0.0:
+            return self._sampled_io_system(law, n, inputs, measure, errors, name)
+
+        def evaluate(t, x, u):
+            measure(u)
             dx = np.zeros(n)
             command, active = feedback(law, float(t), np.asarray(x, dtype=float), 0, errors,
                                        dx)
@@ -263,14 +309,52 @@ class FeedbackController:
                         lambda t, x, u, params: np.array([evaluate(t, x, u)[0]]),
                         inputs=inputs, outputs=[self.actuator], states=n or None, name=name)
 
+    def _sampled_io_system(self, law, n, inputs, measure, errors, name):
+        """The sampled controller as a discrete python-control system (dt = the sample
+        period): its state, then the commands on their way (a computation delay of whole
+        samples, as deviations from ``bias``)."""
+        dt = self.sample_time
+        shifts = round(self.computation_delay / dt)
+        if abs(shifts * dt - self.computation_delay) > 1e-9 * dt:
+            raise ParameterError("computation_delay", f"{self.computation_delay} s is not a "
+                                 f"whole number of samples of {dt} s: a discrete system "
+                                 "holds whole samples only (simulate() takes any delay)")
+        scratch = np.zeros(max(n, 1))
 
-def _controller(lti, measurement, actuator, setpoint, bias, **options):
+        def evaluate(t, x, u):
+            """(command at the valve, next state) at sample time t."""
+            x = np.asarray(x, dtype=float)
+            state = x[:n].copy()
+            if t < self.start_time:  # not started: the state frozen, the command the bias
+                command = self.bias
+            else:
+                measure(u)
+                command = sample(law, state, scratch, errors)
+            queue = np.append(x[n:], command - self.bias)
+            return queue[0] + self.bias, np.concatenate([state, queue[1:]])
+
+        states = [f"x{k}" for k in range(n)] + [f"command_{k + 1}" for k in range(shifts)]
+        return ct.nlsys((lambda t, x, u, params: evaluate(t, x, u)[1]) if states else None,
+                        lambda t, x, u, params: np.array([evaluate(t, x, u)[0]]),
+                        inputs=inputs, outputs=[self.actuator], states=states or None,
+                        dt=dt, name=name)
+
+
+#: How proportional, pi_controller, lead_lag and anti_surge_controller discretise with dt=.
+DISCRETISATION = "tustin"
+
+
+def _controller(lti, measurement, actuator, setpoint, bias, dt=None, **options):
+    """The continuous design ``lti`` as a FeedbackController; with ``dt``, discretised by
+    Tustin's (bilinear) method: stable designs stay stable, an integrator stays at z = 1."""
     lti = ct.ss(lti)
-    lti = ct.ss(lti.A, lti.B, lti.C, lti.D, inputs=[measurement], outputs=[actuator])
+    if dt is not None:
+        lti = ct.c2d(lti, _checks.positive("dt", dt), method=DISCRETISATION)
+    lti = ct.ss(lti.A, lti.B, lti.C, lti.D, lti.dt, inputs=[measurement], outputs=[actuator])
     return FeedbackController(lti, {measurement: setpoint}, bias, **options)
 
 
-def proportional(gain, *, measurement, actuator, setpoint, bias, **options):
+def proportional(gain, *, measurement, actuator, setpoint, bias, dt=None, **options):
     """u = bias + gain (y - setpoint). Options as for :class:`FeedbackController`.
 
     Parameters
@@ -285,14 +369,18 @@ def proportional(gain, *, measurement, actuator, setpoint, bias, **options):
         y0, in the measurement's SI unit.
     bias : float
         The opening commanded at zero deviation.
+    dt : float, optional
+        A sample period in s: the controller is discretised by Tustin's (bilinear) method,
+        ``ct.c2d(K, dt, method="tustin")``, and simulated sampled (zero-order hold).
     **options
-        ``start_time``, ``anti_windup``, as for :class:`FeedbackController`.
+        ``start_time``, ``anti_windup``, ``computation_delay`` (with ``dt``), as for
+        :class:`FeedbackController`.
     """
     return _controller(ct.ss([], [], [], [[_checks.real("gain", gain)]]), measurement, actuator,
-                       setpoint, bias, **options)
+                       setpoint, bias, dt, **options)
 
 
-def pi_controller(kp, ki, *, measurement, actuator, setpoint, bias, **options):
+def pi_controller(kp, ki, *, measurement, actuator, setpoint, bias, dt=None, **options):
     """u = bias + kp e + ki ∫e dt, e = y - setpoint (anti-windup by clamping).
 
     Parameters
@@ -309,15 +397,19 @@ def pi_controller(kp, ki, *, measurement, actuator, setpoint, bias, **options):
         y0, in the measurement's SI unit.
     bias : float
         The opening commanded at zero deviation.
+    dt : float, optional
+        A sample period in s: the controller is discretised by Tustin's (bilinear) method,
+        ``ct.c2d(K, dt, method="tustin")``, and simulated sampled (zero-order hold).
     **options
-        ``start_time``, ``anti_windup``, as for :class:`FeedbackController`.
+        ``start_time``, ``anti_windup``, ``computation_delay`` (with ``dt``), as for
+        :class:`FeedbackController`.
     """
     kp, ki = _checks.real("kp", kp), _checks.real("ki", ki)
     return _controller(ct.ss([[0.0]], [[1.0]], [[ki]], [[kp]]), measurement, actuator, setpoint,
-                       bias, **options)
+                       bias, dt, **options)
 
 
-def lead_lag(gain, zero, pole, *, measurement, actuator, setpoint, bias, **options):
+def lead_lag(gain, zero, pole, *, measurement, actuator, setpoint, bias, dt=None, **options):
     """u = bias + gain (s/zero + 1)/(s/pole + 1) e; zero and pole in rad/s (> 0).
 
     Parameters
@@ -334,18 +426,24 @@ def lead_lag(gain, zero, pole, *, measurement, actuator, setpoint, bias, **optio
         y0, in the measurement's SI unit.
     bias : float
         The opening commanded at zero deviation.
+    dt : float, optional
+        A sample period in s: the controller is discretised by Tustin's (bilinear) method,
+        ``ct.c2d(K, dt, method="tustin")``, and simulated sampled (zero-order hold).
     **options
-        ``start_time``, ``anti_windup``, as for :class:`FeedbackController`.
+        ``start_time``, ``anti_windup``, ``computation_delay`` (with ``dt``), as for
+        :class:`FeedbackController`.
     """
     gain = _checks.real("gain", gain)
     z, p = _checks.positive("zero", zero), _checks.positive("pole", pole)
     return _controller(ct.tf([gain / z, gain], [1.0 / p, 1.0]), measurement, actuator, setpoint,
-                       bias, **options)
+                       bias, dt, **options)
 
 
-def state_space_controller(A, B, C, D, *, inputs, actuator, setpoint, bias, **options):
-    """A controller from the matrices of its state space: dx/dt = A x + B e, command = bias +
-    C x + D e, e the measurements ``inputs`` less their ``setpoint``.
+def state_space_controller(A, B, C, D, *, inputs, actuator, setpoint, bias, dt=None,
+                           **options):
+    """A controller from the matrices of its state space: dx/dt = A x + B e (with ``dt``:
+    x[k+1] = A x[k] + B e[k]), command = bias + C x + D e, e the measurements ``inputs``
+    less their ``setpoint``.
 
     Parameters
     ----------
@@ -359,6 +457,9 @@ def state_space_controller(A, B, C, D, *, inputs, actuator, setpoint, bias, **op
         Each measurement's set-point.
     bias : float
         The command at zero error.
+    dt : float, optional
+        The sample period in s of a sampled controller (the matrices are then its discrete
+        ones).
     **options
         As for :class:`FeedbackController`.
 
@@ -380,11 +481,12 @@ def state_space_controller(A, B, C, D, *, inputs, actuator, setpoint, bias, **op
             raise ParameterError(name, f"must have shape {expected[name]} for {n} states and "
                                  f"{m} measurements {inputs}, got {matrix.shape}")
         matrices[name] = matrix
-    system = ct.ss(*matrices.values(), inputs=inputs, outputs=[actuator])
+    dt = 0 if dt is None else _checks.positive("dt", dt)
+    system = ct.ss(*matrices.values(), dt, inputs=inputs, outputs=[actuator])
     return FeedbackController(system, setpoint, bias, **options)
 
 
-def anti_surge_controller(control_line, kp, ki, *, actuator="bleed_opening", **options):
+def anti_surge_controller(control_line, kp, ki, *, actuator="bleed_opening", dt=None, **options):
     """The industrial anti-surge PI: opens the valve when the compressor flow falls below the
     surge control line.
 
@@ -404,11 +506,15 @@ def anti_surge_controller(control_line, kp, ki, *, actuator="bleed_opening", **o
         Integral gain, opening per kg.
     actuator : str, default "bleed_opening"
         The valve it drives.
+    dt : float, optional
+        A sample period in s: the controller is discretised by Tustin's (bilinear) method,
+        ``ct.c2d(K, dt, method="tustin")``, and simulated sampled (zero-order hold).
     **options
-        ``start_time``, ``anti_windup``, as for :class:`FeedbackController`.
+        ``start_time``, ``anti_windup``, ``computation_delay`` (with ``dt``), as for
+        :class:`FeedbackController`.
     """
     if not isinstance(control_line, SurgeControlLine):
         raise ParameterError("control_line", "must be a SurgeControlLine")
     return _controller(ct.ss([[0.0]], [[1.0]], [[_checks.real("ki", ki)]],
                              [[_checks.real("kp", kp)]]), "scl_deviation", actuator, 0.0, 0.0,
-                       control_line=control_line, **options)
+                       dt, control_line=control_line, **options)

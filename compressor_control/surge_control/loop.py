@@ -18,8 +18,9 @@ from scipy.optimize import brentq
 
 from .. import _checks
 from ..errors import ApproximationWarning, ConvergenceError, ParameterError
-from . import delay_loop
+from . import delay_loop, sampled_loop
 from .controllers import FeedbackController
+from .sampled_loop import abscissa as _abscissa
 
 #: How the line's delays enter a loop analysis.
 DELAY_MODELS = ("exact", "pade")
@@ -32,8 +33,6 @@ __all__ = [
     "nyquist_encirclements",
     "operating_values",
     "plant",
-    "root_locus",
-    "stable_gain_range",
 ]
 
 
@@ -212,7 +211,7 @@ def default_omega(system):
 
 
 def analyse_loop(system, op, controller, *, omega=None, pade_order=8,
-                 indent_radius=1e-6, delay="exact") -> LoopAnalysis:
+                 indent_radius=1e-6, delay="exact"):
     """Stability and margins of ``controller`` around ``system`` linearised at ``op``.
 
     Parameters
@@ -240,6 +239,12 @@ def analyse_loop(system, op, controller, *, omega=None, pade_order=8,
     poles on the imaginary axis are passed on the right and do not count. N is counted on
     the exact-delay L(s) = -K(s) G(s) along that contour. Margins are taken from ``loop``,
     which leaves out the frequencies of those poles (L is infinite there).
+
+    A sampled controller (``dt`` > 0) gets a
+    :class:`~compressor_control.surge_control.SampledLoopAnalysis` instead: the eigenvalues
+    z of the closed loop with the plant as the controller sees it (zero-order hold,
+    computation delay; Padé orders 16 and 8 of the line, an :class:`ApproximationWarning`
+    if their verdicts disagree); ``omega``, ``pade_order`` and ``delay`` do not apply.
     """
     if not isinstance(controller, FeedbackController):
         raise ParameterError("controller", "must be a FeedbackController")
@@ -248,6 +253,10 @@ def analyse_loop(system, op, controller, *, omega=None, pade_order=8,
         raise ParameterError("controller", "analyse_loop needs one measured plant output "
                              f"{system.outputs}")
     measurement, actuator = K.input_labels[0], controller.actuator
+    if controller.sample_time > 0.0:
+        return sampled_loop.analyse_sampled_loop(
+            lambda order: plant(system, op, actuator=actuator, measurement=measurement,
+                                pade_order=order), controller)
     omega = default_omega(system) if omega is None else _checks.frequencies("omega", omega)
     radius = _checks.positive("indent_radius", indent_radius)
     delay = _checks.choice("delay", delay, DELAY_MODELS)
@@ -316,200 +325,6 @@ def _margins(loop):
         warnings.simplefilter("ignore")
         gm, pm, _, _, wgc, _ = ct.stability_margins(loop)
     return float(gm), float(pm), float(wgc)
-
-
-def _abscissa(G, K, gain):
-    """The closed loop's spectral abscissa (largest real part of a pole) with ``gain`` K."""
-    closed = ct.feedback(G, gain * K, sign=+1)
-    return float(np.max(np.linalg.eigvals(closed.A).real))
-
-
-def _gain_loop(system, op, controller, actuator, measurement, pade_order, delay):
-    """(plant G as ``delay`` models it, controller K as a StateSpace, the measurement's
-    name): the P controller u = k (y - y0) when no ``controller`` is given."""
-    if controller is None:
-        if actuator is None or measurement is None:
-            raise ParameterError("controller", "give a FeedbackController, or the actuator "
-                                 "and measurement of a proportional gain")
-        K = ct.ss([], [], [], [[1.0]])
-    else:
-        if not isinstance(controller, FeedbackController):
-            raise ParameterError("controller", "must be a FeedbackController")
-        if actuator is not None or measurement is not None:
-            raise ParameterError("actuator" if actuator is not None else "measurement",
-                                 "is the controller's own; give one or the other")
-        if controller.system.ninputs != 1:
-            raise ParameterError("controller", "needs one measured plant output")
-        actuator, measurement = controller.actuator, controller.system.input_labels[0]
-        K = controller.system
-        K = ct.ss(K.A, K.B, K.C, K.D)
-    G = plant(system, op, actuator=actuator, measurement=measurement, pade_order=pade_order,
-              delay=delay)
-    return G, K, measurement
-
-
-def _gains(gains):
-    gains = _checks.frozen_array("gains", gains, ndim=1)
-    if gains.size == 0:
-        raise ParameterError("gains", "must hold at least one gain")
-    return gains
-
-
-def _pade_window(G, K, grid):
-    """:func:`.delay_loop.gain_window` on the Padé model: the run of gains where the
-    closed-loop spectral abscissa is negative, its edges by Brent's method."""
-    alpha = np.array([_abscissa(G, K, k) for k in grid])
-    stable = np.flatnonzero(alpha < 0)
-    if stable.size == 0:
-        raise ConvergenceError("no gain on the grid stabilises the loop")
-    first = last = stable[0]
-    while last + 1 < grid.size and alpha[last + 1] < 0:
-        last += 1
-
-    def abscissa(k):
-        return _abscissa(G, K, k)
-
-    unseen = []
-    if first > 0:
-        lo = brentq(abscissa, grid[first - 1], grid[first], xtol=1e-12 * abs(grid[first]),
-                    rtol=1e-10)
-    elif abscissa(0.0) < 0:  # the range starts at k = 0
-        lo = 0.0
-    else:
-        lo = float(grid[0])
-        unseen.append(lo)
-    if last < grid.size - 1:
-        hi = brentq(abscissa, grid[last], grid[last + 1], xtol=1e-12 * abs(grid[last]),
-                    rtol=1e-10)
-    else:
-        hi = float(grid[-1])
-        unseen.append(hi)
-    return lo, hi, unseen
-
-
-def stable_gain_range(system, op, *, actuator=None, measurement=None, controller=None,
-                      gains=None, pade_order=8, delay="exact"):
-    """The interval of gains k that stabilise the loop u = k K (y - y0).
-
-    K is a proportional gain of 1 (give ``actuator`` and ``measurement``), or any dynamic
-    ``controller`` (a :class:`FeedbackController`, whose valve and measurement it takes),
-    scaled by k: k = 1 is the controller as designed. The scan runs over ``gains``
-    (default: 400 log-spaced magnitudes, positive then negative, from 1e-4 to 1e3 divided by
-    the measurement's value at ``op`` for a proportional gain, from 1e-3 to 1e3 for a
-    controller) to the first stable run. With the delays exact (the default) the gains
-    k = 1/L(iω) where L = K G is real split the gain line into intervals of constant root
-    count; each interval the scan visits gets one verdict from the exact characteristic
-    roots, and the run's ends are those crossing gains, exact. With ``delay="pade"`` the
-    closed-loop spectral abscissa of the Padé model is computed at every scanned gain and
-    each end solved by Brent's method.
-
-    Parameters
-    ----------
-    system : CompressionSystem
-        The model.
-    op : OperatingPoint
-        The equilibrium to linearise at.
-    actuator, measurement : str, optional
-        The valve and the measured output of a proportional gain.
-    controller : FeedbackController, optional
-        A controller K to scale instead.
-    gains : array_like, optional
-        The gains k to scan.
-    pade_order : int, default 8
-        Padé order of the line's delays (``delay="pade"``).
-    delay : {"exact", "pade"}, default "exact"
-        The delays exact or as Padé forms.
-
-    Returns
-    -------
-    (float, float)
-        Lower and upper gain (0 for the lower one when the open loop is stable; finite:
-        where the loop is still stable at an end of the scan, that end, with an
-        :class:`ApproximationWarning`).
-
-    Raises
-    ------
-    ConvergenceError
-        If no scanned gain stabilises the loop.
-    """
-    delay = _checks.choice("delay", delay, DELAY_MODELS)
-    G, K, measurement = _gain_loop(system, op, controller, actuator, measurement, pade_order,
-                                   delay)
-    if gains is None:
-        if controller is None:
-            scale = abs(operating_values(op, [measurement])[measurement]) or 1.0
-            magnitudes = np.logspace(-4, 3, 400) / scale
-        else:
-            magnitudes = np.logspace(-3, 3, 400)
-        candidates = [sign * magnitudes for sign in (1.0, -1.0)]
-    else:
-        candidates = [_gains(gains)]
-    window = delay_loop.gain_window if delay == "exact" else _pade_window
-    for grid in candidates:
-        try:
-            lo, hi, unseen = window(G, K, grid)
-        except ConvergenceError:  # none on this grid: the other sign's
-            continue
-        for k in unseen:
-            warnings.warn(ApproximationWarning(
-                f"stable_gain_range: still stable at the scan's end k = {k:.4g}; the "
-                f"stable range reaches at least that far (give gains to scan further)"),
-                stacklevel=2)
-        return (lo, hi) if abs(lo) <= abs(hi) else (hi, lo)
-    raise ConvergenceError("no gain on the grid stabilises the loop")
-
-
-def root_locus(system, op, controller=None, *, actuator=None, measurement=None, gains=None,
-               pade_order=8, delay="exact") -> ct.PoleZeroData:
-    """Root locus of the loop u = k K (y - y0) around ``system`` linearised at ``op``: the
-    closed loop's characteristic roots with the delays exact at each gain k (the default),
-    or the eigenvalues of the Padé model's closed-loop state matrix.
-
-    The exact loci come from :func:`~compressor_control.components.delay_locus.trace`: the
-    roots in a region holding the closed loop's default region (:meth:`DelayStateSpace.poles
-    <compressor_control.delays.DelayStateSpace.poles>`) at nine gains of the path, by the
-    spectral discretisation at
-    the first gain and at check gains, carried between them by Newton's method, each locus
-    NaN where it is outside the region. A loop with delays has infinitely many zeros; none
-    are drawn. python-control's ``root_locus_map`` works on the transfer function, whose
-    coefficients for a Padé model of the line span fifty decades; the eigenvalues of the
-    closed-loop state matrix stay accurate.
-
-    Parameters
-    ----------
-    system : CompressionSystem
-    op : OperatingPoint
-    controller : FeedbackController, optional
-        K, scaled by k; or a proportional gain of 1 from ``measurement`` to ``actuator``.
-    gains : array_like, optional
-        The gains k (either sign, in the order of the path); default 0 and 300 log-spaced
-        gains from 1e-2 to 1e2 of the gain at which the loop's largest gain, max over ω of
-        abs(K(jω) G(jω)), is 1.
-    pade_order : int, default 8
-        Padé order of the line's delays (``delay="pade"``).
-    actuator, measurement : str, optional
-        The valve and the measured output of a proportional gain (without ``controller``).
-    delay : {"exact", "pade"}, default "exact"
-        The delays exact or as Padé forms.
-
-    Returns
-    -------
-    control.PoleZeroData
-        As ``ct.root_locus_map`` returns it: ``poles`` and ``zeros`` of the loop K G (for
-        the exact loop its roots in the region and no zeros), ``gains``, ``loci`` (gain
-        index, locus index); ``.plot()`` draws it.
-    """
-    delay = _checks.choice("delay", delay, DELAY_MODELS)
-    G, K, _ = _gain_loop(system, op, controller, actuator, measurement, pade_order, delay)
-    loop = ct.series(K, G) if delay == "pade" else delay_loop.open_loop(G, K)
-    if gains is None:
-        peak = np.max(np.abs(loop.frequency_response(default_omega(system)).frdata))
-        gains = np.concatenate([[0.0], np.geomspace(1e-2, 1e2, 300) / peak])
-    gains = _gains(gains)
-    if delay == "exact":
-        return delay_loop.locus(G, K, gains)
-    loci = np.array([np.linalg.eigvals(ct.feedback(G, k * K, sign=+1).A) for k in gains])
-    return ct.PoleZeroData(loop.poles(), loop.zeros(), gains, loci, sysname="L", sys=-loop)
 
 
 def operating_values(op, names):

@@ -1,0 +1,82 @@
+"""A sampled controller in the kernel: its clock, its samples and its held command.
+
+A sampled controller (:class:`~compressor_control.components.feedback.FeedbackLaw` with
+``sample_time`` > 0) samples its measurements at t_k = start_time + k T and its command
+u[k] reaches the valve at t_k + computation_delay, held until the next one (zero-order
+hold). Those instants are steps' ends (:func:`next_instant`, a source of
+:func:`~compressor_control.simulation.kinks.next_kink`); at each the kernel calls
+:func:`act`, which samples the left limits (the outputs before the command changes there)
+and applies the commands due. A new command is a kink: the kernel flags it, echoes it and
+evaluates the right limit again. The controller's state, its commands on their way and the
+held command live in :class:`~compressor_control.simulation.structures.Progress` (a run
+resumes).
+"""
+
+import math
+
+from numba import njit
+
+from .._jit import KERNEL, KERNEL_INLINE
+from ..components.feedback import feedback_errors, sample
+from ..signals import OUT_M_B, OUT_M_T, OUT_P_2, OUT_P_C
+from .structures import APPLIED, SAMPLED
+
+#: Instants this close (step units) to a step's end are at it.
+AT_INSTANT = 1e-9
+
+
+@njit(**KERNEL_INLINE)
+def is_sampled(m):
+    """Whether the system has a sampled controller."""
+    return m.feedback.sample_time > 0.0 and m.feedback.start_time < math.inf
+
+
+@njit(**KERNEL_INLINE)
+def _sample_instant(m, k):
+    """Sample k's time in step units."""
+    f = m.feedback
+    return (f.start_time + k * f.sample_time) / m.h
+
+
+@njit(**KERNEL_INLINE)
+def next_instant(m, p):
+    """The next sample or command instant in step units (inf: none)."""
+    if not is_sampled(m):
+        return math.inf
+    t = _sample_instant(m, p.ints[SAMPLED])
+    if p.ints[APPLIED] < p.ints[SAMPLED]:
+        t = min(t, _sample_instant(m, p.ints[APPLIED]) + m.feedback.computation_delay / m.h)
+    return t
+
+
+@njit(**KERNEL)
+def act(m, p, grid, row, x, work, u):
+    """At step time u: take the samples due (the measurements from state ``x`` and the
+    outputs in sample row ``row``, evaluated with the command held so far) and apply the
+    commands due. Returns whether the held command changed."""
+    f = m.feedback
+    Y, signals = grid.Y, work.signals
+    ring = p.pending.size
+    while _sample_instant(m, p.ints[SAMPLED]) <= u + AT_INSTANT:
+        signals[0], signals[1], signals[2] = x[0], Y[row, OUT_P_C], Y[row, OUT_P_2]
+        signals[3], signals[4] = Y[row, OUT_M_T], Y[row, OUT_M_B]
+        feedback_errors(f, signals, Y[row, OUT_P_C] - m.greitzer.p_ambient, work.errors)
+        p.pending[p.ints[SAMPLED] % ring] = sample(f, p.discrete, work.scratch, work.errors)
+        p.ints[SAMPLED] += 1
+    changed = False
+    delay = f.computation_delay / m.h
+    while (p.ints[APPLIED] < p.ints[SAMPLED]
+           and _sample_instant(m, p.ints[APPLIED]) + delay <= u + AT_INSTANT):
+        command = p.pending[p.ints[APPLIED] % ring]
+        changed = changed or command != p.held[0]
+        p.held[0] = command
+        p.ints[APPLIED] += 1
+    return changed
+
+
+def ring_size(law) -> int:
+    """The pending commands a sampled controller's ring must hold: those of the samples
+    within one computation delay, and one."""
+    if law is None or law.sample_time <= 0.0:
+        return 1
+    return int(law.computation_delay // law.sample_time) + 2

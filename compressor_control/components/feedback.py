@@ -29,6 +29,8 @@ class FeedbackLaw(NamedTuple):
     anti_windup: bool        #: stop integrating while saturated and pushing further
     sample_time: float       #: s; 0 for a continuous controller, else the sample period
     computation_delay: float  #: s from a sample to its command reaching the valve
+    external: bool           #: sampled by the caller (a controller in Python): the kernel
+    #                          stops at each sample instant and is handed the command
     A: np.ndarray            #: continuous: dx/dt = A x + B e; sampled: x[k+1] = A x[k] + B e[k]
     B: np.ndarray
     C: np.ndarray            #: shape (1, n)
@@ -48,7 +50,8 @@ def control_line_law(pressure_rise, flow) -> FeedbackLaw:
     """A law that is never active and carries only a surge control line (Δp_c in Pa,
     increasing; ṁ_SCL in kg/s): for its compiled look-up."""
     return FeedbackLaw(start_time=math.inf, slot=0, bias=0.0, anti_windup=False,
-                       sample_time=0.0, computation_delay=0.0, A=np.zeros((0, 0)),
+                       sample_time=0.0, computation_delay=0.0, external=False,
+                       A=np.zeros((0, 0)),
                        B=np.zeros((0, 1)), C=np.zeros((1, 0)), D=np.zeros((1, 1)),
                        measurements=np.zeros(1, dtype=np.int64), setpoint=np.zeros(1),
                        scl_pressure=np.ascontiguousarray(pressure_rise, dtype=float),

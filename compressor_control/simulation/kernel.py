@@ -82,6 +82,7 @@ from .structures import (
     QUEUE_FULL,
     RELAY_EVENT,
     ROW_CURSOR,
+    SAMPLE_DUE,
     SAMPLES,
     SPEED_RANGE,
     WAVE_I,
@@ -401,7 +402,10 @@ def run(m, inputs, grid, p, work, st, record, u_stop, final):
                 return QUEUE_FULL
             while source >= 0 and t_kink <= u + AT_INSTANT:  # a kink at this very sample
                 if source == CONTROLLER_INSTANT:  # sample; a new command is a kink here
-                    if not sampler.act(m, p, grid, last, x, work, u):
+                    action = sampler.act(m, p, grid, last, x, work, u)
+                    if action == sampler.CALLER_SAMPLES:
+                        return SAMPLE_DUE
+                    if action == sampler.UNCHANGED:
                         t_kink, order, source = kinks.next_kink(m, p)
                         continue
                     p.ints[K1_VALID] = 0  # its right limit is evaluated again

@@ -13,16 +13,20 @@ resumes).
 """
 
 import math
+import numbers
 
 from numba import njit
 
 from .._jit import KERNEL, KERNEL_INLINE
 from ..components.feedback import feedback_errors, sample
-from ..signals import OUT_M_B, OUT_M_T, OUT_P_2, OUT_P_C
-from .structures import APPLIED, SAMPLED
+from ..errors import ParameterError
+from ..signals import OUT_M_B, OUT_M_T, OUT_P_2, OUT_P_C, SIMULATION_OUTPUTS
+from .structures import APPLIED, LAST, SAMPLED
 
 #: Instants this close (step units) to a step's end are at it.
 AT_INSTANT = 1e-9
+#: What act() did: nothing new held, a new command held, or a sample for the caller to take.
+UNCHANGED, CHANGED, CALLER_SAMPLES = 0, 1, 2
 
 
 @njit(**KERNEL_INLINE)
@@ -53,25 +57,43 @@ def next_instant(m, p):
 def act(m, p, grid, row, x, work, u):
     """At step time u: take the samples due (the measurements from state ``x`` and the
     outputs in sample row ``row``, evaluated with the command held so far) and apply the
-    commands due. Returns whether the held command changed."""
+    commands due. Returns CHANGED if the held command changed, else UNCHANGED; an external
+    law's sample is left to the caller (CALLER_SAMPLES, before any command is applied)."""
     f = m.feedback
     Y, signals = grid.Y, work.signals
     ring = p.pending.size
     while _sample_instant(m, p.ints[SAMPLED]) <= u + AT_INSTANT:
+        if f.external:
+            return CALLER_SAMPLES
         signals[0], signals[1], signals[2] = x[0], Y[row, OUT_P_C], Y[row, OUT_P_2]
         signals[3], signals[4] = Y[row, OUT_M_T], Y[row, OUT_M_B]
         feedback_errors(f, signals, Y[row, OUT_P_C] - m.greitzer.p_ambient, work.errors)
         p.pending[p.ints[SAMPLED] % ring] = sample(f, p.discrete, work.scratch, work.errors)
         p.ints[SAMPLED] += 1
-    changed = False
+    changed = UNCHANGED
     delay = f.computation_delay / m.h
     while (p.ints[APPLIED] < p.ints[SAMPLED]
            and _sample_instant(m, p.ints[APPLIED]) + delay <= u + AT_INSTANT):
         command = p.pending[p.ints[APPLIED] % ring]
-        changed = changed or command != p.held[0]
+        if command != p.held[0]:
+            changed = CHANGED
         p.held[0] = command
         p.ints[APPLIED] += 1
     return changed
+
+
+def queue_command(law, progress, command):
+    """The caller's command for the sample the kernel stopped at (SAMPLE_DUE); returns that
+    sample's time in s."""
+    k = int(progress.ints[SAMPLED])
+    progress.pending[k % progress.pending.size] = command
+    progress.ints[SAMPLED] = k + 1
+    return law.start_time + k * law.sample_time
+
+
+def due_sample_time(law, progress):
+    """The time in s of the sample the kernel stopped at (SAMPLE_DUE)."""
+    return law.start_time + int(progress.ints[SAMPLED]) * law.sample_time
 
 
 def ring_size(law) -> int:
@@ -80,3 +102,25 @@ def ring_size(law) -> int:
     if law is None or law.sample_time <= 0.0:
         return 1
     return int(law.computation_delay // law.sample_time) + 2
+
+
+def caller(controller, law):
+    """The kernel's callback at each sample of a controller computed in Python (a
+    :class:`~compressor_control.surge_control.SampledController`): its ``update(t, outputs)``
+    with the outputs at the sample instant (left limits) by name; None for the others."""
+    if law is None or not law.external:
+        return None
+    controller.reset()
+
+    def on_sample(grid, state):
+        last = state.ints[LAST]
+        row = grid.Y[last]
+        outputs = {name: float(row[k]) for k, name in enumerate(SIMULATION_OUTPUTS)}
+        t = due_sample_time(law, state)
+        command = controller.update(t, outputs)
+        if not (isinstance(command, numbers.Real) and math.isfinite(command)):
+            raise ParameterError("controller", f"update() returned {command!r} at t = {t:g} "
+                                 "s: it must return a finite valve command")
+        queue_command(law, state, float(command))
+
+    return on_sample

@@ -43,7 +43,7 @@ from ..signals import (
     VALVE_INPUTS,
     line_states,
 )
-from . import kernel, moc, pack, structures
+from . import kernel, moc, pack, sampler, structures
 
 __all__ = ["RunPlan", "simulate"]
 
@@ -280,7 +280,7 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
         return RunPlan(n_grid, h, t.size)
     state = _run(model, pack.inputs(tables), grid, state,
                  pack.work(system, feedback), pack.stages(len(names)), result, n_grid,
-                 h, progress)
+                 h, progress, sampler.caller(controller, feedback))
     response = _response(system, result, state, h, t, values, wanted,
                          [names[k] for k in keep], steps_per_delay, output_rate)
     _warn_beyond_measured(system, response)
@@ -493,23 +493,27 @@ def _fill_start(system, grid, pre, x0, p_2, op, pressure_dependent):
 CHUNK_STEPS = 250_000
 
 
-def _run(model, inputs, grid, state, work, stages, result, n_grid, h, progress):
+def _run(model, inputs, grid, state, work, stages, result, n_grid, h, progress,
+         on_sample=None):
     """Call the kernel in chunks of at most CHUNK_STEPS steps (Python sees a Ctrl-C between
     them), with a progress bar on stderr for long runs; grow the sample window or the echo
-    queue when the kernel asks (inputs with many corners per step). Returns the final
+    queue when the kernel asks (inputs with many corners per step), and hand a controller
+    computed in Python (``on_sample(grid, state)``) each of its samples. Returns the final
     :class:`~compressor_control.simulation.structures.Progress`."""
     show = progress if progress is not None else (n_grid > 2_000_000 and sys.stderr.isatty())
     chunks = max(40 if show else 1, math.ceil(n_grid / CHUNK_STEPS))
     for k in range(chunks):
         u_stop = n_grid * (k + 1) / chunks if k + 1 < chunks else float(n_grid)
         status = structures.GRID_FULL
-        while status in (structures.GRID_FULL, structures.QUEUE_FULL):
+        while status in (structures.GRID_FULL, structures.QUEUE_FULL, structures.SAMPLE_DUE):
             status = kernel.run(model, inputs, grid, state, work, stages, result, u_stop,
                                 k + 1 == chunks)
             if status == structures.GRID_FULL:
                 grid = pack.grown_grid(grid)
             elif status == structures.QUEUE_FULL:
                 state = pack.grown_queue(state)
+            elif status == structures.SAMPLE_DUE:
+                on_sample(grid, state)
         if status != structures.OK:
             reached = grid.T[state.ints[structures.LAST]] * h
             raise ConvergenceError(f"simulation failed at t = {reached:.6g} s: "

@@ -18,8 +18,10 @@ from ..signals import N_OUTPUTS, VALVE_INPUTS
 (OK, NONFINITE, BAD_PRESSURE, SHORT_DELAY, JUNCTION, LONG_DELAY, TOO_MANY_KINKS,
  LINE_PRESSURE, SPEED_RANGE) = range(9)
 # Resumable statuses: run() stopped at a sample, before writing past the sample window
-# (GRID_FULL) or the echo queue (QUEUE_FULL); the caller grows that array and calls again.
-GRID_FULL, QUEUE_FULL = 9, 10
+# (GRID_FULL) or the echo queue (QUEUE_FULL), and the caller grows that array and calls
+# again; or at a sample instant of a controller the caller computes (SAMPLE_DUE), and the
+# caller queues its command (sampler.queue_command) and calls again.
+GRID_FULL, QUEUE_FULL, SAMPLE_DUE = 9, 10, 11
 
 #: The most lines a system's chains may hold (suction and discharge together).
 MAX_LINES = 8

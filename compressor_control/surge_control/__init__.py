@@ -10,11 +10,15 @@ plant as it sees it (:mod:`~compressor_control.surge_control.sampled_loop`).
 
 from .controllers import *  # noqa: F403
 from .controllers import __all__ as _controllers
+from .estimators import *  # noqa: F403
+from .estimators import __all__ as _estimators
 from .gain_scan import *  # noqa: F403
 from .gain_scan import __all__ as _gain_scan
 from .loop import *  # noqa: F403
 from .loop import __all__ as _loop
+from .sampled import *  # noqa: F403
+from .sampled import __all__ as _sampled
 from .sampled_loop import *  # noqa: F403
 from .sampled_loop import __all__ as _sampled_loop
 
-__all__ = [*_controllers, *_loop, *_gain_scan, *_sampled_loop]
+__all__ = [*_controllers, *_loop, *_gain_scan, *_sampled_loop, *_estimators, *_sampled]

@@ -244,7 +244,8 @@ class FeedbackController:
         return FeedbackLaw(
             start_time=float(self.start_time), slot=slot, bias=float(self.bias),
             anti_windup=bool(self.anti_windup), sample_time=self.sample_time,
-            computation_delay=float(self.computation_delay), A=matrix(K.A, n, n),
+            computation_delay=float(self.computation_delay), external=False,
+            A=matrix(K.A, n, n),
             B=matrix(K.B, n, m), C=matrix(K.C, 1, n), D=matrix(K.D, 1, m),
             measurements=np.array([MEASUREMENTS.index(name) for name in K.input_labels],
                                   dtype=np.int64),

@@ -16,9 +16,11 @@ from .gain_scan import *  # noqa: F403
 from .gain_scan import __all__ as _gain_scan
 from .loop import *  # noqa: F403
 from .loop import __all__ as _loop
+from .mpc import *  # noqa: F403
+from .mpc import __all__ as _mpc
 from .sampled import *  # noqa: F403
 from .sampled import __all__ as _sampled
 from .sampled_loop import *  # noqa: F403
 from .sampled_loop import __all__ as _sampled_loop
 
-__all__ = [*_controllers, *_loop, *_gain_scan, *_sampled_loop, *_estimators, *_sampled]
+__all__ = [*_controllers, *_loop, *_gain_scan, *_sampled_loop, *_estimators, *_sampled, *_mpc]

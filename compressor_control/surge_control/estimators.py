@@ -114,8 +114,25 @@ class KalmanEstimator:
                         dt=self.model.dt, name="kalman_estimator")
 
 
+def _with_offsets(model, names):
+    """``model`` with a constant offset state ``<name>_offset`` added to each output
+    ``names`` (held: d[k+1] = d[k], or d' = 0)."""
+    n, k = model.nstates, len(names)
+    A = np.zeros((n + k, n + k))
+    A[:n, :n] = model.A
+    if model.isdtime(strict=True):
+        A[n:, n:] = np.eye(k)
+    B = np.vstack([np.asarray(model.B), np.zeros((k, model.ninputs))])
+    C = np.hstack([np.asarray(model.C), np.zeros((model.noutputs, k))])
+    for j, name in enumerate(names):
+        C[model.output_labels.index(name), n + j] = 1.0
+    return ct.ss(A, B, C, model.D, model.dt, inputs=model.input_labels,
+                 outputs=model.output_labels,
+                 states=[*model.state_labels, *(f"{name}_offset" for name in names)])
+
+
 def kalman_estimator(system, op, *, measurements, process_noise, sensor_noise, dt=None,
-                     pade_order=8) -> KalmanEstimator:
+                     output_disturbances=None, pade_order=8) -> KalmanEstimator:
     """The steady-state Kalman estimator of ``system`` linearised at ``op``.
 
     Parameters
@@ -136,6 +153,10 @@ def kalman_estimator(system, op, *, measurements, process_noise, sensor_noise, d
     dt : float, optional
         A sample period in s: the plant discretised with a zero-order hold
         (``ct.c2d``) and the estimator the one-step predictor of ``ct.dlqe``.
+    output_disturbances : mapping of str to float, optional
+        Measurements that carry a constant unknown offset d (y = C x + d, d' = 0: the
+        model error an offset-free controller removes), each with the variance of d's
+        random walk (per second, or per sample); d is the state ``<measurement>_offset``.
     pade_order : int, default 8
         Padé order of the line's delays.
 
@@ -164,10 +185,15 @@ def kalman_estimator(system, op, *, measurements, process_noise, sensor_noise, d
         raise ParameterError("sensor_noise", f"no variance for {missing}")
     if dt is not None:
         model = ct.c2d(model, _checks.positive("dt", dt), method="zoh")
-    rows = [model.output_labels.index(k) for k in measurements]
-    C = np.asarray(model.C)[rows]
     G = np.asarray(model.B)[:, [model.input_labels.index(k) for k in q]]
     Q = G @ np.diag(list(q.values())) @ G.T
+    if output_disturbances is not None:
+        offsets = _variances("output_disturbances", output_disturbances, measurements)
+        model = _with_offsets(model, list(offsets))
+        Q = np.block([[Q, np.zeros((Q.shape[0], len(offsets)))],
+                      [np.zeros((len(offsets), Q.shape[0])), np.diag(list(offsets.values()))]])
+    rows = [model.output_labels.index(k) for k in measurements]
+    C = np.asarray(model.C)[rows]
     Q = 0.5 * (Q + Q.T)  # symmetric to the bit (python-control checks it exactly)
     R = np.diag([r[k] for k in measurements])
     eye = np.eye(model.nstates)

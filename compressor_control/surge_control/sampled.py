@@ -31,6 +31,24 @@ def check_drives(system, actuator):
                              "with time_constant > 0 to be driven by feedback")
 
 
+def advance_estimate(estimator, state, actuator, command, outputs, t):
+    """The estimator's next state from the sample's ``outputs`` (by name), with
+    ``command`` held on ``actuator`` over the next sample and the other inputs as they are."""
+    inputs = []
+    for name in estimator.inputs:
+        if name == actuator:
+            inputs.append(command)
+        elif name in VALVE_INPUTS:
+            inputs.append(outputs[COMMANDS[VALVE_INPUTS.index(name)]])
+        else:
+            inputs.append(outputs[name])
+    measured = [outputs[name] for name in estimator.measurements]
+    state = estimator.advance(state, measured, inputs)
+    if not np.all(np.isfinite(state)):
+        raise ParameterError("estimator", f"its state is not finite at t = {t:g} s")
+    return state
+
+
 class SampledController:
     """Base of a controller computed in Python every ``sample_time`` seconds.
 
@@ -173,18 +191,8 @@ class ObserverController(SampledController):
             The simulation's signals there by name.
         """
         command = min(max(self.bias + self.offset + float(self.gain @ self.state), 0.0), 1.0)
-        inputs = []
-        for name in self.estimator.inputs:
-            if name == self.actuator:
-                inputs.append(command)
-            elif name in VALVE_INPUTS:
-                inputs.append(outputs[COMMANDS[VALVE_INPUTS.index(name)]])
-            else:
-                inputs.append(outputs[name])
-        measured = [outputs[name] for name in self.estimator.measurements]
-        self.state = self.estimator.advance(self.state, measured, inputs)
-        if not np.all(np.isfinite(self.state)):
-            raise ParameterError("estimator", f"its state is not finite at t = {t:g} s")
+        self.state = advance_estimate(self.estimator, self.state, self.actuator, command,
+                                      outputs, t)
         return command
 
 

@@ -99,7 +99,7 @@ def test_the_kalman_estimate_of_the_mass_flow_from_p_2_converges(rig, op, estima
 def test_lqg_on_p_2_holds_the_point_beyond_the_surge_line(rig, op):
     """LQG from p_2 alone at 10 ms: the throttle ramped from 0.40 to 0.30 (3 % of flow
     beyond the surge line) in 3 s; it surges without control. Measured: no reversal,
-    p_c on the equilibrium to 1e-3 Pa after 20 s, m_c_hat = m_c to 1e-9."""
+    p_c on the equilibrium to 4e-7 Pa after 20 s, m_c_hat = m_c to 2e-10 kg/s."""
     ctrl = sc.lqg_controller(rig, op, actuator="bleed_opening", measurements=["p_2"],
                              dt=0.01, process_noise={"throttle_opening": 1e-6},
                              sensor_noise={"p_2": 1.0}, weights={"m_c": 1.0})

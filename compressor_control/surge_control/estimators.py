@@ -76,16 +76,30 @@ class KalmanEstimator:
         return np.asarray(M.A), np.asarray(M.B), C, D, E
 
     def advance(self, state, measured, inputs):
-        """The next state x̂[k+1] of a sampled estimator from x̂[k], the measurements and the
-        plant inputs at sample k (absolute, in the orders of ``measurements`` and
-        ``inputs``)."""
+        """The next state x̂[k+1] of a sampled estimator.
+
+        Parameters
+        ----------
+        state : numpy.ndarray
+            x̂[k], deviations from the operating point.
+        measured : sequence of float
+            The measurements at sample k (absolute, in the order of ``measurements``).
+        inputs : sequence of float
+            The plant inputs held over the sample (absolute, in the order of ``inputs``).
+        """
         A, B, C, D, _ = self._matrices()
         du = np.asarray(inputs, dtype=float) - self._offsets(self.inputs)
         dy = np.asarray(measured, dtype=float) - self._offsets(self.measurements)
         return A @ state + B @ du + self.gain @ (dy - C @ state - D @ du)
 
     def estimate(self, state):
-        """The estimates (absolute, in the order of ``estimates``) at state x̂."""
+        """The estimates (absolute, in the order of ``estimates``) at state x̂.
+
+        Parameters
+        ----------
+        state : numpy.ndarray
+            x̂, deviations from the operating point.
+        """
         return self._offsets(self.estimates) + self._matrices()[4] @ state
 
     def _offsets(self, names):

@@ -228,3 +228,28 @@ def test_a_sampled_controller_round_trips_through_a_rig_file(rig, op, tmp_path):
 def test_bad_sampling_is_refused_by_name(build, name):
     with pytest.raises(ParameterError, match=f"^{name}: "):
         build()
+
+
+def test_check_reports_the_loop_and_where_integral_action_flips(rig, op):
+    """A PI on p_2 designed at throttle 0.30 (beyond the surge line), run while the throttle
+    closes from 0.5: check says its loop is stable at 0.5 and unstable at 0.30, and that the
+    static gain changes sign on the way (between 0.325 and 0.30), where integral action
+    winds up; a sampled P gets its period and delay and no integral warning."""
+    from compressor_control.config import RunSettings
+    from compressor_control.config.check import check_report
+
+    closing = piecewise_linear([0.0, 5.0], [0.5, 0.30])
+    pi = sc.pi_controller(MIDDLE, 1e-6, measurement="p_2", actuator="bleed_opening",
+                          setpoint=op.p_2, bias=0.1)
+    lines = check_report(rig, RunSettings(30.0, SPEED, closing,
+                                          {"bleed_opening": 0.1, "controller": pi}))
+    assert "controller loop at throttle 0.5 (bleed_opening 0.1): stable" in lines
+    assert "controller loop at throttle 0.3 (bleed_opening 0.1): UNSTABLE" in lines
+    flip = [line for line in lines if line.startswith("the static gain")]
+    assert len(flip) == 1 and "between throttle 0.325 and 0.3" in flip[0]
+    assert "winds up" in flip[0]
+    sampled = check_report(rig, RunSettings(30.0, SPEED, closing, {
+        "bleed_opening": 0.1, "controller": sampled_p(MIDDLE, op, 0.03, 0.03)}))
+    assert any("sampled every 30 ms with 30 ms of computation delay" in s for s in sampled)
+    assert "controller loop at throttle 0.3 (bleed_opening 0.1): stable" in sampled
+    assert not any("winds up" in s for s in sampled)

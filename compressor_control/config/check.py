@@ -1,9 +1,15 @@
 """What ``compressor-control check RIG.toml`` prints: the derived quantities a user checks
 before running a rig file."""
 
+import itertools
 import math
+import warnings
 
-from ..errors import ConvergenceError, ParameterError
+import control as ct
+import numpy as np
+
+from .. import surge_control as sc
+from ..errors import ApproximationWarning, ConvergenceError, ParameterError
 from ..simulation.pack import PiecewiseLinear
 
 __all__ = ["check_report"]
@@ -72,8 +78,65 @@ def check_report(system, run) -> list[str]:
                      f"{K.nstates} state(s), set-point {dict(controller.setpoint)}, bias "
                      f"{controller.bias:g}, from t = {controller.start_time:g} s"
                      + (f", control line {100 * controller.control_line.margin:g} % from the "
-                        "surge line" if controller.control_line is not None else ""))
+                        "surge line" if controller.control_line is not None else "")
+                     + (f", sampled every {1e3 * controller.sample_time:g} ms with "
+                        f"{1e3 * controller.computation_delay:g} ms of computation delay"
+                        if controller.sample_time else ""))
+        lines += _loop_lines(system, run, controller, speed)
     return lines
+
+
+def _loop_lines(system, run, controller, speed):
+    """The controller's loop at the run's first and last throttle commands, and where the
+    plant's static gain changes sign along the throttle path (integral action whose stable
+    sign flips there winds up: said before the run)."""
+    K = controller.system
+    measurement, actuator = K.input_labels[0], controller.actuator
+    if K.ninputs != 1 or measurement not in system.outputs:
+        return [f"controller loop: not analysed ({list(K.input_labels)} is not one plant "
+                "output; scl_deviation is a distance to the control line)"]
+    path = _command_path(run.throttle_opening)
+    lines, gains = [], []
+    for throttle in path:
+        try:
+            op = system.equilibrium(speed, throttle, **{actuator: controller.bias})
+            G = sc.plant(system, op, actuator=actuator, measurement=measurement)
+            gains.append((throttle, float(np.real(ct.dcgain(G)))))
+            if throttle in (path[0], path[-1]):
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", ApproximationWarning)
+                    verdict = sc.analyse_loop(system, op, controller).stable
+                lines.append(f"controller loop at throttle {throttle:.4g} ({actuator} "
+                             f"{controller.bias:g}): {'stable' if verdict else 'UNSTABLE'}")
+        except (ParameterError, ConvergenceError) as exc:
+            lines.append(f"controller loop at throttle {throttle:.4g}: not analysed ({exc})")
+    flips = [(a, b) for (a, ga), (b, gb) in itertools.pairwise(gains)
+             if ga * gb < 0]
+    integrating = _integrates(K)
+    for a, b in flips:
+        lines.append(f"the static gain from {actuator} to {measurement} changes sign between "
+                     f"throttle {a:.4g} and {b:.4g}"
+                     + ("; the controller integrates: the sign of integral action that is "
+                        "stable flips there, and it winds up on the other side"
+                        if integrating else ""))
+    return lines
+
+
+def _command_path(value, points=9):
+    """Throttle openings along the run's command, from its first to its last value."""
+    start, end = _command(value, 0), _command(value, -1)
+    if isinstance(value, PiecewiseLinear):
+        values = np.asarray(value.values, dtype=float)
+        fine = np.linspace(0.0, 1.0, points)
+        return list(np.interp(fine * (values.size - 1), np.arange(values.size), values))
+    return [start] if start == end else list(np.linspace(start, end, points))
+
+
+def _integrates(K):
+    """Whether the controller has integral action (a pole at s = 0, or at z = 1)."""
+    poles = np.linalg.eigvals(np.asarray(K.A)) if K.nstates else np.zeros(0)
+    target = 1.0 if K.isdtime(strict=True) else 0.0
+    return bool(np.any(np.abs(poles - target) < 1e-9))
 
 
 def _command(value, pick):

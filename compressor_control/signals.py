@@ -39,7 +39,8 @@ at the discharge line's end), ``m_t``, with a bleed valve ``m_b`` and with a rot
 ``speed`` in the python-control models; :func:`~compressor_control.simulate` adds ``m_p``
 (flow into the plenum) after ``m_t``, ``omega_l`` with a line, the valve positions, with a
 feedback controller every valve's command (``throttle_command``, ...) and with a rotor
-``compressor_torque`` after ``speed``. With a rotor the first input is ``drive_torque``
+``compressor_torque`` after ``speed`` (and ``torque_command``, the torque applied,
+with a sampled controller on the drive torque). With a rotor the first input is ``drive_torque``
 (N·m) instead of ``speed``.
 """
 
@@ -79,6 +80,9 @@ ROTOR_STATE = "speed"
 
 #: Valve inputs, in the order of the actuator slots.
 VALVE_INPUTS = ("throttle_opening", "bleed_opening", "ccv_opening")
+#: The input a sampled controller may command besides the valves (a free rotor's), and its
+#: slot in the controller's law (the valves' are their indices in VALVE_INPUTS).
+DRIVE_TORQUE, DRIVE_TORQUE_SLOT = "drive_torque", -1
 
 #: Valve positions (states of dynamic actuators, outputs of simulate), by slot.
 POSITIONS = ("throttle_position", "bleed_position", "ccv_position")
@@ -93,12 +97,12 @@ MEASUREMENTS = ("m_c", "p_c", "p_2", "m_t", "m_b", "scl_deviation")
 
 #: Every output the kernel computes, in the kernel's slots (simulate keeps those that apply).
 SIMULATION_OUTPUTS = ("m_c", "p_c", "p_2", "m_t", "m_p", "omega_l", "m_b", *POSITIONS,
-                      *COMMANDS, ROTOR_STATE, "compressor_torque")
+                      *COMMANDS, ROTOR_STATE, "compressor_torque", "torque_command")
 
 # Kernel output slots (indices into SIMULATION_OUTPUTS) and measurement codes.
 OUT_M_C, OUT_P_C, OUT_P_2, OUT_M_T, OUT_M_P, OUT_OMEGA_L, OUT_M_B = range(7)
 OUT_POSITION, OUT_COMMAND = 7, 10
-OUT_SPEED, OUT_TORQUE = 13, 14
+OUT_SPEED, OUT_TORQUE, OUT_DRIVE = 13, 14, 15
 N_OUTPUTS = len(SIMULATION_OUTPUTS)
 SCL_DEVIATION = MEASUREMENTS.index("scl_deviation")
 
@@ -108,7 +112,7 @@ SCL_DEVIATION = MEASUREMENTS.index("scl_deviation")
 UNITS = {
     "time": "s", "m_c": "kg/s", "p_c": "Pa", "p_2": "Pa", "m_t": "kg/s", "m_p": "kg/s",
     "m_b": "kg/s", "omega_l": "rad/s", "speed": "rev/min", "scl_deviation": "kg/s",
-    "drive_torque": "N·m", "compressor_torque": "N·m",
+    "drive_torque": "N·m", "compressor_torque": "N·m", "torque_command": "N·m",
     **{name: "1" for name in (*VALVE_INPUTS, *POSITIONS, *COMMANDS)},
 }
 
@@ -161,5 +165,6 @@ def line_states(prefix: str = "line", *, lowpass: bool = True, friction: int = 0
 
 if (SIMULATION_OUTPUTS[OUT_POSITION] != POSITIONS[0] or SIMULATION_OUTPUTS[OUT_COMMAND] !=
         COMMANDS[0] or MEASUREMENTS[:4] != SIMULATION_OUTPUTS[:4]
-        or SIMULATION_OUTPUTS[OUT_SPEED] != ROTOR_STATE):
+        or SIMULATION_OUTPUTS[OUT_SPEED] != ROTOR_STATE
+        or SIMULATION_OUTPUTS[OUT_DRIVE] != "torque_command"):
     raise ImportError("signals: the kernel's output slots and measurement codes disagree")

@@ -161,3 +161,49 @@ def test_a_python_controller_returning_nan_is_named(rig, op):
     with pytest.raises(ParameterError, match="^controller: update.. returned nan"):
         rig.simulate(0.1, SPEED, 0.3, bleed_opening=0.1, initial_state=op,
                      controller=Broken(actuator="bleed_opening", sample_time=0.01))
+
+
+def test_a_sampled_controller_on_the_drive_torque_is_what_its_analysis_says():
+    """A free rotor (J = 0.5 kg m²) at throttle 0.30, beyond the surge line: a P law from
+    m_c to the drive torque sampled at 1 ms. Inside its sampled window (measured -12,290 to
+    -24,199 N·m per kg/s) the analysis's decay rate ln max abs(z) / T is the nonlinear
+    loop's after a small throttle pulse (measured -0.254 against -0.252 per s), with the
+    torque held within 3 % of the operating torque; below the window the loop grows."""
+    from compressor_control import Rotor
+
+    rig = dataclasses.replace(van_helvoirt_2007(pipeline=True),
+                              rotor=Rotor(0.5, tip_radius=0.15))
+    op = rig.equilibrium(SPEED, 0.30)
+    lo, hi = sc.stable_gain_range(rig, op, actuator="drive_torque", measurement="m_c",
+                                  sample_time=0.001, gains=-np.geomspace(10.0, 1e6, 300))
+    assert -2e4 < lo < -1e4 and -3e4 < hi < -2e4
+    for gain, seconds in ((-17245.0, 10.0), (-8000.0, 8.0)):
+        K = ct.ss([], [], [], [[gain]], 0.001, inputs=["m_c"], outputs=["drive_torque"])
+        ctrl = sc.FeedbackController(K, {"m_c": op.m_dot}, op.drive_torque, anti_windup=False)
+        analysis = sc.analyse_loop(rig, op, ctrl)
+        res = rig.simulate(seconds, SPEED, PULSE, controller=ctrl, initial_state=op,
+                           drive_torque=op.drive_torque)
+        y = res.outputs[res.output_labels.index("p_2")] - op.p_2
+        t = res.time
+        late = (t > seconds - 2.0) & (t < seconds - 1.0)
+        grown = np.max(np.abs(y[late])) / np.max(np.abs(y[(t > 1) & (t < 2)]))
+        assert (grown < 1.0) == analysis.stable
+        if analysis.stable:
+            rate = math.log(analysis.spectral_radius) / 0.001
+            assert abs(math.log(grown) / (seconds - 3.0) - rate) < 0.02
+            torque = res.outputs[res.output_labels.index("torque_command")]
+            assert np.max(np.abs(torque - op.drive_torque)) < 0.03 * op.drive_torque
+
+
+def test_the_drive_torque_needs_a_sampled_controller_and_a_rotor(rig, op):
+    K = ct.ss([], [], [], [[-1e4]], inputs=["m_c"], outputs=["drive_torque"])
+    with pytest.raises(ParameterError, match="^actuator: drive_torque is commanded by a "
+                                             "sampled"):
+        sc.FeedbackController(K, {"m_c": 3.0}, 100.0, anti_windup=False)
+    sampled = ct.ss([], [], [], [[-1e4]], 0.001, inputs=["m_c"], outputs=["drive_torque"])
+    with pytest.raises(ParameterError, match="^anti_windup: "):
+        sc.FeedbackController(sampled, {"m_c": 3.0}, 100.0)
+    ctrl = sc.FeedbackController(sampled, {"m_c": 3.0}, 100.0, anti_windup=False)
+    with pytest.raises(ParameterError, match="^controller: drives drive_torque, but the "
+                                             "system has no Rotor"):
+        rig.simulate(0.1, SPEED, 0.3, bleed_opening=0.1, controller=ctrl, initial_state=op)

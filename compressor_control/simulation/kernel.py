@@ -31,7 +31,9 @@ from ..components.greitzer import CONVERGED, GreitzerRates, greitzer_rates
 from ..components.map_law import map_weights
 from ..components.rotor import rotor_rate
 from ..signals import (
+    DRIVE_TORQUE_SLOT,
     OUT_COMMAND,
+    OUT_DRIVE,
     OUT_M_B,
     OUT_M_C,
     OUT_M_P,
@@ -218,9 +220,13 @@ def rhs(m, inputs, grid, last, u, regime, p, x, dx, row, work, full):
         ends[first, P_I] = p_c
     Y = grid.Y
     chain_rates(m, work, x, dx, x[0], m_b, st0, row, Y, full)
-    torque = 0.0
+    torque = drive = 0.0
     if m.rotor_state >= 0:
-        dx[m.rotor_state], torque = rotor_rate(m.rotor, x[0], speed, values[0])
+        drive = values[0]
+        f = m.feedback  # a sampled controller on the drive torque holds its command
+        if f.slot == DRIVE_TORQUE_SLOT and not math.isnan(p.held[0]):
+            drive = p.held[0]
+        dx[m.rotor_state], torque = rotor_rate(m.rotor, x[0], speed, drive)
     if full:
         Y[row, OUT_M_C], Y[row, OUT_P_C], Y[row, OUT_P_2], Y[row, OUT_M_T] = x[0], p_c, p_2, m_t
         Y[row, OUT_M_P], Y[row, OUT_M_B] = m_p, m_b
@@ -228,7 +234,7 @@ def rhs(m, inputs, grid, last, u, regime, p, x, dx, row, work, full):
             if m.coupled else 0.0
         Y[row, OUT_POSITION], Y[row, OUT_POSITION + 1] = y_0, y_1
         Y[row, OUT_POSITION + 2] = y_2
-        Y[row, OUT_SPEED], Y[row, OUT_TORQUE] = speed, torque
+        Y[row, OUT_SPEED], Y[row, OUT_TORQUE], Y[row, OUT_DRIVE] = speed, torque, drive
     f = m.feedback
     if f.start_time < math.inf:  # a controller overrides its valve's command
         if f.sample_time > 0.0:  # sampled: the command it holds (none before its first)
@@ -246,7 +252,7 @@ def rhs(m, inputs, grid, last, u, regime, p, x, dx, row, work, full):
                 u_0 = command
             elif f.slot == 1:
                 u_1 = command
-            else:
+            elif f.slot == 2:
                 u_2 = command
     if full:
         Y[row, OUT_COMMAND], Y[row, OUT_COMMAND + 1], Y[row, OUT_COMMAND + 2] = u_0, u_1, u_2

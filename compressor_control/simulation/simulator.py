@@ -36,6 +36,7 @@ from ..components.line import SwitchedCutoff
 from ..errors import ConvergenceError, ParameterError
 from ..signals import (
     COMMANDS,
+    DRIVE_TORQUE_SLOT,
     OUT_P_C,
     POSITIONS,
     ROTOR_STATE,
@@ -269,7 +270,7 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     grid = pack.grid(2 * pre + 1024, len(names), n_lines)  # a window that slides (small: no
     #                                                        page faults)
     _fill_start(system, grid, pre, x0, p_2, op, pressure_dependent)
-    wanted, columns, keep = _chosen(system, names, switched_cutoff, feedback is not None,
+    wanted, columns, keep = _chosen(system, names, switched_cutoff, feedback,
                                     model.chains.end_columns)
     n_rows = len(wanted) + len(keep) + 1 + len(system.inputs)
     t = _output_times(T, t_final, output_rate, n_rows)
@@ -527,19 +528,22 @@ def _run(model, inputs, grid, state, work, stages, result, n_grid, h, progress,
     return state
 
 
-def _chosen(system, names, switched_cutoff, controlled, end_columns):
+def _chosen(system, names, switched_cutoff, feedback, end_columns):
     """(output names, their kernel columns, indices of the kernel states) the response
-    reports: the outputs that apply to the system (with a controller, every valve's command;
+    reports: the outputs that apply to the system (with a controller's law ``feedback``,
+    every valve's command, and the drive torque applied if it commands that;
     with a chain, the pressures and flows at every element end and the volumes' pressures, a
     volume's from its state), and the states but the low-pass states of lines without one."""
     coupled = bool(system.discharge)
     wanted = ["m_c", "p_c", "p_2", "m_t", "m_p", *(["omega_l"] if coupled else []),
               *(["m_b"] if system.bleed_valve is not None else [])]
     wanted += [name for name in POSITIONS if name in names]
-    if controlled:
+    if feedback is not None:
         wanted += [COMMANDS[VALVE_INPUTS.index(name)] for name in system.valve_inputs]
     if system.rotor is not None:
         wanted += [ROTOR_STATE, "compressor_torque"]
+        if feedback is not None and feedback.slot == DRIVE_TORQUE_SLOT:
+            wanted.append("torque_command")
     columns = [SIMULATION_OUTPUTS.index(name) for name in wanted]
     lines = system.piping_nodes[0]
     ends = ("p_i", "m_i", "p_j", "m_j")

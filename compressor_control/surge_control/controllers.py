@@ -29,7 +29,7 @@ from ..components.feedback import (
 from ..components.interconnect import read_only_copy
 from ..errors import ParameterError
 from ..model.stability import SurgeLine
-from ..signals import MEASUREMENTS, VALVE_INPUTS
+from ..signals import DRIVE_TORQUE, DRIVE_TORQUE_SLOT, MEASUREMENTS, VALVE_INPUTS
 
 __all__ = [
     "MEASUREMENTS",
@@ -164,9 +164,17 @@ class FeedbackController:
         sys = read_only_copy(sys)  # the caller's system edited later changes nothing here
         if sys.noutputs != 1:
             raise ParameterError("system", "must have exactly one output (the valve command)")
-        if sys.output_labels[0] not in VALVE_INPUTS:
+        if sys.output_labels[0] == DRIVE_TORQUE:
+            if not sys.isdtime(strict=True):
+                raise ParameterError("actuator", "drive_torque is commanded by a sampled "
+                                     "controller (dt > 0) only")
+            if self.anti_windup:
+                raise ParameterError("anti_windup", "clamps to a valve's travel [0, 1]: give "
+                                     "anti_windup=False for a controller on the drive torque")
+        elif sys.output_labels[0] not in VALVE_INPUTS:
             raise ParameterError("actuator", f"{sys.output_labels[0]!r} is not a valve input "
-                                 f"(the controller's output): one of {list(VALVE_INPUTS)}")
+                                 f"(the controller's output): one of {list(VALVE_INPUTS)}, or "
+                                 f"{DRIVE_TORQUE!r} (sampled)")
         unknown = [name for name in sys.input_labels if name not in MEASUREMENTS]
         if unknown:
             raise ParameterError("system", f"inputs {unknown} are not measurements "
@@ -220,17 +228,13 @@ class FeedbackController:
         ------
         ParameterError
             If ``system`` lacks the valve the controller drives, its actuator has no lag,
-            or the controller measures ``m_b`` without a bleed valve.
+            the controller drives the drive torque without a rotor, or measures ``m_b``
+            without a bleed valve.
         """
-        if self.actuator not in system.valve_inputs:
-            raise ParameterError("controller", f"drives {self.actuator!r}, which the system "
-                                 f"does not have ({list(system.valve_inputs)})")
-        if not system.actuator(self.actuator).is_dynamic:
-            raise ParameterError("controller", f"the valve {self.actuator!r} needs an Actuator "
-                                 "with time_constant > 0 to be driven by feedback")
+        check_drives(system, self.actuator)
         if "m_b" in self.system.input_labels and system.bleed_valve is None:
             raise ParameterError("controller", "measures m_b but the system has no bleed valve")
-        return self._law(VALVE_INPUTS.index(self.actuator))
+        return self._law(command_slot(self.actuator))
 
     def _law(self, slot=0):
         K = self.system
@@ -343,6 +347,27 @@ class FeedbackController:
 
 #: How proportional, pi_controller, lead_lag and anti_surge_controller discretise with dt=.
 DISCRETISATION = "tustin"
+
+
+def check_drives(system, actuator):
+    """Refuse a controller on a valve ``system`` lacks or whose actuator has no lag, or on
+    the drive torque without a rotor."""
+    if actuator == DRIVE_TORQUE:
+        if system.rotor is None:
+            raise ParameterError("controller", "drives drive_torque, but the system has no "
+                                 "Rotor")
+        return
+    if actuator not in system.valve_inputs:
+        raise ParameterError("controller", f"drives {actuator!r}, which the system "
+                             f"does not have ({list(system.valve_inputs)})")
+    if not system.actuator(actuator).is_dynamic:
+        raise ParameterError("controller", f"the valve {actuator!r} needs an Actuator "
+                             "with time_constant > 0 to be driven by feedback")
+
+
+def command_slot(actuator):
+    """The kernel's slot of the input a controller commands."""
+    return DRIVE_TORQUE_SLOT if actuator == DRIVE_TORQUE else VALVE_INPUTS.index(actuator)
 
 
 def _controller(lti, measurement, actuator, setpoint, bias, dt=None, **options):

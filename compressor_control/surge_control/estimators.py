@@ -217,6 +217,6 @@ def kalman_estimator(system, op, *, measurements, process_noise, sensor_noise, d
     values = operating_values(op, ["m_c", "p_c", "p_2", "m_t", "m_b"])
     for position, valve in zip(POSITIONS, VALVE_INPUTS, strict=True):
         values[valve] = values[position] = getattr(op, valve)
-    values["speed"] = op.speed
+    values["speed"], values["drive_torque"] = op.speed, op.drive_torque
     return KalmanEstimator(model, np.asarray(gain), measurements, tuple(model.input_labels),
                            estimates, values)

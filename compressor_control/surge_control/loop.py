@@ -48,7 +48,7 @@ def plant(system, op, *, actuator, measurement, pade_order=8, delay="pade"):
     op : OperatingPoint
         The equilibrium to linearise at.
     actuator : str
-        The valve input (``"bleed_opening"``, ...).
+        The valve input (``"bleed_opening"``, ...), or a free rotor's ``"drive_torque"``.
     measurement : str
         The output (``"p_2"``, ...).
     pade_order : int, default 8
@@ -57,9 +57,10 @@ def plant(system, op, *, actuator, measurement, pade_order=8, delay="pade"):
         The delays as Padé forms or exact.
     """
     delay = _checks.choice("delay", delay, DELAY_MODELS)
-    if actuator not in system.valve_inputs:
+    if actuator not in system.valve_inputs and not (actuator == "drive_torque"
+                                                    and system.rotor is not None):
         raise ParameterError("actuator", f"{actuator!r} is not a valve input "
-                             f"{list(system.valve_inputs)}")
+                             f"{list(system.valve_inputs)} (or a rotor's drive_torque)")
     if measurement not in system.outputs:
         raise ParameterError("measurement", f"{measurement!r} is not an output "
                              f"{system.outputs}")

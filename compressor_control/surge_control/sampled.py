@@ -15,20 +15,11 @@ import numpy as np
 from .. import _checks
 from ..components.feedback import control_line_law
 from ..errors import ParameterError
-from ..signals import COMMANDS, VALVE_INPUTS
+from ..signals import COMMANDS, DRIVE_TORQUE, VALVE_INPUTS
+from .controllers import check_drives, command_slot
 from .estimators import KalmanEstimator, kalman_estimator
 
 __all__ = ["ObserverController", "SampledController", "lqg_controller"]
-
-
-def check_drives(system, actuator):
-    """Refuse a controller on a valve ``system`` lacks or whose actuator has no lag."""
-    if actuator not in system.valve_inputs:
-        raise ParameterError("controller", f"drives {actuator!r}, which the system "
-                             f"does not have ({list(system.valve_inputs)})")
-    if not system.actuator(actuator).is_dynamic:
-        raise ParameterError("controller", f"the valve {actuator!r} needs an Actuator "
-                             "with time_constant > 0 to be driven by feedback")
 
 
 def advance_estimate(estimator, state, actuator, command, outputs, t):
@@ -40,6 +31,8 @@ def advance_estimate(estimator, state, actuator, command, outputs, t):
             inputs.append(command)
         elif name in VALVE_INPUTS:
             inputs.append(outputs[COMMANDS[VALVE_INPUTS.index(name)]])
+        elif name == DRIVE_TORQUE:  # the torque applied (a rotor's first input)
+            inputs.append(outputs["torque_command"])
         else:
             inputs.append(outputs[name])
     measured = [outputs[name] for name in estimator.measurements]
@@ -57,7 +50,8 @@ class SampledController:
     Parameters
     ----------
     actuator : str
-        The valve input it commands (``"bleed_opening"``, ...).
+        The valve input it commands (``"bleed_opening"``, ...), or ``"drive_torque"`` of a
+        free rotor (N·m).
     sample_time : float
         T in s.
     computation_delay : float, default 0.0
@@ -67,7 +61,7 @@ class SampledController:
     """
 
     def __init__(self, *, actuator, sample_time, computation_delay=0.0, start_time=0.0):
-        self.actuator = _checks.choice("actuator", actuator, set(VALVE_INPUTS))
+        self.actuator = _checks.choice("actuator", actuator, {*VALVE_INPUTS, DRIVE_TORQUE})
         self.sample_time = _checks.positive("sample_time", sample_time)
         self.computation_delay = _checks.nonnegative("computation_delay", computation_delay)
         self.start_time = _checks.nonnegative("start_time", start_time)
@@ -100,7 +94,7 @@ class SampledController:
         """
         check_drives(system, self.actuator)
         law = control_line_law(np.array([0.0, 1.0]), np.zeros(2))
-        return law._replace(start_time=self.start_time, slot=VALVE_INPUTS.index(self.actuator),
+        return law._replace(start_time=self.start_time, slot=command_slot(self.actuator),
                             sample_time=self.sample_time,
                             computation_delay=self.computation_delay, external=True)
 

@@ -253,3 +253,88 @@ def test_check_reports_the_loop_and_where_integral_action_flips(rig, op):
     assert any("sampled every 30 ms with 30 ms of computation delay" in s for s in sampled)
     assert "controller loop at throttle 0.3 (bleed_opening 0.1): stable" in sampled
     assert not any("winds up" in s for s in sampled)
+
+
+def test_quantised_and_noisy_samples_are_what_the_law_sees(rig, op):
+    """P at 20 ms on p_2 rounded to 50 Pa, with 20 Pa of seeded white noise: the held command
+    is bias + k (Q(p_2(t_k) + n_k) - setpoint), n_k = controller.noise(...)[k]; the same
+    seed gives the same run, another seed another."""
+    T, k = 0.02, MIDDLE
+    ctrl = sc.proportional(k, measurement="p_2", actuator="bleed_opening", setpoint=op.p_2,
+                           bias=0.1, dt=T, quantization={"p_2": 50.0},
+                           sensor_noise={"p_2": 20.0}, seed=3)
+    n = np.arange(60)
+    times = np.sort(np.concatenate([n * T, n * T + 0.5 * T]))
+    res = rig.simulate(times, SPEED, PULSE, bleed_opening=0.1, controller=ctrl,
+                       initial_state=op)
+    p = res.outputs[res.output_labels.index("p_2")][np.isin(times, n * T)]
+    noise = ctrl.noise(math.floor(times[-1] / T) + 2)[:60, 0]
+    seen = np.floor((p + noise) / 50.0 + 0.5) * 50.0
+    command = res.outputs[res.output_labels.index("bleed_command")][np.isin(times,
+                                                                             n * T + 0.5 * T)]
+    np.testing.assert_allclose(command, 0.1 + k * (seen - op.p_2), rtol=0, atol=1e-12)
+    assert np.ptp(noise) > 40.0
+    again = rig.simulate(times, SPEED, PULSE, bleed_opening=0.1, controller=ctrl,
+                         initial_state=op)
+    np.testing.assert_array_equal(again.outputs, res.outputs)
+    other = dataclasses.replace(ctrl, seed=4)
+    assert not np.array_equal(rig.simulate(times, SPEED, PULSE, bleed_opening=0.1,
+                                           controller=other, initial_state=op).outputs,
+                              res.outputs)
+
+
+def test_the_antialias_low_pass_is_sampled_and_analysed(rig, op):
+    """A 20 ms first-order anti-alias filter before a 10 ms P: its state (controller_x0)
+    starts at p_2 and follows the filter of the recorded p_2 (an independent first-order
+    recursion on a 0.1 ms record, exact for p_2 linear between its points: measured 3.8e-5
+    of p_2's peak-to-peak, the record's interpolation); the commands are the law on it; and
+    the analysis, with the filter in the loop, gives the nonlinear loop's decay rate after
+    the pulse (-0.622 against -0.618 per s)."""
+    ctrl = sc.proportional(MIDDLE, measurement="p_2", actuator="bleed_opening",
+                           setpoint=op.p_2, bias=0.1, dt=0.01, antialias=0.02)
+    times = np.arange(0, 100001) * 1e-4
+    res = rig.simulate(times, SPEED, PULSE, bleed_opening=0.1, controller=ctrl,
+                       initial_state=op)
+    p = np.asarray(res.outputs[res.output_labels.index("p_2")])
+    y_f = np.asarray(res.states[res.state_labels.index("controller_x0")])
+    assert y_f[0] == p[0]
+    a = math.exp(-1e-4 / 0.02)  # exact for p_2 linear over each 0.1 ms
+    ref = np.empty_like(p)
+    ref[0] = p[0]
+    for i in range(1, p.size):
+        ramp = (p[i] - p[i - 1]) / 1e-4
+        ref[i] = p[i] - ramp * 0.02 + (ref[i - 1] - p[i - 1] + ramp * 0.02) * a
+    assert np.max(np.abs(y_f - ref)) < 1e-4 * np.ptp(p)
+    k = np.arange(100) * 100  # the samples, every 10 ms
+    command = np.asarray(res.outputs[res.output_labels.index("bleed_command")])
+    np.testing.assert_allclose(command[k + 50], 0.1 + MIDDLE * (y_f[k] - op.p_2), atol=1e-12)
+    analysis = sc.analyse_loop(rig, op, ctrl)
+    rate = math.log(analysis.spectral_radius) / 0.01
+    t = times
+    grown = np.max(np.abs(p[(t > 8) & (t < 9)] - op.p_2)) / np.max(
+        np.abs(p[(t > 1) & (t < 2)] - op.p_2))
+    assert analysis.stable and abs(math.log(grown) / 7.0 - rate) < 0.05
+
+
+@pytest.mark.parametrize(("options", "name"), [
+    ({"antialias": 0.01}, "antialias"),
+    ({"quantization": {"p_2": 10.0}}, "quantization"),
+    ({"sensor_noise": {"p_2": 1.0}}, "sensor_noise"),
+    ({"dt": 0.01, "quantization": {"p_c": 10.0}}, "quantization"),
+    ({"dt": 0.01, "quantization": {"p_2": 0.0}}, r"quantization\['p_2'\]"),
+    ({"dt": 0.01, "antialias": -1.0}, "antialias"),
+])
+def test_the_measurement_chain_is_refused_where_it_does_not_apply(options, name):
+    with pytest.raises(ParameterError, match=f"^{name}"):
+        sc.proportional(1e-4, measurement="p_2", actuator="bleed_opening", setpoint=1e5,
+                        bias=0.1, **options)
+
+
+def test_a_rig_file_refuses_what_it_cannot_write(rig, op, tmp_path):
+    chain = sc.proportional(MIDDLE, measurement="p_2", actuator="bleed_opening",
+                            setpoint=op.p_2, bias=0.1, dt=0.01, antialias=0.02)
+    with pytest.raises(ParameterError, match=r"^controller: its \['antialias'\] have no "
+                                             "rig-file keys"):
+        save_rig(tmp_path / "x.toml", rig, RunSettings(1.0, SPEED, 0.3, {
+            "bleed_opening": 0.1, "controller": chain}))
+    assert not (tmp_path / "x.toml").exists()

@@ -31,12 +31,15 @@ class FeedbackLaw(NamedTuple):
     computation_delay: float  #: s from a sample to its command reaching the valve
     external: bool           #: sampled by the caller (a controller in Python): the kernel
     #                          stops at each sample instant and is handed the command
+    filter_time_constant: float  #: s of a sampled controller's anti-alias low-pass (0: none)
     A: np.ndarray            #: continuous: dx/dt = A x + B e; sampled: x[k+1] = A x[k] + B e[k]
     B: np.ndarray
     C: np.ndarray            #: shape (1, n)
     D: np.ndarray            #: shape (1, m)
     measurements: np.ndarray  #: int codes into signals.MEASUREMENTS, one per input
     setpoint: np.ndarray
+    quantum: np.ndarray       #: sampled: each measurement's resolution (0: none), SI units
+    noise: np.ndarray         #: sampled: sensor noise added at sample k, (samples, inputs)
     scl_pressure: np.ndarray  #: surge control line: Δp_c in Pa, increasing
     scl_flow: np.ndarray      #: ... and ṁ_SCL in kg/s
 
@@ -51,9 +54,10 @@ def control_line_law(pressure_rise, flow) -> FeedbackLaw:
     increasing; ṁ_SCL in kg/s): for its compiled look-up."""
     return FeedbackLaw(start_time=math.inf, slot=0, bias=0.0, anti_windup=False,
                        sample_time=0.0, computation_delay=0.0, external=False,
-                       A=np.zeros((0, 0)),
+                       filter_time_constant=0.0, A=np.zeros((0, 0)),
                        B=np.zeros((0, 1)), C=np.zeros((1, 0)), D=np.zeros((1, 1)),
                        measurements=np.zeros(1, dtype=np.int64), setpoint=np.zeros(1),
+                       quantum=np.zeros(1), noise=np.zeros((0, 1)),
                        scl_pressure=np.ascontiguousarray(pressure_rise, dtype=float),
                        scl_flow=np.ascontiguousarray(flow, dtype=float))
 
@@ -81,15 +85,36 @@ def control_line_flow(f, pressure_rise):
 
 
 @njit(**INLINE)
-def feedback_errors(f, signals, pressure_rise, errors):
-    """Fill ``errors`` with measurement minus set-point; ``signals`` in MEASUREMENTS order
+def measured(f, signals, pressure_rise, out):
+    """Fill ``out`` with the controller's measurements; ``signals`` in MEASUREMENTS order
     (its ``scl_deviation`` entry is computed here from Δp_c = ``pressure_rise``)."""
     for j in range(f.measurements.size):
         code = f.measurements[j]
         if code == SCL_DEVIATION:
-            value = control_line_flow(f, pressure_rise) - signals[0]
+            out[j] = control_line_flow(f, pressure_rise) - signals[0]
         else:
-            value = signals[code]
+            out[j] = signals[code]
+
+
+@njit(**INLINE)
+def feedback_errors(f, signals, pressure_rise, errors):
+    """Fill ``errors`` with measurement minus set-point (see :func:`measured`)."""
+    measured(f, signals, pressure_rise, errors)
+    for j in range(f.measurements.size):
+        errors[j] -= f.setpoint[j]
+
+
+@njit(**INLINE)
+def sensed(f, k, values, errors):
+    """The errors a sampled controller sees at sample k from the measurements ``values``:
+    plus its sensor noise, rounded to its resolution, less the set-points."""
+    for j in range(f.measurements.size):
+        value = values[j]
+        if k < f.noise.shape[0]:
+            value += f.noise[k, j]
+        q = f.quantum[j]
+        if q > 0.0:
+            value = math.floor(value / q + 0.5) * q
         errors[j] = value - f.setpoint[j]
 
 

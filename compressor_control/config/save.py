@@ -24,6 +24,7 @@ from ..components.valves import IECValve, SquareRootThrottle
 from ..errors import ParameterError
 from ..model.system import CompressionSystem
 from ..simulation.pack import PiecewiseLinear
+from ..surge_control import FeedbackController
 from .load import RunSettings
 from .schema import SCHEMA
 
@@ -220,6 +221,13 @@ def _friction(law):
 
 
 def _controller(controller):
+    if not isinstance(controller, FeedbackController):
+        raise ParameterError("controller", f"a {type(controller).__name__} (computed in "
+                             "Python) has no rig-file form")
+    chain = [name for name in ("antialias", "quantization", "sensor_noise")
+             if getattr(controller, name)]
+    if chain:
+        raise ParameterError("controller", f"its {chain} have no rig-file keys yet")
     K = controller.system
     out = {"type": "state_space", "actuator": controller.actuator,
            "inputs": list(K.input_labels), "A": _rows(K.A), "B": _rows(K.B), "C": _rows(K.C),

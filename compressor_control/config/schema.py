@@ -323,7 +323,11 @@ SCHEMA = (
                                   "computation_delay", "margin", "surge_line_speeds")},
         derived={"system": "from type and its gains (state_space: A, B, C, D, inputs)",
                  "control_line": "margin and surge_line_speeds",
-                 "surge_line": "this rig's, at surge_line_speeds"}),
+                 "surge_line": "this rig's, at surge_line_speeds",
+                 "antialias": "none from a rig file (no key yet: refused when written)",
+                 "quantization": "none from a rig file (likewise)",
+                 "sensor_noise": "none from a rig file (likewise)",
+                 "seed": "0 (no noise from a rig file)"}),
     Section("run", "The simulation.", ("RunSettings", "SwitchedCutoff"), (
         Key("t_final", "positive", "s", "end time", REQUIRED, "t_final"),
         Key("speed", "speed_schedule", "rev/min", "rotor speed (piecewise linear: its "

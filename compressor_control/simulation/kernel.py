@@ -26,7 +26,7 @@ from numba import njit
 
 from .._jit import KERNEL, KERNEL_INLINE
 from ..components.actuators import ActuatorLaw, actuator_rate, actuator_switching
-from ..components.feedback import feedback, feedback_errors
+from ..components.feedback import feedback, feedback_errors, measured
 from ..components.greitzer import CONVERGED, GreitzerRates, greitzer_rates
 from ..components.map_law import map_weights
 from ..components.rotor import rotor_rate
@@ -139,6 +139,19 @@ def _actuate(table, a, command, x, dx, events, full):
 
 
 @njit(**KERNEL_INLINE)
+def _filter_rates(m, x, dx, work, p_c, p_2, m_t, m_b):
+    """The rates of a sampled controller's anti-alias low-pass, one state per measurement:
+    dy_f/dt = (y - y_f) / time constant."""
+    f = m.feedback
+    signals, values = work.signals, work.errors
+    signals[0], signals[1], signals[2], signals[3], signals[4] = x[0], p_c, p_2, m_t, m_b
+    measured(f, signals, p_c - m.greitzer.p_ambient, values)
+    for j in range(f.measurements.size):
+        i = m.first_controller_state + j
+        dx[i] = (values[j] - x[i]) / f.filter_time_constant
+
+
+@njit(**KERNEL_INLINE)
 def rhs(m, inputs, grid, last, u, regime, p, x, dx, row, work, full):
     """Derivatives ``dx`` at step time u and, with ``full``, the outputs and waves into sample
     row ``row`` of ``grid.Y`` and the event functions into ``work.events`` (only a step's end
@@ -240,6 +253,8 @@ def rhs(m, inputs, grid, last, u, regime, p, x, dx, row, work, full):
         if f.sample_time > 0.0:  # sampled: the command it holds (none before its first)
             command = p.held[0]
             active = not math.isnan(command)
+            if f.filter_time_constant > 0.0:  # its anti-alias low-pass, always on
+                _filter_rates(m, x, dx, work, p_c, p_2, m_t, m_b)
         else:
             signals = work.signals
             signals[0], signals[1], signals[2], signals[3], signals[4] = (x[0], p_c, p_2, m_t,
@@ -481,6 +496,8 @@ def run(m, inputs, grid, p, work, st, record, u_stop, final):
             p.ints[K1_VALID] = 1
             if p.ints[SAMPLES] == 0:  # the very first sample (not a command's right limit)
                 _hold_history(grid, last, m.chains.n_lines)
+                if sampler.start_filter(m, grid, last, work):
+                    p.ints[K1_VALID] = 0  # its low-pass starts at the measurements: again
             continue
         if phase == STEP:
             crossed = kinks.crossing(m, p, work.events) if events else -1

@@ -245,11 +245,22 @@ def _returned(name, value, t):
 
 
 def controller_states(feedback) -> int:
-    """How many states a controller's law adds to the kernel's vector: a continuous one's
-    (a sampled one keeps its state in Progress.discrete)."""
-    if feedback is None or feedback.sample_time > 0.0:
+    """How many states a controller's law adds to the kernel's vector: a continuous one's,
+    or a sampled one's anti-alias low-pass, one per measurement (its own state is in
+    Progress.discrete)."""
+    if feedback is None:
         return 0
+    if feedback.sample_time > 0.0:
+        return feedback.measurements.size if feedback.filter_time_constant > 0.0 else 0
     return feedback.A.shape[0]
+
+
+def with_sensor_noise(feedback, controller, t_final):
+    """A sampled controller's law with its sensor noise for a run to ``t_final`` s."""
+    if feedback is None or feedback.sample_time <= 0.0 or not hasattr(controller, "noise"):
+        return feedback
+    samples = math.floor(max(t_final - feedback.start_time, 0.0) / feedback.sample_time) + 2
+    return feedback._replace(noise=np.ascontiguousarray(controller.noise(samples)))
 
 
 def state_layout(system, n_controller: int):

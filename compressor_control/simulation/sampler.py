@@ -18,7 +18,7 @@ import numbers
 from numba import njit
 
 from .._jit import KERNEL, KERNEL_INLINE
-from ..components.feedback import feedback_errors, sample
+from ..components.feedback import measured, sample, sensed
 from ..errors import ParameterError
 from ..signals import OUT_M_B, OUT_M_T, OUT_P_2, OUT_P_C, SIMULATION_OUTPUTS
 from .structures import APPLIED, LAST, SAMPLED
@@ -53,6 +53,38 @@ def next_instant(m, p):
     return t
 
 
+@njit(**KERNEL_INLINE)
+def _measure(m, grid, row, m_c, work, out):
+    """The controller's measurements from the compressor flow ``m_c`` and the outputs in
+    sample row ``row``."""
+    Y, signals = grid.Y, work.signals
+    signals[0], signals[1], signals[2] = m_c, Y[row, OUT_P_C], Y[row, OUT_P_2]
+    signals[3], signals[4] = Y[row, OUT_M_T], Y[row, OUT_M_B]
+    measured(m.feedback, signals, Y[row, OUT_P_C] - m.greitzer.p_ambient, out)
+
+
+@njit(**KERNEL)
+def start_filter(m, grid, last, work):
+    """Start an anti-alias low-pass's states at the measurements of the first sample (as if
+    the sensor had been on for ever); returns whether they changed (then the first sample
+    is evaluated again)."""
+    f = m.feedback
+    if not (is_sampled(m) and f.filter_time_constant > 0.0):
+        return False
+    values = work.errors
+    X = grid.X
+    for j in range(f.measurements.size):  # (the row's outputs do not depend on them)
+        values[j] = 0.0
+    _measure(m, grid, last, X[last, 0], work, values)
+    changed = False
+    for j in range(f.measurements.size):
+        i = m.first_controller_state + j
+        changed = changed or X[last, i] != values[j]
+        for r in range(last + 1):  # the constant history before the first sample too
+            X[r, i] = values[j]
+    return changed
+
+
 @njit(**KERNEL)
 def act(m, p, grid, row, x, work, u):
     """At step time u: take the samples due (the measurements from state ``x`` and the
@@ -60,14 +92,17 @@ def act(m, p, grid, row, x, work, u):
     commands due. Returns CHANGED if the held command changed, else UNCHANGED; an external
     law's sample is left to the caller (CALLER_SAMPLES, before any command is applied)."""
     f = m.feedback
-    Y, signals = grid.Y, work.signals
     ring = p.pending.size
     while _sample_instant(m, p.ints[SAMPLED]) <= u + AT_INSTANT:
         if f.external:
             return CALLER_SAMPLES
-        signals[0], signals[1], signals[2] = x[0], Y[row, OUT_P_C], Y[row, OUT_P_2]
-        signals[3], signals[4] = Y[row, OUT_M_T], Y[row, OUT_M_B]
-        feedback_errors(f, signals, Y[row, OUT_P_C] - m.greitzer.p_ambient, work.errors)
+        values = work.errors  # the measurements, then (in place) the errors seen
+        if f.filter_time_constant > 0.0:  # through the anti-alias low-pass: its states
+            for j in range(f.measurements.size):
+                values[j] = x[m.first_controller_state + j]
+        else:
+            _measure(m, grid, row, x[0], work, values)
+        sensed(f, p.ints[SAMPLED], values, work.errors)
         p.pending[p.ints[SAMPLED] % ring] = sample(f, p.discrete, work.scratch, work.errors)
         p.ints[SAMPLED] += 1
     changed = UNCHANGED

@@ -252,7 +252,7 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
         if not callable(law):
             raise ParameterError("controller", "must be a FeedbackController (see "
                                  "compressor_control.surge_control)")
-        feedback = law(system)
+        feedback = pack.with_sensor_noise(law(system), controller, t_final)
     n_controller = pack.controller_states(feedback)
     names, actuators, first_controller = pack.state_layout(system, n_controller)
     rotor_state = names.index(ROTOR_STATE) if system.rotor is not None else -1

@@ -10,6 +10,8 @@ plant as it sees it (:mod:`~compressor_control.surge_control.sampled_loop`).
 
 from .controllers import *  # noqa: F403
 from .controllers import __all__ as _controllers
+from .designs import *  # noqa: F403
+from .designs import __all__ as _designs
 from .estimators import *  # noqa: F403
 from .estimators import __all__ as _estimators
 from .gain_scan import *  # noqa: F403
@@ -23,4 +25,5 @@ from .sampled import __all__ as _sampled
 from .sampled_loop import *  # noqa: F403
 from .sampled_loop import __all__ as _sampled_loop
 
-__all__ = [*_controllers, *_loop, *_gain_scan, *_sampled_loop, *_estimators, *_sampled, *_mpc]
+__all__ = [*_controllers, *_designs, *_loop, *_gain_scan, *_sampled_loop, *_estimators,
+           *_sampled, *_mpc]

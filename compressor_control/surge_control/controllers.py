@@ -35,11 +35,6 @@ __all__ = [
     "MEASUREMENTS",
     "FeedbackController",
     "SurgeControlLine",
-    "anti_surge_controller",
-    "lead_lag",
-    "pi_controller",
-    "proportional",
-    "state_space_controller",
 ]
 
 
@@ -127,6 +122,18 @@ class FeedbackController:
     computation_delay : float, default 0.0
         Sampled controllers: seconds from a sample to its command at the valve (the
         controller's computation and output latency; one sample is a common worst case).
+    antialias : float, default 0.0
+        Sampled controllers: the time constant in s of a first-order anti-alias low-pass on
+        every measurement before it is sampled (0: none); its states are the run's
+        ``controller_x0``, ..., started at the measurements.
+    quantization : mapping of str to float, optional
+        Sampled controllers: each measurement's resolution (the sample is rounded to a
+        multiple), in its SI unit.
+    sensor_noise : mapping of str to float, optional
+        Sampled controllers: the standard deviation of white noise added to each
+        measurement at every sample (SI units), seeded by ``seed``.
+    seed : int, default 0
+        The noise's random seed: a run is reproducible.
 
     Raises
     ------
@@ -142,6 +149,10 @@ class FeedbackController:
     anti_windup: bool = True
     control_line: SurgeControlLine | None = None
     computation_delay: float = 0.0
+    antialias: float = 0.0
+    quantization: Mapping | None = None
+    sensor_noise: Mapping | None = None
+    seed: int = 0
 
     def __post_init__(self):
         sys = self.system
@@ -198,6 +209,7 @@ class FeedbackController:
             raise ParameterError("setpoint", f"{extra} are not inputs of the controller "
                                  f"({list(sys.input_labels)})")
         setpoint = {k: _checks.real(f"setpoint['{k}']", setpoint[k]) for k in sys.input_labels}
+        self._check_sampling(sys)
         _checks.real("bias", self.bias)
         _checks.nonnegative("start_time", self.start_time)
         _checks.boolean("anti_windup", self.anti_windup)
@@ -205,6 +217,44 @@ class FeedbackController:
             _checks.instance("control_line", self.control_line, SurgeControlLine)
         object.__setattr__(self, "system", sys)
         object.__setattr__(self, "setpoint", MappingProxyType(setpoint))
+
+    def _check_sampling(self, sys):
+        """The measurement chain's options: for a sampled controller, by its inputs."""
+        sampled = sys.isdtime(strict=True)
+        _checks.nonnegative("antialias", self.antialias)
+        for name in ("antialias", "quantization", "sensor_noise"):
+            given = getattr(self, name)
+            if given and not sampled:
+                raise ParameterError(name, "applies to a sampled controller (dt > 0)")
+        for name, check in (("quantization", _checks.positive),
+                            ("sensor_noise", _checks.nonnegative)):
+            given = getattr(self, name)
+            if given is None:
+                continue
+            if not isinstance(given, Mapping):
+                raise ParameterError(name, f"must map measurements to values, got {given!r}")
+            for key, value in given.items():
+                if key not in sys.input_labels:
+                    raise ParameterError(name, f"{key!r} is not an input of the controller "
+                                         f"({list(sys.input_labels)})")
+                check(f"{name}['{key}']", value)
+            object.__setattr__(self, name, MappingProxyType(dict(given)))
+        _checks.integer("seed", self.seed, 0)
+
+    def noise(self, samples):
+        """The sensor noise of ``samples`` samples, (samples, inputs), from ``seed``.
+
+        Parameters
+        ----------
+        samples : int
+            How many samples a run takes.
+        """
+        sigma = np.array([(self.sensor_noise or {}).get(k, 0.0)
+                          for k in self.system.input_labels])
+        if not np.any(sigma):
+            return np.zeros((0, sigma.size))
+        rng = np.random.default_rng(self.seed)
+        return rng.standard_normal((samples, sigma.size)) * sigma
 
     @property
     def sample_time(self) -> float:
@@ -249,11 +299,14 @@ class FeedbackController:
             start_time=float(self.start_time), slot=slot, bias=float(self.bias),
             anti_windup=bool(self.anti_windup), sample_time=self.sample_time,
             computation_delay=float(self.computation_delay), external=False,
-            A=matrix(K.A, n, n),
+            filter_time_constant=float(self.antialias), A=matrix(K.A, n, n),
             B=matrix(K.B, n, m), C=matrix(K.C, 1, n), D=matrix(K.D, 1, m),
             measurements=np.array([MEASUREMENTS.index(name) for name in K.input_labels],
                                   dtype=np.int64),
             setpoint=np.array([self.setpoint[name] for name in K.input_labels]),
+            quantum=np.array([(self.quantization or {}).get(name, 0.0)
+                              for name in K.input_labels]),
+            noise=np.zeros((0, m)),
             scl_pressure=np.ascontiguousarray(dp, dtype=float),
             scl_flow=np.ascontiguousarray(flow, dtype=float))
 
@@ -345,10 +398,6 @@ class FeedbackController:
                         dt=dt, name=name)
 
 
-#: How proportional, pi_controller, lead_lag and anti_surge_controller discretise with dt=.
-DISCRETISATION = "tustin"
-
-
 def check_drives(system, actuator):
     """Refuse a controller on a valve ``system`` lacks or whose actuator has no lag, or on
     the drive torque without a rotor."""
@@ -368,179 +417,3 @@ def check_drives(system, actuator):
 def command_slot(actuator):
     """The kernel's slot of the input a controller commands."""
     return DRIVE_TORQUE_SLOT if actuator == DRIVE_TORQUE else VALVE_INPUTS.index(actuator)
-
-
-def _controller(lti, measurement, actuator, setpoint, bias, dt=None, **options):
-    """The continuous design ``lti`` as a FeedbackController; with ``dt``, discretised by
-    Tustin's (bilinear) method: stable designs stay stable, an integrator stays at z = 1."""
-    lti = ct.ss(lti)
-    if dt is not None:
-        lti = ct.c2d(lti, _checks.positive("dt", dt), method=DISCRETISATION)
-    lti = ct.ss(lti.A, lti.B, lti.C, lti.D, lti.dt, inputs=[measurement], outputs=[actuator])
-    return FeedbackController(lti, {measurement: setpoint}, bias, **options)
-
-
-def proportional(gain, *, measurement, actuator, setpoint, bias, dt=None, **options):
-    """u = bias + gain (y - setpoint). Options as for :class:`FeedbackController`.
-
-    Parameters
-    ----------
-    gain : float
-        K, opening per unit of the measurement.
-    measurement : str
-        The measured output (``"p_2"``, ``"p_c"``, ``"m_c"``, ``"m_t"``, ``"m_b"``).
-    actuator : str
-        The valve input it drives (``"bleed_opening"``, ...).
-    setpoint : float
-        y0, in the measurement's SI unit.
-    bias : float
-        The opening commanded at zero deviation.
-    dt : float, optional
-        A sample period in s: the controller is discretised by Tustin's (bilinear) method,
-        ``ct.c2d(K, dt, method="tustin")``, and simulated sampled (zero-order hold).
-    **options
-        ``start_time``, ``anti_windup``, ``computation_delay`` (with ``dt``), as for
-        :class:`FeedbackController`.
-    """
-    return _controller(ct.ss([], [], [], [[_checks.real("gain", gain)]]), measurement, actuator,
-                       setpoint, bias, dt, **options)
-
-
-def pi_controller(kp, ki, *, measurement, actuator, setpoint, bias, dt=None, **options):
-    """u = bias + kp e + ki ∫e dt, e = y - setpoint (anti-windup by clamping).
-
-    Parameters
-    ----------
-    kp : float
-        Proportional gain, opening per unit of the measurement.
-    ki : float
-        Integral gain, opening per unit of the measurement and second.
-    measurement : str
-        The measured output (``"p_2"``, ``"p_c"``, ``"m_c"``, ``"m_t"``, ``"m_b"``).
-    actuator : str
-        The valve input it drives (``"bleed_opening"``, ...).
-    setpoint : float
-        y0, in the measurement's SI unit.
-    bias : float
-        The opening commanded at zero deviation.
-    dt : float, optional
-        A sample period in s: the controller is discretised by Tustin's (bilinear) method,
-        ``ct.c2d(K, dt, method="tustin")``, and simulated sampled (zero-order hold).
-    **options
-        ``start_time``, ``anti_windup``, ``computation_delay`` (with ``dt``), as for
-        :class:`FeedbackController`.
-    """
-    kp, ki = _checks.real("kp", kp), _checks.real("ki", ki)
-    return _controller(ct.ss([[0.0]], [[1.0]], [[ki]], [[kp]]), measurement, actuator, setpoint,
-                       bias, dt, **options)
-
-
-def lead_lag(gain, zero, pole, *, measurement, actuator, setpoint, bias, dt=None, **options):
-    """u = bias + gain (s/zero + 1)/(s/pole + 1) e; zero and pole in rad/s (> 0).
-
-    Parameters
-    ----------
-    gain : float
-        The static gain, opening per unit of the measurement.
-    zero, pole : float
-        In rad/s (> 0).
-    measurement : str
-        The measured output (``"p_2"``, ``"p_c"``, ``"m_c"``, ``"m_t"``, ``"m_b"``).
-    actuator : str
-        The valve input it drives (``"bleed_opening"``, ...).
-    setpoint : float
-        y0, in the measurement's SI unit.
-    bias : float
-        The opening commanded at zero deviation.
-    dt : float, optional
-        A sample period in s: the controller is discretised by Tustin's (bilinear) method,
-        ``ct.c2d(K, dt, method="tustin")``, and simulated sampled (zero-order hold).
-    **options
-        ``start_time``, ``anti_windup``, ``computation_delay`` (with ``dt``), as for
-        :class:`FeedbackController`.
-    """
-    gain = _checks.real("gain", gain)
-    z, p = _checks.positive("zero", zero), _checks.positive("pole", pole)
-    return _controller(ct.tf([gain / z, gain], [1.0 / p, 1.0]), measurement, actuator, setpoint,
-                       bias, dt, **options)
-
-
-def state_space_controller(A, B, C, D, *, inputs, actuator, setpoint, bias, dt=None,
-                           **options):
-    """A controller from the matrices of its state space: dx/dt = A x + B e (with ``dt``:
-    x[k+1] = A x[k] + B e[k]), command = bias + C x + D e, e the measurements ``inputs``
-    less their ``setpoint``.
-
-    Parameters
-    ----------
-    A, B, C, D : array_like
-        (n, n), (n, m), (1, n) and (1, m) for n states and m measurements (empty for n = 0).
-    inputs : sequence of str
-        The m measurements (:data:`MEASUREMENTS`).
-    actuator : str
-        The valve input driven.
-    setpoint : mapping
-        Each measurement's set-point.
-    bias : float
-        The command at zero error.
-    dt : float, optional
-        The sample period in s of a sampled controller (the matrices are then its discrete
-        ones).
-    **options
-        As for :class:`FeedbackController`.
-
-    Raises
-    ------
-    ParameterError
-        Naming the matrix whose shape does not fit the others (``A``, ``B``, ``C``, ``D``).
-    """
-    inputs = list(inputs)
-    A = _checks.frozen_array("A", A)
-    n, m = (A.shape[0] if A.size else 0), len(inputs)
-    expected = {"A": (n, n), "B": (n, m), "C": (1, n), "D": (1, m)}
-    matrices = {}
-    for name, value in (("A", A), ("B", B), ("C", C), ("D", D)):
-        matrix = np.atleast_2d(_checks.frozen_array(name, value))
-        if matrix.size == 0 and 0 in expected[name]:
-            matrix = np.zeros(expected[name])  # no states: an empty matrix of any shape
-        if matrix.shape != expected[name]:
-            raise ParameterError(name, f"must have shape {expected[name]} for {n} states and "
-                                 f"{m} measurements {inputs}, got {matrix.shape}")
-        matrices[name] = matrix
-    dt = 0 if dt is None else _checks.positive("dt", dt)
-    system = ct.ss(*matrices.values(), dt, inputs=inputs, outputs=[actuator])
-    return FeedbackController(system, setpoint, bias, **options)
-
-
-def anti_surge_controller(control_line, kp, ki, *, actuator="bleed_opening", dt=None, **options):
-    """The industrial anti-surge PI: opens the valve when the compressor flow falls below the
-    surge control line.
-
-    e = ṁ_SCL(Δp_c) - ṁ_c (kg/s, positive left of the line), u = kp e + ki ∫e
-    (clamped to [0, 1] with anti-windup): the valve stays shut while the
-    operating point is right of the line. Give the valve an
-    :class:`~compressor_control.Actuator` with ``opening_rate`` ≫
-    ``closing_rate`` for quick-open/slow-close.
-
-    Parameters
-    ----------
-    control_line : SurgeControlLine
-        The surge control line.
-    kp : float
-        Proportional gain, opening per kg/s of the distance to the line.
-    ki : float
-        Integral gain, opening per kg.
-    actuator : str, default "bleed_opening"
-        The valve it drives.
-    dt : float, optional
-        A sample period in s: the controller is discretised by Tustin's (bilinear) method,
-        ``ct.c2d(K, dt, method="tustin")``, and simulated sampled (zero-order hold).
-    **options
-        ``start_time``, ``anti_windup``, ``computation_delay`` (with ``dt``), as for
-        :class:`FeedbackController`.
-    """
-    if not isinstance(control_line, SurgeControlLine):
-        raise ParameterError("control_line", "must be a SurgeControlLine")
-    return _controller(ct.ss([[0.0]], [[1.0]], [[_checks.real("ki", ki)]],
-                             [[_checks.real("kp", kp)]]), "scl_deviation", actuator, 0.0, 0.0,
-                       dt, control_line=control_line, **options)

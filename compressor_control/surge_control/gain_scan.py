@@ -27,7 +27,7 @@ def _gain_loop(system, op, controller, actuator, measurement, pade_order, delay,
     name): the P controller u = k (y - y0) when no ``controller`` is given. A sampled loop
     (a sampled controller, or ``sample_time``) has G as the controller sees it
     (:func:`.sampled_loop.discretize` of the Padé model) and K discrete."""
-    sampling = None  # (sample time, computation delay) of a sampled loop
+    sampling = None  # (sample time, computation delay[, anti-alias]) of a sampled loop
     if controller is None:
         if actuator is None or measurement is None:
             raise ParameterError("controller", "give a FeedbackController, or the actuator "
@@ -55,7 +55,8 @@ def _gain_loop(system, op, controller, actuator, measurement, pade_order, delay,
         K = controller.system
         K = ct.ss(K.A, K.B, K.C, K.D, K.dt)  # (a sampled one stays sampled)
         if controller.sample_time > 0.0:
-            sampling = (controller.sample_time, controller.computation_delay)
+            sampling = (controller.sample_time, controller.computation_delay,
+                        controller.antialias)
     if sampling is not None:
         G = sampled_loop.discretize(
             plant(system, op, actuator=actuator, measurement=measurement,

@@ -44,7 +44,7 @@ def hold_integrals(A, B, t):
     return E[:n, :n], E[:n, n:]
 
 
-def discretize(G, sample_time, computation_delay=0.0):
+def discretize(G, sample_time, computation_delay=0.0, antialias=0.0):
     """The continuous SISO plant ``G`` (strictly proper) as a controller sampling every
     ``sample_time`` seconds with its command held from ``computation_delay`` after each
     sample sees it: a discrete ``control.StateSpace`` (dt = ``sample_time``) whose states
@@ -58,6 +58,9 @@ def discretize(G, sample_time, computation_delay=0.0):
         T in s (> 0).
     computation_delay : float, default 0.0
         d in s (>= 0): any length, whole samples and a fraction.
+    antialias : float, default 0.0
+        The time constant in s of a first-order low-pass on the measurement before it is
+        sampled (0: none): G seen through 1/(antialias s + 1).
 
     Raises
     ------
@@ -72,6 +75,10 @@ def discretize(G, sample_time, computation_delay=0.0):
     if np.any(np.asarray(G.D) != 0.0):
         raise ParameterError("G", "must be strictly proper (D = 0): give the valve an "
                              "Actuator with a lag")
+    if _checks.nonnegative("antialias", antialias) > 0.0:
+        lowpass = ct.ss([[-1.0 / antialias]], [[1.0 / antialias]], [[1.0]], [[0.0]])
+        G = ct.ss(ct.series(G, lowpass), inputs=G.input_labels, outputs=G.output_labels,
+                  states=[*G.state_labels, "antialias"], name=G.name)
     whole = math.floor(d / T + 1e-12)
     frac = max(d - whole * T, 0.0)
     if frac <= 1e-12 * T:
@@ -181,10 +188,10 @@ def analyse_sampled_loop(G_of_order, controller, omega_points=2000) -> SampledLo
     Kd = ct.ss(K.A, K.B, K.C, K.D, T)
     poles = {}
     for order in (SAMPLED_PADE_ORDER, CHECK_PADE_ORDER):
-        Gd = discretize(G_of_order(order), T, d)
+        Gd = discretize(G_of_order(order), T, d, controller.antialias)
         poles[order] = _sorted(np.linalg.eigvals(ct.feedback(Gd, Kd, sign=+1).A))
     omega = np.linspace(0.0, math.pi / T, omega_points + 1)[1:]  # z = 1 left out (a PI)
-    Gd = discretize(G_of_order(SAMPLED_PADE_ORDER), T, d)
+    Gd = discretize(G_of_order(SAMPLED_PADE_ORDER), T, d, controller.antialias)
     loop = ct.frd(-(Kd(np.exp(1j * omega * T)) * Gd(np.exp(1j * omega * T))), omega,
                   name="L")
     result = SampledLoopAnalysis(T, d, poles[SAMPLED_PADE_ORDER], poles[CHECK_PADE_ORDER],

@@ -41,6 +41,27 @@ def coupled():
     return van_helvoirt_2007(pipeline=True)
 
 
+@pytest.fixture(scope="session")
+def bleed_rig(coupled):
+    """The coupled rig with a bleed valve at the compressor outlet on a quick-open,
+    slow-close actuator: the plant of the surge-control tests."""
+    import dataclasses
+
+    from compressor_control import Actuator, IECValve
+
+    valve = Actuator(time_constant=0.02, opening_rate=5.0, closing_rate=0.1)
+    return dataclasses.replace(coupled, bleed_valve=IECValve(kv=300.0, x_t=0.7,
+                                                             temperature=302.6),
+                               actuators={"bleed_opening": valve})
+
+
+@pytest.fixture(scope="session")
+def bleed_op(bleed_rig):
+    """Its equilibrium at 15,723 rev/min, throttle 0.30 (3 % of flow beyond the natural
+    surge line), bleed 0.1."""
+    return bleed_rig.equilibrium(15723.0, 0.30, bleed_opening=0.1)
+
+
 def central_jacobian(sys, x0, u0, rel=1e-6):
     """∂f/∂x of a python-control system's right-hand side at (x0, u0) by central differences
     of relative step ``rel`` (truncation ~rel² relative; rounding ~1e-16/rel of the scale)."""

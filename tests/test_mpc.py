@@ -6,10 +6,9 @@ import numpy as np
 import pytest
 from scipy.linalg import solve_discrete_are
 
-from compressor_control import Actuator, IECValve, ParameterError, piecewise_linear
+from compressor_control import IECValve, ParameterError, piecewise_linear
 from compressor_control import surge_control as sc
 from compressor_control.analysis import flow_reversals
-from compressor_control.rigs import van_helvoirt_2007
 
 pytest.importorskip("osqp")  # the mpc extra
 
@@ -18,17 +17,14 @@ WEIGHTS = {"output": 1e-6, "input": 1.0}
 NOISE = {"process_noise": {"throttle_opening": 1e-6}, "sensor_noise": {"p_2": 1.0}}
 
 
-@pytest.fixture(scope="module")
-def rig():
-    valve = Actuator(time_constant=0.02, opening_rate=5.0, closing_rate=0.1)
-    return dataclasses.replace(van_helvoirt_2007(pipeline=True),
-                               bleed_valve=IECValve(kv=300.0, x_t=0.7, temperature=302.6),
-                               actuators={"bleed_opening": valve})
+@pytest.fixture(scope="session")
+def rig(bleed_rig):
+    return bleed_rig
 
 
-@pytest.fixture(scope="module")
-def op(rig):
-    return rig.equilibrium(SPEED, 0.30, bleed_opening=0.1)
+@pytest.fixture(scope="session")
+def op(bleed_op):
+    return bleed_op
 
 
 def mpc(rig, op, **options):

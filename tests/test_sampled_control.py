@@ -9,29 +9,25 @@ import control as ct
 import numpy as np
 import pytest
 
-from compressor_control import Actuator, IECValve, ParameterError, piecewise_linear
+from compressor_control import ParameterError, piecewise_linear
 from compressor_control import surge_control as sc
 from compressor_control.config import RunSettings, load_config, save_rig
-from compressor_control.rigs import van_helvoirt_2007
 from compressor_control.surge_control.sampled_loop import discretize
 
 SPEED = 15723.0
-VALVE = Actuator(time_constant=0.02, opening_rate=5.0, closing_rate=0.1)
 #: The geometric middle of the continuous P window [5.41e-5, 2.17e-4] per Pa at this point.
 MIDDLE = 1.0836e-4
 PULSE = piecewise_linear([0.0, 0.1, 0.11, 0.2, 0.21], [0.30, 0.30, 0.301, 0.301, 0.30])
 
 
-@pytest.fixture(scope="module")
-def rig():
-    return dataclasses.replace(van_helvoirt_2007(pipeline=True),
-                               bleed_valve=IECValve(kv=300.0, x_t=0.7, temperature=302.6),
-                               actuators={"bleed_opening": VALVE})
+@pytest.fixture(scope="session")
+def rig(bleed_rig):
+    return bleed_rig
 
 
-@pytest.fixture(scope="module")
-def op(rig):
-    return rig.equilibrium(SPEED, 0.30, bleed_opening=0.1)
+@pytest.fixture(scope="session")
+def op(bleed_op):
+    return bleed_op
 
 
 def sampled_p(gain, op, dt, delay=0.0):
@@ -338,3 +334,9 @@ def test_a_rig_file_refuses_what_it_cannot_write(rig, op, tmp_path):
         save_rig(tmp_path / "x.toml", rig, RunSettings(1.0, SPEED, 0.3, {
             "bleed_opening": 0.1, "controller": chain}))
     assert not (tmp_path / "x.toml").exists()
+
+
+def test_io_system_refuses_the_measurement_chain(op):
+    with pytest.raises(ParameterError, match="^antialias: is simulated"):
+        sc.proportional(1e-4, measurement="p_2", actuator="bleed_opening", setpoint=op.p_2,
+                        bias=0.1, dt=0.01, antialias=0.02).io_system()

@@ -119,6 +119,34 @@ def sensed(f, k, values, errors):
 
 
 @njit(**INLINE)
+def _output(f, x, first, errors):
+    """u = bias + C x + D e, the controller's state ``x[first:]``."""
+    u = f.bias
+    for i in range(f.A.shape[0]):
+        u += f.C[0, i] * x[first + i]
+    for j in range(errors.size):
+        u += f.D[0, j] * errors[j]
+    return u
+
+
+@njit(**INLINE)
+def _state_row(f, x, first, errors, i):
+    """Row i of A x + B e (the state's rate, or its next sample)."""
+    d = 0.0
+    for m in range(f.A.shape[0]):
+        d += f.A[i, m] * x[first + m]
+    for j in range(errors.size):
+        d += f.B[i, j] * errors[j]
+    return d
+
+
+@njit(**INLINE)
+def _winding_up(f, u, push):
+    """Anti-windup: the command is beyond the travel [0, 1] and ``push`` drives it further."""
+    return f.anti_windup and ((u > 1.0 and push > 0.0) or (u < 0.0 and push < 0.0))
+
+
+@njit(**INLINE)
 def feedback(f, t, x, first, errors, dx):
     """(command, active): the controller's output and, into ``dx[first:]``, its state rates.
 
@@ -128,21 +156,12 @@ def feedback(f, t, x, first, errors, dx):
     """
     n = f.A.shape[0]
     active = t >= f.start_time
-    u = f.bias
-    for i in range(n):
-        u += f.C[0, i] * x[first + i]
-    for j in range(errors.size):
-        u += f.D[0, j] * errors[j]
+    u = _output(f, x, first, errors)
     push = 0.0
     for i in range(n):
-        d = 0.0
-        for m in range(n):
-            d += f.A[i, m] * x[first + m]
-        for j in range(errors.size):
-            d += f.B[i, j] * errors[j]
-        dx[first + i] = d if active else 0.0
+        dx[first + i] = _state_row(f, x, first, errors, i) if active else 0.0
         push += f.C[0, i] * dx[first + i]
-    if f.anti_windup and ((u > 1.0 and push > 0.0) or (u < 0.0 and push < 0.0)):
+    if _winding_up(f, u, push):
         for i in range(n):
             dx[first + i] = 0.0
     return u, active
@@ -155,21 +174,12 @@ def sample(f, state, scratch, errors):
     floats). Anti-windup by conditional update: while the command is beyond the travel
     [0, 1] and the update pushes it further, the state is kept."""
     n = f.A.shape[0]
-    u = f.bias
-    for i in range(n):
-        u += f.C[0, i] * state[i]
-    for j in range(errors.size):
-        u += f.D[0, j] * errors[j]
+    u = _output(f, state, 0, errors)
     push = 0.0
     for i in range(n):
-        d = 0.0
-        for m in range(n):
-            d += f.A[i, m] * state[m]
-        for j in range(errors.size):
-            d += f.B[i, j] * errors[j]
-        scratch[i] = d
-        push += f.C[0, i] * (d - state[i])
-    if not (f.anti_windup and ((u > 1.0 and push > 0.0) or (u < 0.0 and push < 0.0))):
+        scratch[i] = _state_row(f, state, 0, errors, i)
+        push += f.C[0, i] * (scratch[i] - state[i])
+    if not _winding_up(f, u, push):
         for i in range(n):
             state[i] = scratch[i]
     return u

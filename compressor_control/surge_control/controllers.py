@@ -336,7 +336,7 @@ class FeedbackController:
         ------
         ParameterError
             ``computation_delay``, for a sampled controller whose delay is not a whole
-            number of samples.
+            number of samples; ``antialias``, ``quantization`` or ``sensor_noise`` if set.
         """
         labels = list(self.system.input_labels)
         inputs = [n for n in labels if n != "scl_deviation"]
@@ -371,6 +371,11 @@ class FeedbackController:
         """The sampled controller as a discrete python-control system (dt = the sample
         period): its state, then the commands on their way (a computation delay of whole
         samples, as deviations from ``bias``)."""
+        chain = [name for name in ("antialias", "quantization", "sensor_noise")
+                 if getattr(self, name)]
+        if chain:
+            raise ParameterError(chain[0], "is simulated, not part of the discrete system: "
+                                 "io_system() has no form for it")
         dt = self.sample_time
         shifts = round(self.computation_delay / dt)
         if abs(shifts * dt - self.computation_delay) > 1e-9 * dt:

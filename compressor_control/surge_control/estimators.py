@@ -66,7 +66,14 @@ class KalmanEstimator:
         """The sample period in s (0: continuous)."""
         return self.model.dt if self.model.isdtime(strict=True) else 0
 
+    def __post_init__(self):
+        object.__setattr__(self, "_cached", self._build())  # (each sample uses them)
+
     def _matrices(self):
+        """(A, B, C and D of the measurements, E selecting the estimated states)."""
+        return self._cached
+
+    def _build(self):
         M = self.model
         rows = [M.output_labels.index(name) for name in self.measurements]
         C, D = np.asarray(M.C)[rows], np.asarray(M.D)[rows]

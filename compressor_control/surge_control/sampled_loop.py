@@ -186,12 +186,12 @@ def analyse_sampled_loop(G_of_order, controller, omega_points=2000) -> SampledLo
     K = controller.system
     T, d = controller.sample_time, controller.computation_delay
     Kd = ct.ss(K.A, K.B, K.C, K.D, T)
-    poles = {}
+    poles, plants = {}, {}
     for order in (SAMPLED_PADE_ORDER, CHECK_PADE_ORDER):
-        Gd = discretize(G_of_order(order), T, d, controller.antialias)
-        poles[order] = _sorted(np.linalg.eigvals(ct.feedback(Gd, Kd, sign=+1).A))
+        plants[order] = discretize(G_of_order(order), T, d, controller.antialias)
+        poles[order] = _sorted(np.linalg.eigvals(ct.feedback(plants[order], Kd, sign=+1).A))
     omega = np.linspace(0.0, math.pi / T, omega_points + 1)[1:]  # z = 1 left out (a PI)
-    Gd = discretize(G_of_order(SAMPLED_PADE_ORDER), T, d, controller.antialias)
+    Gd = plants[SAMPLED_PADE_ORDER]
     loop = ct.frd(-(Kd(np.exp(1j * omega * T)) * Gd(np.exp(1j * omega * T))), omega,
                   name="L")
     result = SampledLoopAnalysis(T, d, poles[SAMPLED_PADE_ORDER], poles[CHECK_PADE_ORDER],

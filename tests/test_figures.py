@@ -98,3 +98,20 @@ def test_the_legend_check_sees_a_legend_on_the_data():
     ax.legend(loc="upper left")
     assert data_under_legend(ax) > 0
     plt.close("all")
+
+
+def test_load_lines_lie_on_the_throttle_law_and_reach_the_axes_flow():
+    """Each drawn load line is Δp(ṁ) = p_2(ṁ) - p_1 + the line's drop, p_2 the throttle's
+    inverse flow law: checked against the scalar root solve at every 20th point (rtol 1e-9:
+    the solve's own tolerance is 1e-12 of its bracket), and it ends at m_max."""
+    coupled = van_helvoirt_2007(pipeline=True)
+    ax = throttle_lines_plot(coupled, [0.3, 0.6], m_max=8.0)
+    p1 = coupled.p_ambient
+    for y, line in zip([0.3, 0.6], ax.get_lines(), strict=True):
+        m, dp = line.get_data()
+        assert m[0] == 0.0 and m[-1] == pytest.approx(8.0, rel=1e-9)
+        for mi, dpi in zip(m[::20], dp[::20], strict=True):
+            p2 = coupled.throttle.upstream_pressure(mi, p1, y)
+            expected = (p2 - p1 + float(coupled.line_drop(mi))) / 1e3
+            assert dpi == pytest.approx(expected, rel=1e-9, abs=1e-9)
+    plt.close("all")

@@ -138,9 +138,10 @@ def throttle_lines_plot(system, openings, *, m_max=None, ax=None):
         m_max = xlim[1] if had_data else 10.0
     p1 = system.p_ambient
     for y in openings:
-        m = np.linspace(0.0, m_max, 200)
-        # upstream_pressure is scalar (it may need a root solve per flow).
-        p2 = np.array([system.throttle.upstream_pressure(mi, p1, y) for mi in m])
+        # Drawn through the pressures (the flow law is vectorised; its inverse is one root
+        # solve per point): p_2 up to what passes m_max, and the flow each passes.
+        p2 = np.linspace(p1, system.throttle.upstream_pressure(m_max, p1, y), 200)
+        m = np.asarray(system.throttle.mass_flow(p2, p1, y))
         dp = (p2 - p1 + np.asarray(system.line_drop(m)) + np.asarray(system.suction_drop(m))
               ) / 1e3
         ax.plot(m, dp, color="0.45", lw=0.8, ls=":")

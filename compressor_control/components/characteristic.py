@@ -26,6 +26,7 @@ Speeds are in rev/min, mass flows in kg/s, pressures in Pa.
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import brentq
@@ -449,17 +450,7 @@ class CompressorMap:
         speed : float
             Rotor speed in rev/min.
         """
-        speed = self._check_speed(speed)
-        weights, _ = self._weights(speed)
-        flows = [line.peak_flow * speed / line.speed
-                 for line, c in zip(self.lines, weights, strict=True) if c != 0.0]
-        a, b = min(flows), max(flows)
-        if b - a < 1e-12 * b:
-            m_peak = a
-        else:
-            m_peak = brentq(lambda m: float(self.slope(m, speed)), 0.9 * a, 1.1 * b,
-                            xtol=1e-14 * b)
-        return float(m_peak), float(self.pressure_rise(m_peak, speed))
+        return _map_peak(self, float(self._check_speed(speed)))
 
     def _check_speed(self, speed):
         speed = _checks.positive("speed", speed)
@@ -494,3 +485,17 @@ class CompressorMap:
         map_points(self._table, np.ascontiguousarray(m).ravel(),
                    np.ascontiguousarray(n).ravel(), out)
         return float(out[which, 0]) if m.ndim == 0 else out[which].reshape(m.shape)
+
+
+@lru_cache(maxsize=256)  # an equilibrium needs the peak; a surge-line scan asks ~50 times
+def _map_peak(compressor, speed):
+    weights, _ = compressor._weights(speed)
+    flows = [line.peak_flow * speed / line.speed
+             for line, c in zip(compressor.lines, weights, strict=True) if c != 0.0]
+    a, b = min(flows), max(flows)
+    if b - a < 1e-12 * b:
+        m_peak = a
+    else:
+        m_peak = brentq(lambda m: float(compressor.slope(m, speed)), 0.9 * a, 1.1 * b,
+                        xtol=1e-14 * b)
+    return float(m_peak), float(compressor.pressure_rise(m_peak, speed))

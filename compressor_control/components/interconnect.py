@@ -19,7 +19,6 @@ from collections.abc import Sequence
 
 import control as ct
 import numpy as np
-from scipy.linalg import block_diag
 
 from ..errors import ConvergenceError
 from .delay import Delay
@@ -50,10 +49,7 @@ def state_space(blocks: Sequence, inputs: Sequence[str], outputs: Sequence[str],
     """
     systems = [b.pade(pade_order) if isinstance(b, Delay) else b for b in blocks]
     M, N, out_index = _wiring(systems, inputs, outputs)
-    A = block_diag(*[s.A for s in systems])
-    B = block_diag(*[s.B for s in systems])
-    C = block_diag(*[s.C for s in systems])
-    D = block_diag(*[s.D for s in systems])
+    A, B, C, D = (_block_diag([getattr(s, m) for s in systems]) for m in "ABCD")
     E = _loop_inverse(D @ M)
     Cy = E @ C
     Dy = E @ D @ N
@@ -65,6 +61,18 @@ def state_space(blocks: Sequence, inputs: Sequence[str], outputs: Sequence[str],
     kwargs = {"name": name} if name is not None else {}
     return ct.ss(Au, Bu, Cy[out_index], Dy[out_index], 0, inputs=list(inputs),
                  outputs=list(outputs), states=states, **kwargs)
+
+
+def _block_diag(matrices):
+    """The block-diagonal matrix of ``matrices`` (empty blocks kept by their shapes): as
+    scipy.linalg.block_diag, whose argument handling costs more than the copy for the small
+    blocks here (a fifth of a linearisation's time)."""
+    out = np.zeros((sum(m.shape[0] for m in matrices), sum(m.shape[1] for m in matrices)))
+    row = col = 0
+    for m in matrices:
+        out[row:row + m.shape[0], col:col + m.shape[1]] = m
+        row, col = row + m.shape[0], col + m.shape[1]
+    return out
 
 
 def read_only_copy(sys, *, inputs=None, outputs=None, states=None, name=None):

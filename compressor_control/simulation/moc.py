@@ -364,15 +364,20 @@ def simulate_system(system, times, values, *, reaches: int = 32, friction=None):
     law = system.law()
     weights = np.empty((2, len(system.compressor.lines)))
     held = [None]
+    recent = {}  # an RK4 step asks at 3 times, 5 times over: the commands of the last ones
 
     def commands(t):
-        speed, y_t, y_b, y_c = (float(v(t)) if callable(v) else float(v) for v in (
-            values["speed"], values["throttle_opening"], values["bleed_opening"],
-            values["ccv_opening"]))
+        if t not in recent:
+            if len(recent) > 3:
+                recent.clear()
+            recent[t] = tuple(float(v(t)) if callable(v) else float(v) for v in (
+                values["speed"], values["throttle_opening"], values["bleed_opening"],
+                values["ccv_opening"]))
+        speed = recent[t][0]
         if speed != held[0]:
             map_weights(law.compressor, speed, weights[0], weights[1])
             held[0] = speed
-        return speed, y_t, y_b, y_c
+        return recent[t]
 
     def slope(q):
         return secant(friction, q, density=rho, area=line.area, length=line.length)

@@ -233,6 +233,25 @@ def picked(name: str, key, labels) -> list:
     return out
 
 
+def time_grid(name: str, t_final):
+    """python-control's ``T`` given as ``t_final``, checked (a read-only array); None for an
+    end time (a number)."""
+    if np.ndim(t_final) == 0:
+        return None
+    try:
+        T = numbers_array(name, t_final)
+    except ParameterError:  # strings ('0', '1') are not times
+        raise ParameterError(name, "must be an end time in s or a 1-D array of times "
+                             f"T, got {t_final!r:.80}") from None
+    if T.ndim != 1 or T.size < 2 or not np.all(np.isfinite(T)):
+        raise ParameterError(name, "as times T: must be a 1-D array of at least 2 finite "
+                             "times in s")
+    if T[0] < 0 or np.any(np.diff(T) <= 0):
+        raise ParameterError(name, "as times T: must be strictly increasing from t >= 0")
+    T.setflags(write=False)
+    return T
+
+
 def uniform_step(name: str, t) -> float:
     """The sample step of strictly increasing, uniformly spaced times ``t`` (steps equal to
     1e-6 of their mean), or a ParameterError naming ``name``."""

@@ -214,9 +214,17 @@ def test_bad_friction_input_is_refused_by_name():
         VardyBrownFriction(1e-3, 5e4, diameter=0.0)
     with pytest.raises(ParameterError, match="^steps_per_delay: 4 steps"):
         line.simulate(1.0, steps_per_delay=4)
-    with pytest.raises(ParameterError, match="^q_i: an array of samples needs timepts"):
+    with pytest.raises(ParameterError, match="^q_i: samples need their times: give T"):
         line.simulate(1.0, q_i=[0.0, 1.0])
-    with pytest.raises(ParameterError, match="^timepts: end at"):
+    with pytest.raises(ParameterError, match="^q_i: has 2 samples for 3 times"):
+        line.simulate([0.0, 0.5, 1.0], q_i=[0.0, 1.0])
+    with pytest.raises(ParameterError, match="^t_final: as times T"):
+        line.simulate([0.0, 1.0, 0.5], q_i=[0.0, 1.0, 1.0])
+    with pytest.warns(DeprecationWarning, match="timepts is deprecated"), \
+            pytest.raises(ParameterError, match="^timepts: give the times T as t_final"):
+        line.simulate([0.0, 1.0], q_i=[0.0, 1.0], timepts=[0.0, 1.0])
+    with pytest.warns(DeprecationWarning, match="timepts is deprecated"), \
+            pytest.raises(ParameterError, match="^timepts: end at"):
         line.simulate(1.0, q_i=[0.0, 1.0], timepts=[0.0, 0.5])
     rig = dataclasses.replace(van_helvoirt_2007(), pipeline=gas(ZielkeFriction(1.81e-5)))
     with pytest.raises(ParameterError, match="^pressure_dependent: a line with"):
@@ -230,12 +238,25 @@ def test_wide_gas_pipe_has_a_finite_laminar_response():
     assert np.all(np.isfinite(line.frequency_response(omega, "exact").frdata))
 
 
-def test_array_inputs_are_piecewise_linear_in_time():
+def test_array_inputs_are_piecewise_linear_in_time_at_the_times_T():
+    """Samples at T are read linearly between them, the outputs reported at T are the
+    steps' read linearly (to rounding, 1e-12: the same steps), T on the step grid reports
+    the steps themselves (to the bit), and the deprecated timepts gives the steps' outputs of
+    the same ramp (to the bit)."""
     line = CASES["gas turbulent"][0]
     times = np.array([0.0, 0.1, 0.3])
-    ramp = line.simulate(0.3, q_i=[0.0, 0.01, 0.01], timepts=times)
-    same = line.simulate(0.3, q_i=lambda t: float(np.interp(t, times, [0.0, 0.01, 0.01])))
-    np.testing.assert_array_equal(ramp.outputs, same.outputs)
+    samples = [0.0, 0.01, 0.01]
+    same = line.simulate(0.3, q_i=lambda t: float(np.interp(t, times, samples)))
+    ramp = line.simulate(times, q_i=samples)
+    assert ramp.time.tolist() == times.tolist()
+    np.testing.assert_array_equal(ramp.inputs[0], samples)
+    at_T = [np.interp(times, same.time, row) for row in same.outputs]
+    np.testing.assert_allclose(ramp.outputs, at_T, rtol=1e-12, atol=0.0)
+    on_steps = line.simulate(same.time, q_i=lambda t: float(np.interp(t, times, samples)))
+    np.testing.assert_array_equal(on_steps.outputs, same.outputs)
+    with pytest.warns(DeprecationWarning, match="give the times"):
+        old = line.simulate(0.3, q_i=samples, timepts=times)
+    np.testing.assert_array_equal(old.outputs, same.outputs)
 
 
 def test_small_signals_see_the_tangent_of_the_steady_law():

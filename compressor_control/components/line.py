@@ -25,6 +25,7 @@ Use :meth:`TransmissionLine.from_blasius` for that form; R/Z0 is at most ``MAX_L
 
 import dataclasses
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import control as ct
@@ -331,7 +332,7 @@ class TransmissionLine:
                  *([self.omega_l] if math.isfinite(self.omega_l) else [])]
         return math.ceil(max(rates) * self.tau / 2.0)
 
-    def simulate(self, t_final: float, q_i=0.0, p_j=0.0, *, timepts=None,
+    def simulate(self, t_final, q_i=0.0, p_j=0.0, *, timepts=None,
                  steps_per_delay: int = 64) -> ct.TimeResponseData:
         """The line alone in time, with its delays exact, from steady flow at the inputs' t = 0.
 
@@ -340,21 +341,24 @@ class TransmissionLine:
 
         Parameters
         ----------
-        t_final : float
-            End time in s.
+        t_final : float or array_like
+            End time in s (outputs at every step); or, as python-control's ``T``, the times
+            in s (increasing, from t >= 0) at which the outputs are reported (read linearly
+            between the steps) and array inputs are given.
         q_i, p_j : float, callable or array_like, default 0.0
             Flow into end i (m³/s) and pressure at end j (Pa): constants, functions of time,
-            or samples at ``timepts`` (piecewise linear between them).
+            or samples at the times ``T`` (piecewise linear between them).
         timepts : array_like, optional
-            Times in s of array inputs (increasing, covering ``t_final``).
+            Deprecated (a DeprecationWarning): the times of array inputs with an end time
+            ``t_final``; give the times as ``t_final`` instead, as ``simulate`` takes them.
         steps_per_delay : int, default 64
             N >= 4 and >= :attr:`min_steps_per_delay`.
 
         Returns
         -------
         control.TimeResponseData
-            Outputs ``p_i`` (Pa) and ``q_j`` (m³/s) at every step, inputs ``q_i``, ``p_j``;
-            ``params["step"]`` is h.
+            Outputs ``p_i`` (Pa) and ``q_j`` (m³/s) at every step (at ``T`` where given),
+            inputs ``q_i``, ``p_j``; ``params["step"]`` is h.
 
         Examples
         --------
@@ -366,6 +370,9 @@ class TransmissionLine:
         >>> round(float(res.outputs[0][-1] / (line.Z0 * 0.01)), 6)
         1.0
         """
+        if timepts is not None:
+            warnings.warn("timepts is deprecated: give the times (python-control's T) as "
+                          "t_final, as simulate takes them", DeprecationWarning, stacklevel=2)
         from .line_response import line_response
 
         return line_response(self, t_final, q_i, p_j, timepts=timepts,

@@ -66,10 +66,11 @@ def _samples(name, value, times, timepts, t_final):
         samples = np.full(times.size, _checks.real(name, value))
     else:
         if timepts is None:
-            raise ParameterError(name, "an array of samples needs timepts")
+            raise ParameterError(name, "samples need their times: give T (an array of times "
+                                 "in s) as t_final, or a constant or a function of time")
         values = _checks.numbers_array(name, value)
         if values.shape != timepts.shape:
-            raise ParameterError(name, f"has {values.size} samples for {timepts.size} timepts")
+            raise ParameterError(name, f"has {values.size} samples for {timepts.size} times")
         if t_final > timepts[-1] * (1 + 1e-12):
             raise ParameterError("timepts", f"end at {timepts[-1]:g} s, before t_final")
         samples = np.interp(times, timepts, values)
@@ -80,6 +81,11 @@ def _samples(name, value, times, timepts, t_final):
 
 def line_response(line, t_final, q_i, p_j, *, timepts=None, steps_per_delay=64):
     """:meth:`TransmissionLine.simulate` (see there)."""
+    T = _checks.time_grid("t_final", t_final)
+    if T is not None:
+        if timepts is not None:
+            raise ParameterError("timepts", "give the times T as t_final, not timepts too")
+        t_final, timepts = float(T[-1]), T
     t_final = _checks.positive("t_final", t_final)
     n_delay = _checks.integer("steps_per_delay", steps_per_delay, 4)
     if n_delay < line.min_steps_per_delay:
@@ -101,10 +107,15 @@ def line_response(line, t_final, q_i, p_j, *, timepts=None, steps_per_delay=64):
     waves[0, 0], waves[1, 0] = c_i0, c_j0
     x = _march(line.state, n_delay, h, q, p, np.array(x), waves[0], waves[1], waves[2],
                waves[3])
-    time = halves[::2]
-    return ct.TimeResponseData(time, waves[2:], inputs=np.vstack([q[::2], p[::2]]),
-                               output_labels=["p_i", "q_j"], input_labels=["q_i", "p_j"],
-                               sysname="line", params={"step": h})
+    time, outputs, inputs = halves[::2], waves[2:], np.vstack([q[::2], p[::2]])
+    if T is not None:  # reported at T, as simulate reports (linear between the steps)
+        outputs = np.array([np.interp(T, time, row) for row in outputs])
+        inputs = np.vstack([_samples("q_i", q_i, T, T, t_final),
+                            _samples("p_j", p_j, T, T, t_final)])
+        time = T
+    return ct.TimeResponseData(time, outputs, inputs=inputs, output_labels=["p_i", "q_j"],
+                               input_labels=["q_i", "p_j"], sysname="line",
+                               params={"step": h})
 
 
 def resonances(line, count, model):

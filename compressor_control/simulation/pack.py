@@ -137,24 +137,6 @@ def breakpoints(name, value, t_final):
     return np.unique(points[(points >= 0.0) & (points <= t_final)])
 
 
-def time_grid(t_final):
-    """python-control's ``T`` given as ``t_final``, checked; None for an end time."""
-    if np.ndim(t_final) == 0:
-        return None
-    try:
-        T = _checks.numbers_array("t_final", t_final)
-    except ParameterError:  # strings ('0', '1') are not times
-        raise ParameterError("t_final", "must be an end time in s or a 1-D array of times "
-                             f"T, got {t_final!r:.80}") from None
-    if T.ndim != 1 or T.size < 2 or not np.all(np.isfinite(T)):
-        raise ParameterError("t_final", "as times T: must be a 1-D array of at least 2 finite "
-                             "times in s")
-    if T[0] < 0 or np.any(np.diff(T) <= 0):
-        raise ParameterError("t_final", "as times T: must be strictly increasing from t >= 0")
-    T.setflags(write=False)
-    return T
-
-
 def sampled(name, value, T):
     """An input given as samples at the times ``T`` (python-control's ``U``) as the
     :class:`PiecewiseLinear` that reads them; constants and functions unchanged."""

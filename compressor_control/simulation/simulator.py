@@ -32,7 +32,6 @@ import numpy as np
 from .. import _checks
 from ..components import piping
 from ..components.friction import check_regime
-from ..components.line import SwitchedCutoff
 from ..errors import ConvergenceError, ParameterError
 from ..signals import (
     COMMANDS,
@@ -45,6 +44,7 @@ from ..signals import (
     line_states,
 )
 from . import kernel, moc, pack, sampler, structures
+from .run import DEFAULT_MAX_STEP, DEFAULT_OUTPUT_RATE, describe
 
 __all__ = ["RunPlan", "simulate"]
 
@@ -56,7 +56,6 @@ MAX_STEPS = 1_000_000_000
 #: The most steps per delay a line's filters may need (1e6 steps per 44 ms delay is 2e7
 #: steps per second of a run).
 MAX_STEPS_PER_DELAY = 1_000_000
-_DEFAULT_MAX_STEP, _DEFAULT_OUTPUT_RATE = 2e-3, 256.0
 
 _STATUS = {
     structures.NONFINITE: "the state became non-finite",
@@ -91,7 +90,7 @@ class RunPlan(NamedTuple):
 
 def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv_opening=1.0,
              controller=None, initial_state=None, output_rate=None,
-             max_step=_DEFAULT_MAX_STEP,
+             max_step=DEFAULT_MAX_STEP,
              pressure_dependent=False, switched_cutoff=None,
              progress=None, line_model="krus", reaches=None,
              friction=None, drive_torque=None, dry_run=False) -> ct.TimeResponseData:
@@ -177,116 +176,80 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     ConvergenceError
         If the run fails (with the time and the reason).
     """
-    T = pack.time_grid(t_final)
-    if T is None:
-        t_final = _checks.positive("t_final", t_final)
-        output_rate = _checks.positive("output_rate", _DEFAULT_OUTPUT_RATE
-                                       if output_rate is None else output_rate)
-    elif output_rate is not None:
-        raise ParameterError("output_rate", "give the output times T (as t_final) or an "
-                             "output_rate, not both")
-    else:
-        t_final = float(T[-1])
-    max_step = _checks.positive("max_step", max_step)
-    dry_run = _checks.boolean("dry_run", dry_run)
-    if switched_cutoff is not None and not isinstance(switched_cutoff, SwitchedCutoff):
-        raise ParameterError("switched_cutoff", "must be a SwitchedCutoff or None")
-    _checks.boolean("pressure_dependent", pressure_dependent)
-    if progress is not None:
-        _checks.boolean("progress", progress)
-    coupled = bool(system.discharge)
-    variant = "pressure_dependent" if pressure_dependent else "switched_cutoff"
-    if (pressure_dependent or switched_cutoff is not None) and not coupled:
-        raise ParameterError(variant, "needs a system with a pipeline")
-    if (pressure_dependent or switched_cutoff is not None) and not system.single_line:
-        raise ParameterError(variant, "applies to the paper's single discharge line to a "
-                             "plenum, not to a chain")
-    if pressure_dependent and system.pipeline.friction_count:
-        raise ParameterError("pressure_dependent", "a line with frequency-dependent "
-                             "friction has its filters fitted at one pressure")
-    steps_per_delay, h, longest = _step(system, max_step)
+    run = describe(system, t_final, speed, throttle_opening, bleed_opening=bleed_opening,
+                   ccv_opening=ccv_opening, controller=controller, initial_state=initial_state,
+                   output_rate=output_rate, max_step=max_step,
+                   pressure_dependent=pressure_dependent, switched_cutoff=switched_cutoff,
+                   progress=progress, line_model=line_model, reaches=reaches,
+                   friction=friction, drive_torque=drive_torque, dry_run=dry_run)
+    return (_simulate_moc if run.line_model == "moc" else _simulate_krus)(run)
+
+
+def _simulate_krus(run):
+    """``simulate`` with the paper's Krus line: the compiled exact-delay kernel."""
+    system, values, t_final = run.system, dict(run.values), run.t_final
+    steps_per_delay, h, longest = _step(system, run.max_step)
     n_grid = math.ceil(t_final / h - 1e-9)
     if n_grid < 3:
         raise ParameterError("t_final", "must span at least 3 simulation steps")
-    first = system.inputs[0]  # speed, or a rotor's drive torque
-    if system.rotor is None and drive_torque is not None:
-        raise ParameterError("drive_torque", "needs a system with a rotor (its speed is the "
-                             "input speed)")
-    if system.rotor is not None:
-        if callable(speed) or np.ndim(speed) != 0:
-            raise ParameterError("speed", "with a rotor the speed is a state: give its value "
-                                 "at t = 0 in rev/min, and drive it by drive_torque")
-        speed = system.compressor._check_speed(speed)
-    values = {name: pack.sampled(name, value, T) for name, value in (
-        (first, speed if system.rotor is None else drive_torque),
-        ("throttle_opening", throttle_opening), ("bleed_opening", bleed_opening),
-        ("ccv_opening", ccv_opening))}
     _check_steps(n_grid, sum(callable(v) and not isinstance(v, pack.PiecewiseLinear)
-                             for v in values.values()), max_step)
-    system.check_valve_commands(bleed_opening=values["bleed_opening"],
-                                ccv_opening=values["ccv_opening"])
-    _checks.choice("line_model", line_model, {"krus", "moc"})
-    if line_model == "moc":
-        if system.rotor is not None:
-            raise ParameterError("line_model", '"moc" runs without a rotor')
-        refused = {"controller": controller, "initial_state": initial_state,
-                   "switched_cutoff": switched_cutoff, "pressure_dependent": pressure_dependent
-                   or None, "progress": progress,  # the step is τ/reaches, not max_step:
-                   "max_step": None if max_step == _DEFAULT_MAX_STEP else max_step}
-        return _simulate_moc(system, T, t_final, output_rate, values, reaches, friction,
-                             refused, dry_run)
-    for name, value in (("reaches", reaches), ("friction", friction)):
-        if value is not None:
-            raise ParameterError(name, 'applies to line_model="moc"')
+                             for v in values.values()), run.max_step)
+    first = system.inputs[0]
     if values[first] is None:  # a rotor held by the torque of the starting equilibrium
-        values[first] = _start_equilibrium(system, speed, values,
-                                           pressure_dependent).drive_torque
+        values[first] = _start_equilibrium(system, run.start_speed, values,
+                                           run.pressure_dependent).drive_torque
     corners = {name: pack.breakpoints(name, value, t_final) for name, value in values.items()}
     tables = [pack.table(name, values[name], n_grid, h, corners[name])
               for name in (first, *VALVE_INPUTS)]
     _check_ranges(system, {name: table[1] for name, table in zip(
         (first, *VALVE_INPUTS), tables, strict=True)})
-    feedback = None
-    if controller is not None:
-        law = getattr(controller, "law", None)
-        if not callable(law):
-            raise ParameterError("controller", "must be a FeedbackController (see "
-                                 "compressor_control.surge_control)")
-        feedback = pack.with_sensor_noise(law(system), controller, t_final)
-    n_controller = pack.controller_states(feedback)
-    names, actuators, first_controller = pack.state_layout(system, n_controller)
+    feedback = _feedback(system, run.controller, t_final)
+    names, actuators, first_controller = pack.state_layout(system,
+                                                           pack.controller_states(feedback))
     rotor_state = names.index(ROTOR_STATE) if system.rotor is not None else -1
-    model = pack.model(system, h=h, pressure_dependent=pressure_dependent,
-                       switched_cutoff=switched_cutoff, feedback=feedback, actuators=actuators,
-                       first_controller=first_controller, rotor_state=rotor_state)
-    start_speed = speed if system.rotor is not None else float(tables[0][1][0])
-    op, x0, p_2 = _initial(system, initial_state, start_speed, tables, pressure_dependent,
-                           len(names), actuators)
+    model = pack.model(system, h=h, pressure_dependent=run.pressure_dependent,
+                       switched_cutoff=run.switched_cutoff, feedback=feedback,
+                       actuators=actuators, first_controller=first_controller,
+                       rotor_state=rotor_state)
+    start_speed = run.start_speed if system.rotor is not None else float(tables[0][1][0])
+    op, x0, p_2 = _initial(system, run.initial_state, start_speed, tables,
+                           run.pressure_dependent, len(names), actuators)
     if rotor_state >= 0:
         x0[rotor_state] = start_speed
-    declared = pack.declared_kinks(corners, feedback, initial_state is not None, t_final, h)
+    declared = pack.declared_kinks(corners, feedback, run.initial_state is not None, t_final,
+                                   h)
     pre = 2 * longest + 8 if longest else 2
-    n_lines = model.chains.n_lines
-    grid = pack.grid(2 * pre + 1024, len(names), n_lines)  # a window that slides (small: no
-    #                                                        page faults)
-    _fill_start(system, grid, pre, x0, p_2, op, pressure_dependent)
-    wanted, columns, keep = _chosen(system, names, switched_cutoff, feedback,
+    grid = pack.grid(2 * pre + 1024, len(names), model.chains.n_lines)  # a window that
+    #                                                     slides (small: no page faults)
+    _fill_start(system, grid, pre, x0, p_2, op, run.pressure_dependent)
+    wanted, columns, keep = _chosen(system, names, run.switched_cutoff, feedback,
                                     model.chains.end_columns)
-    n_rows = len(wanted) + len(keep) + 1 + len(system.inputs)
-    t = _output_times(T, t_final, output_rate, n_rows)
+    t = _output_times(run.T, t_final, run.output_rate,
+                      len(wanted) + len(keep) + 1 + len(system.inputs))
     result = pack.record(t / h, keep, columns)
-    mode = 1 if x0[0] >= 0 else -1
-    state = pack.progress(len(names), pre, mode, *declared, feedback=feedback)
-    if dry_run:
+    state = pack.progress(len(names), pre, 1 if x0[0] >= 0 else -1, *declared,
+                          feedback=feedback)
+    if run.dry_run:
         return RunPlan(steps=n_grid, step=h, samples=t.size)
     state = _run(model, pack.inputs(tables), grid, state,
                  pack.work(system, feedback), pack.stages(len(names)), result, n_grid,
-                 h, progress, sampler.caller(controller, feedback))
+                 h, run.progress, sampler.caller(run.controller, feedback))
     response = _response(system, result, state, h, t, values, wanted,
-                         [names[k] for k in keep], steps_per_delay, output_rate)
+                         [names[k] for k in keep], steps_per_delay, run.output_rate)
     _warn_beyond_measured(system, response)
     _warn_regime(system, response)
     return response
+
+
+def _feedback(system, controller, t_final):
+    """The compiled law of ``controller`` on ``system`` (with its sensor noise), or None."""
+    if controller is None:
+        return None
+    law = getattr(controller, "law", None)
+    if not callable(law):
+        raise ParameterError("controller", "must be a FeedbackController (see "
+                             "compressor_control.surge_control)")
+    return pack.with_sensor_noise(law(system), controller, t_final)
 
 
 def _step(system, max_step):
@@ -323,37 +286,26 @@ def _warn_regime(system, response):
                          density=line.density, area=line.area, where="simulate")
 
 
-def _simulate_moc(system, T, t_final, output_rate, values, reaches, friction, refused,
-                  dry_run):
+def _simulate_moc(run):
     """``simulate`` with the line solved by the method of characteristics."""
-    if system.pipeline is None:
-        raise ParameterError("line_model", '"moc" needs a system with a pipeline')
-    if not system.single_line:
-        raise ParameterError("line_model", '"moc" runs the paper\'s single discharge line '
-                             "to a plenum, not a chain")
-    for name, value in refused.items():
-        if value is not None:
-            raise ParameterError(name, 'is not available with line_model="moc"')
-    dynamic = [name for name in system.valve_inputs if system.actuator(name).is_dynamic]
-    if dynamic:
-        raise ParameterError("line_model", f'"moc" runs without valve actuators; the system '
-                             f"has {dynamic}")
-    t = _output_times(T, t_final, output_rate, 6 + 2 + len(system.inputs) + 1)  # rows
+    system, values = run.system, run.values
+    t = _output_times(run.T, run.t_final, run.output_rate,
+                      6 + 2 + len(system.inputs) + 1)  # rows
     samples = {name: pack._evaluate(name, value, t) if callable(value) else np.full(
         1, _checks.real(name, value)) for name, value in values.items()}
     _check_ranges(system, samples)
-    reaches = 32 if reaches is None else reaches
+    reaches = 32 if run.reaches is None else run.reaches
     steps, step = moc.system_run_size(system.pipeline, t[-1], reaches)
-    if dry_run:
+    if run.dry_run:
         return RunPlan(steps=steps, step=step, samples=t.size)
     outputs, states, names = moc.simulate_system(system, t, values, reaches=reaches,
-                                                 friction=friction)
+                                                 friction=run.friction)
     response = ct.TimeResponseData(
         t, outputs, states, _input_rows(system, values, t), output_labels=names,
         state_labels=["m_c", "p_2"], input_labels=["speed", *system.valve_inputs],
         title="compressor_control.simulate (MOC line)", sysname="compression_system",
         params={"line_model": "moc", "reaches": reaches, "step": system.pipeline.tau / reaches,
-                "output_rate": output_rate, "p_ambient": system.p_ambient})
+                "output_rate": run.output_rate, "p_ambient": system.p_ambient})
     _warn_beyond_measured(system, response)
     _warn_regime(system, response)
     return response
@@ -362,7 +314,7 @@ def _simulate_moc(system, T, t_final, output_rate, values, reaches, friction, re
 def _check_steps(n_grid, n_tabulated, max_step):
     """Refuse a run of too many steps, or whose inputs tabulated at every half step (times,
     values, kink flags: 17 bytes a sample) would not fit."""
-    name = "max_step" if max_step < _DEFAULT_MAX_STEP else "t_final"
+    name = "max_step" if max_step < DEFAULT_MAX_STEP else "t_final"
     if n_grid > MAX_STEPS:
         raise ParameterError(name, f"the run would take {n_grid:.3g} steps, more than "
                                    f"MAX_STEPS = {MAX_STEPS:.0e}")
@@ -384,7 +336,7 @@ def _output_times(T, t_final, output_rate, n_rows):
         _check_record(T.size, n_rows, "t_final")
         return T
     _check_record(math.floor(t_final * output_rate * (1 + 1e-12)) + 1, n_rows,
-                  "output_rate" if output_rate > _DEFAULT_OUTPUT_RATE else "t_final")
+                  "output_rate" if output_rate > DEFAULT_OUTPUT_RATE else "t_final")
     t = np.arange(0.0, t_final + 0.5 / output_rate, 1.0 / output_rate)
     return t[t <= t_final * (1 + 1e-12)]
 

@@ -417,3 +417,18 @@ def test_bad_courant_numbers_are_refused_by_name():
         simulate_line(line, 1.0, convective=True, courant=1.0, **ends)
     with pytest.raises(ParameterError, match="^convective:"):
         simulate_line(line, 1.0, convective="yes", **ends)
+
+
+def test_friction_laws_have_one_public_home_and_the_old_names_warn():
+    """The laws live in components.friction; compressor_control.moc names only its solver
+    and reads the laws it once re-exported from there, with a DeprecationWarning."""
+    import compressor_control.moc as moc_facade
+    from compressor_control.components import friction
+
+    assert moc_facade.__all__ == ["Boundary", "simulate_line"]
+    for name in ("BlasiusFriction", "LinearFriction", "QuadraticFriction",
+                 "VardyBrownFriction", "ZielkeFriction"):
+        with pytest.warns(DeprecationWarning, match=f"moc.{name} is deprecated: import it"):
+            assert getattr(moc_facade, name) is getattr(friction, name)
+    with pytest.raises(AttributeError, match="no attribute 'Nothing'"):
+        moc_facade.Nothing  # noqa: B018

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..components import interconnect, piping
 from ..components.delay import Delay
-from ..components.line_law import arriving, end_rates, end_size, leaving
+from ..components.line.law import arriving, end_rates, end_size, leaving
 from ..signals import line_states
 
 __all__ = ["chain_blocks", "line_end_blocks"]

@@ -13,7 +13,7 @@ from numba import njit
 
 from .._jit import KERNEL_INLINE
 from ..components.greitzer import CONVERGED, valve_junction
-from ..components.line_law import arriving, end_rates, end_size, leaving, line_state, with_cutoff
+from ..components.line.law import arriving, end_rates, end_size, leaving, line_state, with_cutoff
 from ..components.piping import (
     INLET,
     OUTLET,

@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import _checks
 from ..components.feedback import no_feedback
-from ..components.line_law import LineLaw, line_state
+from ..components.line.law import LineLaw, line_state
 from ..components.piping import INLET, OUTLET, PLENUM, THROTTLE
 from ..components.valves import NO_VALVE
 from ..errors import ParameterError

@@ -1,9 +1,10 @@
-"""The Krus line of Fig. 8 as compiled laws, written once.
+"""The Krus line of Fig. 8 as compiled laws, written once, and the paper's §4 cut-off ω_l
+switched by the sign of the flow (Fig. 18; :class:`SwitchedCutoff`, :func:`with_cutoff`).
 
 :class:`~compressor_control.TransmissionLine` builds its LTI blocks from these functions
 (their coefficients are the law evaluated at unit vectors, exact because the law is linear)
 and the simulator's kernel calls them at every step. Sign convention and symbols as in
-:mod:`compressor_control.components.line`: flows entering the line are positive; the wave
+:mod:`compressor_control.components.line.model`: flows entering the line are positive; the wave
 leaving an end is c = p + Z0 q; the wave arriving at an end passes G (a low-pass at ω_l,
 then the lead-lag (s/ω_n + 1)/(s/ω_d + 1)) and adds to H q, giving
 
@@ -18,12 +19,14 @@ friction lead-lags, all in Pa; their order is :func:`compressor_control.signals.
 """
 
 import math
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from .._jit import INLINE, LAW
+from ... import _checks
+from ..._jit import INLINE, LAW
 
 
 class LineLaw(NamedTuple):
@@ -163,3 +166,29 @@ def line_body(st, x, q_i, p_j, c_j_delayed, c_i_delayed, dx):
     p_i = psi_i + st.z0 * q_i
     line_rates(st, x, 0, c_j_delayed, c_i_delayed, q_i, q_j, dx)
     return p_i, q_j, leaving(st, p_i, q_i), leaving(st, p_j, q_j)
+
+
+@dataclass(frozen=True, kw_only=True)
+class SwitchedCutoff:
+    """ω_l switched by the sign of the line flow (paper §4, Fig. 18), with hysteresis.
+
+    Parameters
+    ----------
+    positive : float
+        ω_l·τ while the flow is positive (the paper: 1.4, i.e. 31.7 rad/s).
+    negative : float
+        ω_l·τ during reverse flow (the paper: 4.0).
+    hysteresis : float, default 0.05
+        Half-width of the relay's band in kg/s: switch to ``negative`` when
+        ṁ_c < -hysteresis, back to ``positive`` when ṁ_c > +hysteresis, so
+        the filter does not chatter around zero flow.
+    """
+
+    positive: float
+    negative: float
+    hysteresis: float = 0.05
+
+    def __post_init__(self):
+        _checks.positive("positive", self.positive)
+        _checks.positive("negative", self.negative)
+        _checks.nonnegative("hysteresis", self.hysteresis)

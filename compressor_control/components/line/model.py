@@ -31,15 +31,13 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 
-from .. import _checks
-from ..errors import ParameterError
-from ..signals import line_states
-from . import interconnect as _interconnect
-from .cutoff import SwitchedCutoff
-from .delay import Delay, checked_order, pade_tf
-from .delay_systems import from_blocks
-from .exact_line import exact_two_port
-from .friction import (
+from ... import _checks
+from ...errors import ParameterError
+from ...signals import line_states
+from .. import interconnect as _interconnect
+from ..delay import Delay, checked_order, pade_tf
+from ..delay_systems import from_blocks
+from ..friction import (
     BLASIUS_TANGENT,
     LinearFriction,
     VardyBrownFriction,
@@ -51,7 +49,7 @@ from .friction import (
     steady_resistance,
     unsteady_filters,
 )
-from .line_law import (
+from .law import (
     LineLaw,
     LineState,
     arriving,
@@ -61,8 +59,9 @@ from .line_law import (
     line_state,
     rescaled,
 )
+from .response import exact_two_port
 
-__all__ = ["SwitchedCutoff", "TransmissionLine", "blasius_resistance"]
+__all__ = ["TransmissionLine", "blasius_resistance"]
 
 #: Signal names of the two-port, in order.
 TWO_PORT_INPUTS = ("q_i", "p_j")
@@ -185,7 +184,7 @@ class TransmissionLine:
         return self._filters
 
     def law(self, *, gamma: float = 1.4, pressure_dependent: bool = False) -> LineLaw:
-        """The parameters of the compiled line laws (:mod:`~.line_law`); ``gamma`` and
+        """The parameters of the compiled line laws (:mod:`~.law`); ``gamma`` and
         ``pressure_dependent`` for the paper's §4 line that follows the pressure.
 
         Parameters
@@ -337,7 +336,7 @@ class TransmissionLine:
         """The line alone in time, with its delays exact, from steady flow at the inputs' t = 0.
 
         RK4 on the filter states at h = τ/``steps_per_delay`` on the compiled law the
-        coupled simulator steps (:mod:`~compressor_control.components.line_response`).
+        coupled simulator steps (:mod:`~compressor_control.components.line.response`).
 
         Parameters
         ----------
@@ -373,7 +372,7 @@ class TransmissionLine:
         if timepts is not None:
             warnings.warn("timepts is deprecated: give the times (python-control's T) as "
                           "t_final, as simulate takes them", DeprecationWarning, stacklevel=2)
-        from .line_response import line_response
+        from .response import line_response
 
         return line_response(self, t_final, q_i, p_j, timepts=timepts,
                              steps_per_delay=steps_per_delay)
@@ -558,7 +557,7 @@ class TransmissionLine:
             If fewer than ``count`` peaks exist below (2 count + 1) π/τ (a heavily
             damped line has no peak left).
         """
-        from .line_response import resonances
+        from .response import resonances
 
         return resonances(self, count, model)
 
@@ -585,7 +584,7 @@ class TransmissionLine:
                 Delay(self.tau, "c_j", "c_j_delayed", f"{name}_delay_ji")]
 
     def _body_matrices(self):
-        """(A, B, C, D) of :func:`~.line_law.line_body` over its active states."""
+        """(A, B, C, D) of :func:`~.law.line_body` over its active states."""
         st = self._state
         active = self._active_states()
         n = 2 * end_size(st)

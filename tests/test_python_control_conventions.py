@@ -1,4 +1,4 @@
-"""Hardening (issue #12): python-control's conventions — named signals, T and U, results that
+"""python-control's conventions — named signals, T and U, results that
 plot, loops with integral action, warnings where a result is an approximation.
 
 Each test here failed on main before the fix it guards.
@@ -189,7 +189,7 @@ def test_stable_gain_range_scales_any_dynamic_controller():
 
 @pytest.mark.parametrize("order", [1, 3, 8, 20])
 def test_the_pade_bandwidth_is_where_the_approximant_leaves_the_delay_by_one_percent(order):
-    from test_hardening import exact_pade
+    from test_pade_orders import exact_pade
 
     from compressor_control.components.delay import pade_bandwidth
 

@@ -19,7 +19,11 @@ from compressor_control import (
 from compressor_control import surge_control as sc
 from compressor_control.analysis import flow_reversals
 from compressor_control.cli import main
-from compressor_control.components.friction import VardyBrownFriction, ZielkeFriction
+from compressor_control.components.friction import (
+    RIG_FRICTION_LAWS,
+    VardyBrownFriction,
+    ZielkeFriction,
+)
 from compressor_control.components.gas import Gas
 from compressor_control.components.line import SwitchedCutoff, TransmissionLine
 from compressor_control.components.piping import Volume
@@ -31,7 +35,7 @@ from compressor_control.config import (
     same_rig,
     save_rig,
 )
-from compressor_control.config.schema import PARTS, SCHEMA, reference
+from compressor_control.config.schema import LINE_KEYS, PARTS, SCHEMA, reference
 from compressor_control.model.system import CompressionSystem
 from compressor_control.rigs import MEASURED_SPEEDS, van_helvoirt_2007
 
@@ -231,6 +235,40 @@ def test_a_line_with_frequency_dependent_friction_round_trips(tmp_path, friction
     system, back = load_config(save_rig(tmp_path / "friction.toml", rig, run))
     assert same_rig(system, rig) and same_rig(back, run)
     assert system.pipeline.friction == friction
+
+
+def test_the_friction_keys_are_the_laws_own_rig_forms():
+    """The schema's friction choice and keys are read from each law's rig_form (a new law is
+    its class, its form and its entry in RIG_FRICTION_LAWS): the kinds in order after
+    "steady", and every law's key with its check and unit, saying which laws take it."""
+    keys = {key.name: key for key in LINE_KEYS}
+    forms = [law.rig_form for law in RIG_FRICTION_LAWS]
+    assert keys["friction"].choices == ("steady", "zielke", "vardy_brown")
+    for form in forms:
+        assert f"{form.kind} ({form.doc})" in keys["friction"].doc
+        for key in form.keys:
+            assert (keys[key.name].kind, keys[key.name].unit) == (key.check, key.unit)
+            assert form.kind in keys[key.name].doc and keys[key.name].default is None
+    assert "with vardy_brown)" in keys["reynolds"].doc
+
+
+def test_a_friction_law_outside_the_registry_is_refused_on_save(tmp_path):
+    """save_rig once wrote any unsteady law as "vardy_brown": a law the registry does not
+    hold (here a subclass, which the line accepts) is refused by name."""
+
+    @dataclasses.dataclass(frozen=True)
+    class Tuned(VardyBrownFriction):
+        pass
+
+    from compressor_control import ParameterError
+
+    preset = van_helvoirt_2007()
+    rig = dataclasses.replace(preset, pipeline=dataclasses.replace(
+        preset.pipeline, friction=Tuned(1.81e-5, 1.5e5), resistance=None, omega_l=math.inf))
+    with pytest.raises(ParameterError, match="^friction: a rig file's line takes the "
+                                             "friction laws .* not Tuned"):
+        save_rig(tmp_path / "tuned.toml", rig, RunSettings(1.0, 15723.0, 0.5, {}))
+    assert not (tmp_path / "tuned.toml").exists()
 
 
 @pytest.mark.parametrize(("new", "key"), [

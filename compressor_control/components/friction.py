@@ -10,6 +10,7 @@ tangent ∂j/∂Q: equal to the secant for the linear law, twice it for the quad
 import math
 import warnings
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from scipy.optimize import nnls
@@ -17,6 +18,7 @@ from scipy.special import jn_zeros, jve, polygamma
 
 from .. import _checks
 from ..errors import ApproximationWarning, ParameterError
+from .rig_form import RigForm, RigKey
 
 #: Blasius' smooth-pipe law, the paper's Eq. 15: R' = BLASIUS_COEFFICIENT Re^BLASIUS_EXPONENT
 #: μ / D², the resistance per unit length for the mean velocity (Darcy's f = 0.3164 Re^(-1/4)).
@@ -28,10 +30,10 @@ BLASIUS_TANGENT = 1.0 + BLASIUS_EXPONENT
 CRITICAL_REYNOLDS = 2300.0
 
 __all__ = ["BLASIUS_COEFFICIENT", "BLASIUS_EXPONENT", "BLASIUS_TANGENT", "CRITICAL_REYNOLDS",
-           "FIT_BAND", "KINDS", "MAX_LOSS", "BlasiusFriction", "LinearFriction",
-           "QuadraticFriction", "VardyBrownFriction", "ZielkeFriction", "blasius_resistance",
-           "check_regime", "checked_resistance", "diameter_of", "friction_factor", "secant",
-           "steady_resistance", "unsteady_filters"]
+           "FIT_BAND", "KINDS", "MAX_LOSS", "RIG_FRICTION_LAWS", "BlasiusFriction",
+           "LinearFriction", "QuadraticFriction", "VardyBrownFriction", "ZielkeFriction",
+           "blasius_resistance", "check_regime", "checked_resistance", "diameter_of",
+           "friction_factor", "secant", "steady_resistance", "unsteady_filters"]
 
 
 @dataclass(frozen=True)
@@ -132,6 +134,13 @@ class BlasiusFriction:
                 / (d**2 * area))
 
 
+#: The keys the frequency-dependent laws share in a rig file.
+_VISCOSITY = RigKey(name="viscosity", check="positive", unit="Pa·s", doc="dynamic viscosity μ",
+                    required=True)
+_DIAMETER = RigKey(name="diameter", check="positive", unit="m",
+                   doc="the friction law's pipe diameter, default √(4A/π)")
+
+
 @dataclass(frozen=True)
 class ZielkeFriction:
     """Laminar friction with its frequency dependence (Zielke 1968): Poiseuille's steady part
@@ -155,6 +164,8 @@ class ZielkeFriction:
 
     viscosity: float
     diameter: float | None = None
+    rig_form: ClassVar[RigForm] = RigForm(kind="zielke", doc="laminar, frequency-dependent",
+                                          keys=(_VISCOSITY, _DIAMETER))
 
     def __post_init__(self):
         _checks.positive("viscosity", self.viscosity)
@@ -231,6 +242,11 @@ class VardyBrownFriction:
     viscosity: float
     reynolds: float
     diameter: float | None = None
+    rig_form: ClassVar[RigForm] = RigForm(
+        kind="vardy_brown", doc="turbulent about reynolds, frequency-dependent",
+        keys=(_VISCOSITY, RigKey(name="reynolds", check="positive", unit="1",
+                                 doc="the mean flow's Reynolds number", required=True),
+              _DIAMETER))
 
     def __post_init__(self):
         _checks.positive("viscosity", self.viscosity)
@@ -578,3 +594,6 @@ def _optional_diameter(friction):
 #: The laws by kind, for error messages.
 KINDS = (LinearFriction, QuadraticFriction, BlasiusFriction, ZielkeFriction,
          VardyBrownFriction)
+#: The laws a rig file's line may name (``friction = ...``; "steady" is R alone), each with
+#: its :class:`~compressor_control.components.rig_form.RigForm`.
+RIG_FRICTION_LAWS = (ZielkeFriction, VardyBrownFriction)

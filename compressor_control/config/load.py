@@ -13,10 +13,11 @@ from types import MappingProxyType
 from .. import _atomic, _checks
 from ..components.actuators import Actuator
 from ..components.characteristic import CompressorMap
-from ..components.friction import VardyBrownFriction, ZielkeFriction
+from ..components.friction import RIG_FRICTION_LAWS
 from ..components.gas import Gas
 from ..components.line import SwitchedCutoff, TransmissionLine
 from ..components.piping import Volume
+from ..components.rig_form import from_rig_keys
 from ..components.rotor import Rotor
 from ..components.valves import IECValve, SquareRootThrottle
 from ..errors import ConfigError
@@ -147,23 +148,23 @@ def read_config(path) -> dict:
 
 def _friction(t, name="line"):
     """A builder of the line's friction law (None: steady), its keys checked for the law."""
-    kind = t["friction"]
-    needs = {"steady": (), "zielke": ("viscosity",), "vardy_brown": ("viscosity", "reynolds")}
-    for key in ("viscosity", "reynolds", "diameter"):
-        if key in needs[kind] and t[key] is None:
-            raise ConfigError(f"{name}.{key}", f"missing: friction = {kind!r} needs it")
-        if t[key] is not None and not needs[kind]:
-            raise ConfigError(f"{name}.{key}", "only with friction = 'zielke' or 'vardy_brown'")
-        if key == "reynolds" and t[key] is not None and kind == "zielke":
-            raise ConfigError(f"{name}.reynolds", "only with friction = 'vardy_brown'")
-    if kind == "steady":
+    laws = {law.rig_form.kind: law for law in RIG_FRICTION_LAWS}
+    law = laws.get(t["friction"])  # None: steady
+    taken = {key.name: key for key in law.rig_form.keys} if law else {}
+    for key in dict.fromkeys(k.name for other in laws.values() for k in other.rig_form.keys):
+        if key in taken and taken[key].required and t[key] is None:
+            raise ConfigError(f"{name}.{key}", f"missing: friction = {t['friction']!r} needs it")
+        if t[key] is not None and key not in taken:
+            users = [kind for kind, other in laws.items()
+                     if key in {k.name for k in other.rig_form.keys}]
+            raise ConfigError(f"{name}.{key}", "only with friction = "
+                              + " or ".join(repr(kind) for kind in users))
+    if law is None:
         if t["resistance"] is None and t["resistance_per_length"] is None:
             raise ConfigError(f"{name}.resistance", "give resistance_per_length or resistance "
                               "(or a friction law)")
         return None
-    if kind == "zielke":
-        return lambda: ZielkeFriction(t["viscosity"], t["diameter"])
-    return lambda: VardyBrownFriction(t["viscosity"], t["reynolds"], t["diameter"])
+    return lambda: from_rig_keys(law, t)
 
 
 def _system(v):

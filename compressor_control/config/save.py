@@ -17,9 +17,10 @@ import numpy as np
 
 from .. import _atomic
 from ..components.characteristic import CompressorMap, SpeedLine
-from ..components.friction import VardyBrownFriction, ZielkeFriction
+from ..components.friction import RIG_FRICTION_LAWS
 from ..components.line import TransmissionLine
 from ..components.piping import Volume
+from ..components.rig_form import rig_keys
 from ..components.valves import IECValve, SquareRootThrottle
 from ..errors import ParameterError
 from ..model.system import CompressionSystem
@@ -211,13 +212,11 @@ def _friction(law):
     """The [line] keys of a friction law (none for steady friction)."""
     if law is None:
         return {}
-    keys = {"friction": "zielke" if isinstance(law, ZielkeFriction) else "vardy_brown",
-            "viscosity": law.viscosity}
-    if isinstance(law, VardyBrownFriction):
-        keys["reynolds"] = law.reynolds
-    if law.diameter is not None:
-        keys["diameter"] = law.diameter
-    return keys
+    if type(law) not in RIG_FRICTION_LAWS:
+        raise ParameterError("friction", f"a rig file's line takes the friction laws "
+                             f"{[k.__name__ for k in RIG_FRICTION_LAWS]}, not "
+                             f"{type(law).__name__}")
+    return {"friction": law.rig_form.kind, **rig_keys(law)}
 
 
 def _controller(controller):

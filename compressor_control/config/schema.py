@@ -9,6 +9,7 @@ the file format does not know.
 
 from dataclasses import dataclass, field
 
+from ..components.friction import RIG_FRICTION_LAWS
 from ..signals import MEASUREMENTS, VALVE_INPUTS
 
 __all__ = ["KINDS", "PARTS", "REQUIRED", "SCHEMA", "Key", "Section", "reference", "section"]
@@ -148,6 +149,22 @@ def _valve(name, doc, *, types=("iec", "square_root")):
 
 
 #: The keys of a transmission line ([line] and a chain's line elements).
+def _friction_keys():
+    """A line's friction keys, from the laws' own rig-file forms: the choice of law, then
+    each law's keys (optional here: the loader asks for those the chosen law requires)."""
+    forms = [law.rig_form for law in RIG_FRICTION_LAWS]
+    named = ["steady (R alone, the paper's)", *(f"{form.kind} ({form.doc})" for form in forms)]
+    choice = Key("friction", "choice", "", f"the friction law: {', '.join(named[:-1])} or "
+                 f"{named[-1]}", "steady", choices=("steady", *(form.kind for form in forms)))
+    users = {}  # each key, with the laws that take it
+    for form in forms:
+        for key in form.keys:
+            users.setdefault(key.name, (key, []))[1].append(form.kind)
+    return (choice, *(Key(key.name, key.check, key.unit,
+                          f"{key.doc} (with {' or '.join(kinds)})", None)
+                      for key, kinds in users.values()))
+
+
 LINE_KEYS = (
 
     Key("length", "positive", "m", "L_p", REQUIRED, "length"),
@@ -163,13 +180,7 @@ LINE_KEYS = (
     Key("omega_l_tau", "positive_or_inf", "1", "ω_l τ (the paper: 2; inf: no low-pass)",
     2.0),
     Key("omega_l", "positive_or_inf", "rad/s", "ω_l", None, "omega_l"),
-    Key("friction", "choice", "", "the friction law: steady (R alone, the paper's), zielke "
-    "(laminar, frequency-dependent) or vardy_brown (turbulent about reynolds, "
-    "frequency-dependent)", "steady", choices=("steady", "zielke", "vardy_brown")),
-    Key("viscosity", "positive", "Pa·s", "dynamic viscosity μ (zielke, vardy_brown)", None),
-    Key("reynolds", "positive", "1", "the mean flow's Reynolds number (vardy_brown)", None),
-    Key("diameter", "positive", "m", "the friction law's pipe diameter (default √(4A/π))",
-    None),
+    *_friction_keys(),
 )
 LINE_GROUPS = (("pressure", "density"), ("temperature", "speed_of_sound"),
                ("omega_l_tau", "omega_l"))

@@ -49,3 +49,38 @@ def test_a_read_only_install_caches_in_the_user_folder(tmp_path):
     assert not list(site.rglob("*.nbi"))  # nothing written into the install
     assert f"data saved to '{tmp_path / 'cache'}" in runs[0].stdout
     assert f"data loaded from '{tmp_path / 'cache'}" in runs[1].stdout
+
+
+def test_a_change_to_any_compiled_layer_file_compiles_afresh(tmp_path):
+    """numba checks a cache against its own function's file only; the package keys its
+    caches by a fingerprint of every file compiled code can reach. Editing valves.py (not
+    the actuator's file) makes the next process compile the actuator law afresh in a new
+    folder, removes the earlier folder and the files numba wrote loose before the locator,
+    and the process after loads from the new folder."""
+    site = tmp_path / "site"
+    package = site / "compressor_control"
+    shutil.copytree(PACKAGE, package, ignore=shutil.ignore_patterns("__pycache__"))
+    cache = package / "components" / "__pycache__"
+    cache.mkdir()
+    loose = cache / "actuators.old-1.py311.nbi"  # as numba wrote before the locator
+    loose.write_bytes(b"stale")
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env.update(PYTHONPATH=str(site), NUMBA_DEBUG_CACHE="1")
+
+    def run():
+        done = subprocess.run([sys.executable, "-c", RUN], capture_output=True, text=True,
+                              env=env, timeout=600, cwd=tmp_path)
+        assert done.returncode == 0, done.stderr
+        assert float(done.stdout.split()[-1]) == pytest.approx(3.0, rel=1e-12)
+        return done.stdout
+
+    first = run()
+    folders = sorted(p.name for p in cache.iterdir() if p.is_dir())
+    assert len(folders) == 1 and folders[0].startswith("sources-")
+    assert f"data saved to '{cache / folders[0]}" in first and not loose.exists()
+    valves = package / "components" / "valves.py"
+    valves.write_text(valves.read_text() + "\n# an edit\n")
+    second = run()
+    (after,) = [p.name for p in cache.iterdir() if p.is_dir()]
+    assert after != folders[0] and f"data saved to '{cache / after}" in second
+    assert f"data loaded from '{cache / after}" in run()

@@ -27,7 +27,9 @@ from compressor_control.components.friction import (
 from compressor_control.components.gas import Gas
 from compressor_control.components.line import SwitchedCutoff, TransmissionLine
 from compressor_control.components.piping import Volume
+from compressor_control.components.rig_form import rig_keys
 from compressor_control.components.rotor import Rotor
+from compressor_control.components.valves import RIG_VALVES
 from compressor_control.config import (
     ConfigError,
     RunSettings,
@@ -35,7 +37,7 @@ from compressor_control.config import (
     same_rig,
     save_rig,
 )
-from compressor_control.config.schema import LINE_KEYS, PARTS, SCHEMA, reference
+from compressor_control.config.schema import LINE_KEYS, PARTS, REQUIRED, SCHEMA, reference
 from compressor_control.model.system import CompressionSystem
 from compressor_control.rigs import MEASURED_SPEEDS, van_helvoirt_2007
 
@@ -250,6 +252,42 @@ def test_the_friction_keys_are_the_laws_own_rig_forms():
             assert (keys[key.name].kind, keys[key.name].unit) == (key.check, key.unit)
             assert form.kind in keys[key.name].doc and keys[key.name].default is None
     assert "with vardy_brown)" in keys["reynolds"].doc
+
+
+def test_the_valve_sections_are_the_valve_laws_own_rig_forms():
+    """Each valve section's keys are its laws' rig forms (the throttle takes every law in
+    RIG_VALVES, the close-coupled valve the square-root law), each default the law's own
+    (one place for it: the dataclass), and a saved valve writes its form's keys."""
+    import dataclasses as dc
+
+    sections = {sec.name: sec for sec in SCHEMA}
+    for name, kinds in (("throttle", ("iec", "square_root")), ("close_coupled_valve", ("square_root",))):
+        sec = sections[name]
+        assert sec.keys[0].choices == kinds and tuple(sec.variants) == kinds
+        keys = {key.name: key for key in sec.keys}
+        for law in (law for law in RIG_VALVES if law.rig_form.kind in kinds):
+            assert sec.variants[law.rig_form.kind][1:] == tuple(k.name for k in
+                                                                 law.rig_form.keys)
+            for rig_key in law.rig_form.keys:
+                defaults = {f.name: f.default for f in dc.fields(law)}
+                assert keys[rig_key.name].default == (REQUIRED if rig_key.required
+                                                      else defaults[rig_key.name])
+    valve = IECValve(kv=300.0, characteristic="equal_percentage")
+    assert rig_keys(valve) == {"kv": 300.0, "x_t": 0.7, "temperature": 293.15,
+                               "characteristic": "equal_percentage", "rangeability": 50.0}
+
+
+def test_a_valve_law_outside_the_registry_is_refused_on_save(tmp_path):
+    from compressor_control import ParameterError
+
+    @dataclasses.dataclass(frozen=True)
+    class Tuned(SquareRootThrottle):
+        pass
+
+    rig = dataclasses.replace(van_helvoirt_2007(), bleed_valve=Tuned(gain=0.01))
+    with pytest.raises(ParameterError, match=r"^bleed_valve: a rig file holds the valve laws "
+                                             r"\['IECValve', 'SquareRootThrottle'\], not Tuned"):
+        save_rig(tmp_path / "tuned.toml", rig, RunSettings(1.0, 15723.0, 0.5, {}))
 
 
 def test_a_friction_law_outside_the_registry_is_refused_on_save(tmp_path):

@@ -8,9 +8,10 @@ and the rig-file docs page read these forms from one registry per choice
 a new law is its own class, its form and its test.
 """
 
+import dataclasses
 from typing import NamedTuple
 
-__all__ = ["RigForm", "RigKey", "from_rig_keys", "rig_keys"]
+__all__ = ["RigForm", "RigKey", "default_of", "from_rig_keys", "rig_keys"]
 
 
 class RigKey(NamedTuple):
@@ -27,7 +28,10 @@ class RigKey(NamedTuple):
     doc : str
         What it is, for the rig-file docs page.
     required : bool, default False
-        Whether the component needs it (else None gives the constructor's default).
+        Whether the component needs it (else a value not given takes the constructor's
+        default, read from the class: one place for it).
+    choices : tuple, default ()
+        The names a ``"choice"`` key may take.
     """
 
     name: str
@@ -35,6 +39,7 @@ class RigKey(NamedTuple):
     unit: str
     doc: str
     required: bool = False
+    choices: tuple = ()
 
 
 class RigForm(NamedTuple):
@@ -68,9 +73,10 @@ def rig_keys(component) -> dict:
             if getattr(component, key.name) is not None}
 
 
-def from_rig_keys(kind, values):
+def from_rig_keys(kind, values, **given):
     """An instance of the class ``kind`` from the rig-file ``values`` of its keys (a mapping;
-    a key not given or None takes the constructor's default).
+    a key not given or None takes the constructor's default), and arguments ``given`` from
+    elsewhere in the file (an IEC valve's ``gas``).
 
     Parameters
     ----------
@@ -78,6 +84,22 @@ def from_rig_keys(kind, values):
         A class with a ``rig_form``.
     values : mapping
         Key to value.
+    **given
+        Further constructor arguments.
     """
     return kind(**{key.name: values[key.name] for key in kind.rig_form.keys
-                   if values.get(key.name) is not None})
+                   if values.get(key.name) is not None}, **given)
+
+
+def default_of(kind, name):
+    """The default of the dataclass ``kind``'s field ``name`` (None where it has none).
+
+    Parameters
+    ----------
+    kind : type
+        A dataclass.
+    name : str
+        One of its fields.
+    """
+    found = next(f for f in dataclasses.fields(kind) if f.name == name)
+    return None if found.default is dataclasses.MISSING else found.default

@@ -10,7 +10,7 @@ linearisation) and the inverse :meth:`upstream_pressure` (for equilibria). Flow 
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal, NamedTuple
+from typing import ClassVar, Literal, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -20,8 +20,9 @@ from .. import _checks
 from .._jit import INLINE, LAW
 from ..errors import ParameterError
 from .gas import Gas
+from .rig_form import RigForm, RigKey
 
-__all__ = ["IECValve", "SquareRootThrottle"]
+__all__ = ["RIG_VALVES", "IECValve", "SquareRootThrottle"]
 
 #: N6 of IEC 60534-2-1 for Kv, kg/h, kPa and kg/m³, converted to kg/s and Pa.
 N6_SI = 3.16 / 3600.0 / math.sqrt(1000.0)
@@ -226,6 +227,9 @@ class SquareRootThrottle(_Valve):
     """
 
     gain: float
+    rig_form: ClassVar[RigForm] = RigForm(kind="square_root", doc="ṁ = k u √Δp", keys=(
+        RigKey(name="gain", check="positive", unit="kg/(s·√Pa)", doc="k of ṁ = k u √Δp",
+               required=True),))
 
     def __post_init__(self):
         _checks.positive("gain", self.gain)
@@ -320,7 +324,16 @@ class IECValve(_Valve):
     temperature: float = 293.15
     characteristic: Literal["linear", "equal_percentage"] = "linear"
     rangeability: float = 50.0
-    gas: Gas = field(default_factory=Gas)
+    gas: Gas = field(default_factory=Gas)  # a rig file's [gas]
+    rig_form: ClassVar[RigForm] = RigForm(kind="iec", doc="IEC 60534-2-1, compressible", keys=(
+        RigKey(name="kv", check="positive", unit="m³/h", doc="rated flow coefficient",
+               required=True),
+        RigKey(name="x_t", check="positive", unit="1", doc="pressure-ratio factor at choking"),
+        RigKey(name="temperature", check="positive", unit="K", doc="inlet temperature"),
+        RigKey(name="characteristic", check="choice", unit="", doc="trim",
+               choices=("linear", "equal_percentage")),
+        RigKey(name="rangeability", check="positive", unit="1",
+               doc="rangeability of the equal-percentage trim")))
 
     def __post_init__(self):
         _checks.positive("kv", self.kv)
@@ -382,3 +395,8 @@ class IECValve(_Valve):
             hi *= 2.0
         return brentq(lambda p: self.mass_flow(p, down, opening) - m, down, hi,
                       xtol=1e-12 * hi, rtol=1e-14)
+
+
+#: The valve laws a rig file's valve sections may name (``type = ...``), each with its
+#: :class:`~compressor_control.components.rig_form.RigForm`.
+RIG_VALVES = (IECValve, SquareRootThrottle)

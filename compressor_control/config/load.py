@@ -4,6 +4,7 @@ Every error is a :class:`~compressor_control.ConfigError` naming the key as writ
 (``controller.kp``, ``actuators.bleed_opening.time_constant``) and the value given.
 """
 
+import dataclasses
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -19,7 +20,7 @@ from ..components.line import SwitchedCutoff, TransmissionLine
 from ..components.piping import Volume
 from ..components.rig_form import from_rig_keys
 from ..components.rotor import Rotor
-from ..components.valves import IECValve, SquareRootThrottle
+from ..components.valves import RIG_VALVES
 from ..errors import ConfigError
 from ..model.system import CompressionSystem
 from ..signals import VALVE_INPUTS
@@ -217,10 +218,12 @@ def _compressor(c):
 
 
 def _valve(name, t, gas):
-    if t["type"] == "square_root":
-        return checked(name, lambda: SquareRootThrottle(gain=t["gain"]), same("gain"))
-    keys = ("kv", "x_t", "temperature", "characteristic", "rangeability")
-    return checked(name, lambda: IECValve(**{k: t[k] for k in keys}, gas=gas), same(*keys))
+    """The valve law ``t["type"]`` names, from its own rig-file form (the file's gas where
+    the law has one)."""
+    law = next(law for law in RIG_VALVES if law.rig_form.kind == t["type"])
+    given = {"gas": gas} if "gas" in {f.name for f in dataclasses.fields(law)} else {}
+    return checked(name, lambda: from_rig_keys(law, t, **given),
+                   same(*(key.name for key in law.rig_form.keys)))
 
 
 def _piping(v, name, gas):

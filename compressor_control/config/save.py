@@ -21,7 +21,7 @@ from ..components.friction import RIG_FRICTION_LAWS
 from ..components.line import TransmissionLine
 from ..components.piping import Volume
 from ..components.rig_form import rig_keys
-from ..components.valves import IECValve, SquareRootThrottle
+from ..components.valves import RIG_VALVES
 from ..errors import ParameterError
 from ..model.system import CompressionSystem
 from ..simulation.pack import PiecewiseLinear
@@ -182,17 +182,15 @@ def _neighbours(x, reach=4):
 
 
 def _valve(name, valve, gas):
-    if type(valve) is SquareRootThrottle:
-        return {"type": "square_root", "gain": valve.gain}
-    if type(valve) is IECValve:
-        if valve.gas != gas:
-            raise ParameterError(name, "its gas differs from the system's: a rig file has one "
-                                 "[gas]")
-        return {"type": "iec", "kv": valve.kv, "x_t": valve.x_t,
-                "temperature": valve.temperature, "characteristic": valve.characteristic,
-                "rangeability": valve.rangeability}
-    raise ParameterError(name, f"a rig file holds IEC and square-root valves, not "
-                         f"{type(valve).__name__}")
+    """A valve's section, from its law's own rig-file form."""
+    if type(valve) not in RIG_VALVES:
+        raise ParameterError(name, f"a rig file holds the valve laws "
+                             f"{[law.__name__ for law in RIG_VALVES]}, not "
+                             f"{type(valve).__name__}")
+    if getattr(valve, "gas", gas) != gas:
+        raise ParameterError(name, "its gas differs from the system's: a rig file has one "
+                             "[gas]")
+    return {"type": valve.rig_form.kind, **rig_keys(valve)}
 
 
 def _line(line):

@@ -10,6 +10,8 @@ the file format does not know.
 from dataclasses import dataclass, field
 
 from ..components.friction import RIG_FRICTION_LAWS
+from ..components.rig_form import default_of
+from ..components.valves import RIG_VALVES
 from ..signals import MEASUREMENTS, VALVE_INPUTS
 
 __all__ = ["KINDS", "PARTS", "REQUIRED", "SCHEMA", "Key", "Section", "reference", "section"]
@@ -128,24 +130,19 @@ class Section:
 
 
 def _valve(name, doc, *, types=("iec", "square_root")):
-    keys = (
-        Key("type", "choice", "", "the valve law", REQUIRED, choices=types),
-        Key("kv", "positive", "m³/h", "rated flow coefficient (iec)", REQUIRED, "kv"),
-        Key("x_t", "positive", "1", "pressure-ratio factor at choking (iec)", 0.7, "x_t"),
-        Key("temperature", "positive", "K", "inlet temperature (iec)", 293.15, "temperature"),
-        Key("characteristic", "choice", "", "trim (iec)", "linear", "characteristic",
-            choices=("linear", "equal_percentage")),
-        Key("rangeability", "positive", "1", "rangeability of the equal-percentage trim (iec)",
-            50.0, "rangeability"),
-        Key("gain", "positive", "kg/(s·√Pa)", "k of ṁ = k u √Δp (square_root)", REQUIRED,
-            "gain"),
-    )
-    variants = {"iec": ("type", "kv", "x_t", "temperature", "characteristic", "rangeability"),
-                "square_root": ("type", "gain")}
-    return Section(name, doc, ("IECValve", "SquareRootThrottle"),
-                   tuple(k for k in keys if any(k.name in variants[t] for t in types)),
+    """A valve section: its law's ``type``, then each law's keys from its own rig-file form
+    (defaults from the law's class)."""
+    laws = [law for law in RIG_VALVES if law.rig_form.kind in types]
+    keys = [Key("type", "choice", "", "the valve law", REQUIRED, choices=types)]
+    for law in laws:
+        form = law.rig_form
+        keys += [Key(key.name, key.check, key.unit, f"{key.doc} ({form.kind})",
+                     REQUIRED if key.required else default_of(law, key.name), key.name,
+                     choices=key.choices) for key in form.keys]
+    return Section(name, doc, tuple(law.__name__ for law in RIG_VALVES), tuple(keys),
                    required=name == "throttle", derived={"gas": "the [gas] section"},
-                   variants={t: variants[t] for t in types})
+                   variants={law.rig_form.kind: ("type", *(k.name for k in law.rig_form.keys))
+                             for law in laws})
 
 
 #: The keys of a transmission line ([line] and a chain's line elements).

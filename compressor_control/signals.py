@@ -57,6 +57,7 @@ __all__ = [
     "VALVE_INPUTS",
     "greitzer_states",
     "line_states",
+    "state_names",
     "unit",
 ]
 
@@ -161,6 +162,36 @@ def line_states(prefix: str = "line", *, lowpass: bool = True, friction: int = 0
         names += [f"{g}_lowpass"] if lowpass else []
         names += [f"{g}_leadlag", h, *(f"{g}_friction{k}" for k in range(friction))]
     return tuple(f"{prefix}_{name}" for name in names)
+
+
+def state_names(*, plenum: bool, lines, volumes, rotor: bool, positions,
+                pade_order: int = 0) -> list:
+    """A system's states in their one order, for the kernel and the python-control models:
+    the Greitzer block's, each line's filters (with its Padé delay states), the volumes'
+    pressures, the rotor's speed, the dynamic actuators' positions.
+
+    Parameters
+    ----------
+    plenum : bool
+        Whether the system has a plenum.
+    lines : sequence of (str, bool, int)
+        Each line's name, whether its low-pass states are kept, and its friction lead-lags
+        per end.
+    volumes : sequence of str
+        The volumes' names (a state ``<name>_p`` each).
+    rotor : bool
+        Whether the speed is a state.
+    positions : sequence of str
+        The position states of the dynamic actuators, in slot order.
+    pade_order : int, default 0
+        Padé states per delay of each line (0: the delays exact, no states).
+    """
+    names = list(greitzer_states(plenum))
+    for name, lowpass, friction in lines:
+        names += line_states(name, lowpass=lowpass, friction=friction)
+        names += [f"{name}_delay_{d}_x{k}" for d in ("ij", "ji") for k in range(pade_order)]
+    names += [f"{volume}_p" for volume in volumes]
+    return names + ([ROTOR_STATE] if rotor else []) + list(positions)
 
 
 if (SIMULATION_OUTPUTS[OUT_POSITION] != POSITIONS[0] or SIMULATION_OUTPUTS[OUT_COMMAND] !=

@@ -42,7 +42,7 @@ from ..components.line import TransmissionLine
 from ..components.rotor import NO_ROTOR, Rotor, RotorLaw
 from ..components.valves import NO_VALVE, IECValve, SquareRootThrottle
 from ..errors import ConvergenceError, ParameterError
-from ..signals import ROTOR_STATE, VALVE_INPUTS, greitzer_states, line_states
+from ..signals import ROTOR_STATE, VALVE_INPUTS, state_names
 from . import linear, nonlinear, stability
 from .operating_point import OperatingPoint
 
@@ -256,18 +256,16 @@ class CompressionSystem:
         pade_order : int, optional
             Padé order of the line's delays (their states included), or none.
         """
-        names = list(greitzer_states(self.has_plenum))
         lines, points = self.piping_nodes
-        order = checked_order(pade_order) if pade_order is not None and lines else 0
-        for name, line in lines:
-            names += line_states(name, lowpass=math.isfinite(line.omega_l),
-                                 friction=line.friction_count)
-            names += [f"{name}_delay_{d}_x{k}" for d in ("ij", "ji") for k in range(order)]
-        names += [f"{p.volume}_p" for p in points if p.volume is not None]
-        if self.rotor is not None:
-            names.append(ROTOR_STATE)
-        return names + [position_state(name) for name in self.valve_inputs
-                        if self.actuator(name).is_dynamic]
+        return state_names(
+            plenum=self.has_plenum,
+            lines=[(name, math.isfinite(line.omega_l), line.friction_count)
+                   for name, line in lines],
+            volumes=[p.volume for p in points if p.volume is not None],
+            rotor=self.rotor is not None,
+            positions=[position_state(name) for name in self.valve_inputs
+                       if self.actuator(name).is_dynamic],
+            pade_order=checked_order(pade_order) if pade_order is not None and lines else 0)
 
     def actuator(self, name: str) -> Actuator:
         """The actuator of valve input ``name`` (an instantaneous one if none was given).

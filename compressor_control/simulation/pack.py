@@ -17,7 +17,13 @@ from ..components.line.law import LineLaw, line_state
 from ..components.piping import INLET, OUTLET, PLENUM, THROTTLE
 from ..components.valves import NO_VALVE
 from ..errors import ParameterError
-from ..signals import POSITIONS, ROTOR_STATE, VALVE_INPUTS, greitzer_states, line_states
+from ..signals import (
+    POSITIONS,
+    VALVE_INPUTS,
+    greitzer_states,
+    line_states,
+    state_names,
+)
 from . import sampler
 from .structures import (
     CACHED_LAST,
@@ -252,22 +258,20 @@ def state_layout(system, n_controller: int):
     Names as in :mod:`compressor_control.signals`; the line's low-pass states are kept in the
     kernel's vector even without a low-pass (held constant) and dropped from the result.
     """
-    names = list(greitzer_states(system.has_plenum))
     lines, points = system.piping_nodes
-    for name, line in lines:
-        names += line_states(name, friction=line.friction_count)
-    names += [f"{point.volume}_p" for point in points if point.volume is not None]
-    if system.rotor is not None:
-        names.append(ROTOR_STATE)
+    dynamic = [a for a, name in enumerate(VALVE_INPUTS)
+               if name in system.valve_inputs and system.actuator(name).is_dynamic]
+    names = state_names(plenum=system.has_plenum,
+                        lines=[(name, True, line.friction_count) for name, line in lines],
+                        volumes=[p.volume for p in points if p.volume is not None],
+                        rotor=system.rotor is not None,
+                        positions=[POSITIONS[a] for a in dynamic])
     table = Actuators(state=np.full(3, -1, dtype=np.int64), time_constant=np.ones(3),
                       opening_rate=np.full(3, math.inf), closing_rate=np.full(3, math.inf))
-    for a, name in enumerate(VALVE_INPUTS):
-        actuator = system.actuator(name)
-        if name in system.valve_inputs and actuator.is_dynamic:
-            table.state[a] = len(names)
-            table.time_constant[a], table.opening_rate[a], table.closing_rate[a] = \
-                actuator.law()
-            names.append(POSITIONS[a])
+    for a in dynamic:
+        table.state[a] = names.index(POSITIONS[a])
+        table.time_constant[a], table.opening_rate[a], table.closing_rate[a] = \
+            system.actuator(VALVE_INPUTS[a]).law()
     first_controller = len(names)
     names += [f"controller_x{k}" for k in range(n_controller)]
     return names, table, first_controller

@@ -261,7 +261,8 @@ def test_the_valve_sections_are_the_valve_laws_own_rig_forms():
     import dataclasses as dc
 
     sections = {sec.name: sec for sec in SCHEMA}
-    for name, kinds in (("throttle", ("iec", "square_root")), ("close_coupled_valve", ("square_root",))):
+    for name, kinds in (("throttle", ("iec", "square_root")),
+                        ("close_coupled_valve", ("square_root",))):
         sec = sections[name]
         assert sec.keys[0].choices == kinds and tuple(sec.variants) == kinds
         keys = {key.name: key for key in sec.keys}

@@ -59,3 +59,22 @@ def test_invalid_order_names_the_argument(order):
 def test_invalid_tau_names_the_argument(tau):
     with pytest.raises(ParameterError, match="^tau:"):
         pade_tf(tau, 3)
+
+
+def test_a_delay_blocks_pade_form_is_one_read_only_object_equal_to_pade_ss():
+    """Delay.pade is built once per delay and order (a surge-line scan asks at every
+    opening); its matrices cannot be written, so nobody can change it for the next caller;
+    it is pade_ss to the bit, with the block's names."""
+    from compressor_control.components.delay import Delay
+
+    block = Delay(tau=0.044, input="c_i", output="c_i_delayed", name="ij")
+    first, again = block.pade(8), Delay(0.044, "c_i", "c_i_delayed", "ij").pade(8)
+    assert first is again and block.pade(6) is not first
+    reference = pade_ss(0.044, 8)
+    for m, r in zip((first.A, first.B, first.C, first.D),
+                    (reference.A, reference.B, reference.C, reference.D), strict=True):
+        np.testing.assert_array_equal(m, r)
+        with pytest.raises(ValueError, match="read-only"):
+            m[0, 0] = 1.0
+    assert first.state_labels == [f"ij_x{k}" for k in range(8)]
+    assert (first.input_labels, first.output_labels) == (["c_i"], ["c_i_delayed"])

@@ -247,12 +247,22 @@ class Delay:
         return np.exp(-self.tau * np.asarray(s))
 
     def pade(self, order: int) -> ct.StateSpace:
-        """The block as a :func:`pade_ss` realisation with the block's signal names.
+        """The block as a :func:`pade_ss` realisation with the block's signal names: one
+        object per delay and order, its matrices read-only (a linearisation asks for it at
+        every operating point; building it was a sixth of the linearisation's time).
 
         Parameters
         ----------
         order : int
             Padé order.
         """
-        return pade_ss(self.tau, order, inputs=self.input, outputs=self.output, name=self.name,
-                       states=[f"{self.name}_x{k}" for k in range(order)])
+        return _pade_block(self, order)
+
+
+@lru_cache(maxsize=256)
+def _pade_block(delay, order):
+    block = pade_ss(delay.tau, order, inputs=delay.input, outputs=delay.output,
+                    name=delay.name, states=[f"{delay.name}_x{k}" for k in range(order)])
+    for matrix in (block.A, block.B, block.C, block.D):
+        matrix.setflags(write=False)
+    return block

@@ -59,7 +59,7 @@ from .law import (
     line_state,
     rescaled,
 )
-from .response import exact_two_port
+from .response import exact_two_port, line_response, resonances
 
 __all__ = ["TransmissionLine", "blasius_resistance"]
 
@@ -372,8 +372,6 @@ class TransmissionLine:
         if timepts is not None:
             warnings.warn("timepts is deprecated: give the times (python-control's T) as "
                           "t_final, as simulate takes them", DeprecationWarning, stacklevel=2)
-        from .response import line_response
-
         return line_response(self, t_final, q_i, p_j, timepts=timepts,
                              steps_per_delay=steps_per_delay)
 
@@ -557,8 +555,6 @@ class TransmissionLine:
             If fewer than ``count`` peaks exist below (2 count + 1) π/τ (a heavily
             damped line has no peak left).
         """
-        from .response import resonances
-
         return resonances(self, count, model)
 
     def blocks(self, name: str = "line"):

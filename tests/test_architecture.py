@@ -140,7 +140,7 @@ def test_nothing_sets_global_state_at_import(name):
 
 
 def test_named_tuples_are_built_by_keyword():
-    """Meaning travels by name (issue #23 item 3): a NamedTuple of the package is built with
+    """Meaning travels by name: a NamedTuple of the package is built with
     keywords (one positional argument at most, a kind), in Python and in compiled code."""
     trees = {name: ast.parse(path.read_text(encoding="utf-8"))
              for name, path in modules().items()}

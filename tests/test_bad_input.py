@@ -183,7 +183,7 @@ def test_moc_runs_too_big_to_finish_are_refused_before_they_start(run):
 
 
 
-# -- NaN in, NaN out; sizes that cannot fit; wrong types (#27 items 6, 7, 9) ------------------
+# -- NaN in, NaN out; sizes that cannot fit; wrong types --------------------------------------
 
 @pytest.mark.parametrize(("call", "name"), [
     (lambda rig: rig.pipeline.steady_state(math.nan, 2e5), "q_i"),
@@ -309,7 +309,7 @@ def test_a_dry_run_plans_what_the_run_takes():
     assert moc.step == pytest.approx(rig.pipeline.tau / 16, rel=1e-12)
 
 
-# -- huge but finite parameters (#27 item 6) ---------------------------------------------------
+# -- huge but finite parameters ----------------------------------------------------------------
 
 @pytest.mark.parametrize(("build", "name"), [
     (lambda rig: __import__("compressor_control").Gas(gamma=1e308), "gamma"),

@@ -1,4 +1,4 @@
-"""Calibration to a record (issue #10, item 3): hidden parameters recovered from a noisy
+"""Calibration to a record: hidden parameters recovered from a noisy
 synthetic p_c record; the periodic features it compares; parameters by dotted name; bad
 input refused by name, a fit that cannot converge saying so."""
 

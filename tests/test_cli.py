@@ -33,7 +33,7 @@ def test_simulate_command_writes_csv_and_npz(tmp_path, capsys):
     np.testing.assert_allclose(data[:, 0], npz["time"], rtol=1e-12)
     np.testing.assert_allclose(data[:, 2], npz["outputs"][1], rtol=1e-11)
     assert list(npz["output_labels"]) == ["m_c", "p_c", "p_2", "m_t", "m_p", "omega_l"]
-    # Units in brackets (issue #12): what a reader of the CSV needs, and the NPZ says the same.
+    # Units in brackets: what a reader of the CSV needs, and the NPZ says the same.
     header = (tmp_path / "out" / "rig.csv").read_text().splitlines()[0]
     assert header == ("time [s],m_c [kg/s],p_c [Pa],p_2 [Pa],m_t [kg/s],m_p [kg/s],"
                       "omega_l [rad/s]")

@@ -1,4 +1,4 @@
-"""Time responses of DelayStateSpace with the delays exact (issue #24 item 4): against closed
+"""Time responses of DelayStateSpace with the delays exact: against closed
 forms and the method of steps by hand, fourth order under step halving, neutral loops as their
 staircases, the impulse through the delays, the past, the rig's exact linearisation against
 the nonlinear simulator, python-control's data layout, and misuse refused by name."""

@@ -1,4 +1,4 @@
-"""Characteristic roots, stability and margins with exact delays (issue #25 items 1-3):
+"""Characteristic roots, stability and margins with exact delays:
 against Lambert W, Hayes' stability region, the neutral loop's closed form, the integrator's
 delay margin, the Padé poles' limit on the rig, and the argument principle."""
 

@@ -1,4 +1,4 @@
-"""DelayStateSpace (issue #24, the frequency domain): exact transfer functions against closed
+"""DelayStateSpace: exact transfer functions against closed
 forms, python-control's algebra and names, the Padé form against the package's Padé
 approximant, and every misuse refused by name."""
 
@@ -159,7 +159,7 @@ def test_an_algebraic_loop_is_refused():
         feedback(unit, 1.0, sign=1)  # y = e + y
 
 
-# -- from the package (#24 item 5, the frequency domain) ---------------------------------------
+# -- from the package --------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
 def plant():

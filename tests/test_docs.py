@@ -1,4 +1,4 @@
-"""The API reference cannot go stale (issue #14): every public name is in it, and every public
+"""The API reference cannot go stale: every public name is in it, and every public
 function, class and method documents its parameters (numpydoc's validation, as python-control's
 ``docstrings_test.py`` does)."""
 

@@ -69,7 +69,7 @@ def test_a_python_controller_gets_each_sample_and_its_command_is_held(rig, op):
 def test_the_kalman_estimate_of_the_mass_flow_from_p_2_converges(rig, op, estimator):
     """A closed-loop record (P on p_2) that starts at the equilibrium of throttle 0.31,
     estimated from p_2 and the plant inputs by the estimator of the point at 0.30 started
-    there: within 3 % of the mass-flow excursion after 2 s (issue #26; measured 1.6 %)."""
+    there: within 3 % of the mass-flow excursion after 2 s (measured 1.6 %)."""
     start = rig.equilibrium(SPEED, 0.31, bleed_opening=0.1)
     ctrl = sc.proportional(1.0836e-4, measurement="p_2", actuator="bleed_opening",
                            setpoint=op.p_2, bias=0.1)

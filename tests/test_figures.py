@@ -1,4 +1,4 @@
-"""Figures a person checks (issue #14): the package's plotting helpers label every axis with
+"""Figures a person checks: the package's plotting helpers label every axis with
 its unit, and no legend sits on the data it explains."""
 
 import re

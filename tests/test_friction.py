@@ -1,4 +1,4 @@
-"""Frequency-dependent friction in the Krus line (issue #11, items 2, 3 and 5): the fitted
+"""Frequency-dependent friction in the Krus line: the fitted
 lead-lags against the exact F(s) response and against the method of characteristics with
 unsteady friction, in the frequency and the time domain; the line alone in time with exact
 delays; the coupled rig against the MOC rig; bad input refused by name."""

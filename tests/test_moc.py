@@ -1,4 +1,4 @@
-"""The method-of-characteristics reference solver (issue #11, first part): water hammer facts,
+"""The method-of-characteristics reference solver: water hammer facts,
 the telegraph equation with linear friction and second-order convergence, steady flow with
 every friction law, bad input refused by name."""
 

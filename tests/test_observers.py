@@ -200,7 +200,7 @@ def test_rigs_it_cannot_observe_and_bad_controllers_are_refused(coupled, surge_o
 
 def test_the_drive_torque_on_the_estimate_decays_as_the_analysis_of_the_measured_law():
     """A free rotor at throttle 0.30, P from m_c_hat to the drive torque at 1 kHz (the
-    gain in the middle of the measured law's sampled window, issue #26 item 5): after a
+    gain in the middle of the measured law's sampled window): after a
     small throttle pulse p_2 decays at the rate the analysis gives the law on a measured
     m_c (-0.254/s; within 0.03/s): the estimate is the flow to 1e-5."""
     from compressor_control import Rotor, piecewise_linear

@@ -1,4 +1,4 @@
-"""Records on disk (issue #10, first part): CSV with units converted to SI, the project's NPZ,
+"""Records on disk: CSV with units converted to SI, the project's NPZ,
 both written as one set; every bad file refused by name, never a silently wrong record."""
 
 import numpy as np

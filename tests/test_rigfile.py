@@ -1,4 +1,4 @@
-"""Rig files (issue #13): one schema, every part the Python API builds, exact round trips,
+"""Rig files: one schema, every part the Python API builds, exact round trips,
 ``compressor-control check``, closed-loop scenarios from a file, errors that name the key."""
 
 import dataclasses

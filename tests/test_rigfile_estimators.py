@@ -1,4 +1,4 @@
-"""Rig files with controllers computed at their samples (issue #26 item 6): a P law on an
+"""Rig files with controllers computed at their samples: a P law on an
 estimate (Kalman or the mass-flow observer), LQG and MPC, each the object the Python API
 builds, written back as given, checked by ``compressor-control check``, bad keys named."""
 

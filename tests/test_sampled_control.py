@@ -73,7 +73,7 @@ def test_a_1_khz_loop_follows_the_continuous_loop(rig, op):
     fast = p_2(rig.simulate(6.0, SPEED, PULSE, bleed_opening=0.1,
                             controller=sampled_p(MIDDLE, op, 0.001), initial_state=op), op)
     rms = math.sqrt(np.mean((fast - ref) ** 2)) / math.sqrt(np.mean(ref**2))
-    # Issue #26 asks 2 %; the hold's mean lag T/2 = 0.5 ms against the loop's ~1 s decay
+    # The requirement is 2 %; the hold's mean lag T/2 = 0.5 ms against the loop's ~1 s decay
     # and 0.18 s line period: measured 0.32 %.
     assert rms < 0.02
 

@@ -1,4 +1,4 @@
-"""Sensitivities (issue #10, item 4): central differences converge under step halving; the
+"""Sensitivities: central differences converge under step halving; the
 line's mode is set by the line; Sobol indices through SALib; bad input refused by name."""
 
 import matplotlib.pyplot as plt

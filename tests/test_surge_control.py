@@ -321,8 +321,8 @@ def test_the_gain_range_is_finite_and_says_where_the_scan_ended(rigs):
 @pytest.mark.parametrize("form", ["tf", "ss"])
 def test_a_sampled_controller_is_never_read_as_continuous(form):
     """A ct.c2d PI as a TransferFunction was converted to a continuous StateSpace (its pole at
-    z = 1 became s = +1); as a StateSpace it was refused. Both are sampled controllers now
-    (issue #26): the law the kernel steps has the sample period and the discrete matrices."""
+    z = 1 became s = +1); as a StateSpace it was refused. Both are sampled controllers now:
+    the law the kernel steps has the sample period and the discrete matrices."""
     pi = ct.tf([1e-4, 1e-6], [1.0, 0.0], inputs="p_2", outputs="bleed_opening")
     sampled = ct.c2d(pi, 0.01, method="tustin")
     sampled = ct.ss(sampled) if form == "ss" else sampled

@@ -1,4 +1,4 @@
-"""Sweeps through executors (issue #10, item 5): the thread pool by default, a process pool
+"""Sweeps through executors: the thread pool by default, a process pool
 and a Dask LocalCluster give the same table as the cases run one by one; failed cases are
 reported in place; bad input refused by name."""
 

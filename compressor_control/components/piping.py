@@ -40,10 +40,11 @@ from .. import _checks
 from .._jit import INLINE
 from ..errors import ParameterError
 from .line import TransmissionLine
+from .line.law import end_flow, end_pressure  # a line end's relation, p = ψ + Z0 q
 
 __all__ = ["NODE_KINDS", "Node", "SteadyFlow", "Volume", "chain", "element_names", "end_flow",
            "end_pressure", "end_signals", "junction_pressure", "nodes", "steady_drop",
-           "steady_flow"]
+           "steady_flow", "volume_rate"]
 
 #: Node kinds, in the kernel's codes.
 RESERVOIR, OUTLET, JUNCTION, VOLUME, PLENUM, INLET, THROTTLE = range(7)
@@ -96,33 +97,29 @@ def junction_pressure(psi_a, w_a, psi_b, w_b):
 
 
 @njit(**INLINE)
-def end_flow(p, psi, inverse_z0):
-    """The volume flow (m³/s) into a line end held at pressure ``p``: (p - ψ)/Z0.
+def volume_rate(capacitance, kind, m_arriving, m_leaving, m_c, m_b):
+    """dp/dt (Pa/s) of a volume node: (c²/V) Σ ṁ in, the mass balance of :class:`Volume`.
 
     Parameters
     ----------
-    p, psi : float
-        The end's pressure and ψ in Pa.
-    inverse_z0 : float
-        1/Z0 in m³/(s·Pa).
+    capacitance : float
+        c²/V in m⁻¹ s⁻².
+    kind : int
+        The node's kind (:data:`NODE_KINDS`): at the compressor outlet the duct's flow less
+        the bleed comes in, at its inlet the duct's flow goes out.
+    m_arriving : float
+        The mass flow in kg/s out of the line that ends at the node, into it (0: none).
+    m_leaving : float
+        The mass flow in kg/s out of the node into the line that starts there (0: none).
+    m_c, m_b : float
+        The compressor's and the bleed valve's mass flows in kg/s.
     """
-    return (p - psi) * inverse_z0
-
-
-@njit(**INLINE)
-def end_pressure(psi, z0, q):
-    """The pressure (Pa) at a line end with volume flow ``q`` into it: ψ + Z0 q.
-
-    Parameters
-    ----------
-    psi : float
-        The end's ψ in Pa.
-    z0 : float
-        Z0 in Pa·s/m³.
-    q : float
-        The volume flow into the line in m³/s.
-    """
-    return psi + z0 * q
+    inflow = m_arriving - m_leaving
+    if kind == OUTLET:
+        inflow += m_c - m_b
+    elif kind == INLET:
+        inflow -= m_c
+    return capacitance * inflow
 
 
 def chain(name: str, value, *, plenum: bool = True) -> tuple:

@@ -65,13 +65,24 @@ def _static(law, inputs, outputs, name):
     return ct.ss([], [], [], D, inputs=list(inputs), outputs=list(outputs), name=name)
 
 
-def _volume(capacitance, inflows, weights, name, outputs):
-    """(V/c²) dp/dt = Σ w_k u_k: state ``<name>_p``, its pressure out under ``outputs``."""
-    def law(x, u):
-        return np.array([capacitance * float(np.dot(weights, u))]), np.full(len(outputs), x[0])
+def _volume(point, up, down, states, name, outputs):
+    """A volume node, its mass balance the compiled :func:`~compressor_control.components.
+    piping.volume_rate`: state ``<name>_p``, its pressure out under ``outputs``; inputs the
+    volume flows into the lines' ends there and the compressor's flow at its outlet
+    (``m_in``, ṁ_c less the bleed) or inlet (``m_c``)."""
+    inputs = [*([f"{up}_q_j"] if up else []), *([f"{down}_q_i"] if down else []),
+              *({piping.OUTLET: ["m_in"], piping.INLET: ["m_c"]}.get(point.kind, []))]
 
-    A, B, C, D = interconnect.linear_law_matrices(law, 1, len(inflows))
-    return ct.ss(A, B, C, D, inputs=list(inflows), outputs=list(outputs), states=[f"{name}_p"],
+    def law(x, u):
+        value = dict(zip(inputs, u, strict=True))
+        arriving = -states[up].density * value[f"{up}_q_j"] if up else 0.0
+        leaving = states[down].density * value[f"{down}_q_i"] if down else 0.0
+        m_c = value.get("m_in", value.get("m_c", 0.0))
+        rate = piping.volume_rate(point.capacitance, point.kind, arriving, leaving, m_c, 0.0)
+        return np.array([rate]), np.full(len(outputs), x[0])
+
+    A, B, C, D = interconnect.linear_law_matrices(law, 1, len(inputs))
+    return ct.ss(A, B, C, D, inputs=inputs, outputs=list(outputs), states=[f"{name}_p"],
                  name=name)
 
 
@@ -108,24 +119,9 @@ def _node(point, names, states, reservoir, label):
     a, b = (states[up] if up else None), (states[down] if down else None)
     kind, out = point.kind, []
     if point.volume is not None:  # a pressure state: the line ends see it
-        inflows, weights, pressure = [], [], []
-        if up:
-            inflows.append(f"{up}_q_j")
-            weights.append(-a.density)
-            pressure.append(f"{up}_p_j")
-        if down:
-            inflows.append(f"{down}_q_i")
-            weights.append(-b.density)
-            pressure.append(f"{down}_p_i")
-        if kind == piping.OUTLET:
-            inflows.append("m_in")
-            weights.append(1.0)
-            pressure.append("p_c")
-        elif kind == piping.INLET:
-            inflows.append("m_c")
-            weights.append(-1.0)
-            pressure.append("p_s")
-        out.append(_volume(point.capacitance, inflows, np.array(weights), point.volume,
+        pressure = [*([f"{up}_p_j"] if up else []), *([f"{down}_p_i"] if down else []),
+                    *({piping.OUTLET: ["p_c"], piping.INLET: ["p_s"]}.get(kind, []))]
+        out.append(_volume(point, up, down, states, point.volume,
                            [f"{point.volume}_p", *pressure]))
         for line, st, end in ((up, a, "j"), (down, b, "i")):
             if line:

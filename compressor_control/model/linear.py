@@ -76,18 +76,10 @@ def linear_blocks(system, op):
         blocks += [_static([[1.0]], ["p_2"], ["p_c"], "compressor_end"),
                    _static([[1.0, *(-1.0 for _ in bleed)]], ["m_c", *bleed], ["m_p"],
                            "plenum_inflow")]
-    if not system.single_line and (system.discharge or system.suction):
+    if system.discharge or system.suction:  # the piping, the paper's one line included
         blocks += [*chains.chain_blocks(system),
                    _static([[1.0, *(-1.0 for _ in bleed)]], ["m_c", *bleed], ["m_in"],
                            "outlet_flow")]
-    elif system.discharge:
-        rho = system.pipeline.density
-        blocks += [*system.pipeline.blocks("line"),
-                   _static([[1.0 / rho, *(-1.0 / rho for _ in bleed)]], ["m_c", *bleed],
-                           ["q_i"], "to_line"),
-                   _static([[1.0]], ["p_2"], ["p_j"], "plenum_end"),
-                   _static([[1.0]], ["p_i"], ["p_c"], "compressor_end"),
-                   _static([[-rho]], ["q_j"], ["m_p"], "from_line")]
     if system.rotor is not None:
         blocks.append(_rotor(system.rotor_law(), op))
     return blocks + [system.actuator(name).linear_block(name) for name in valves]

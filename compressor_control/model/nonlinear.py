@@ -2,7 +2,8 @@
 
 The Greitzer block is a ``control.NonlinearIOSystem`` whose right-hand side and outputs are
 the compiled :func:`~compressor_control.components.greitzer.greitzer_rates`, the very law the
-simulator's kernel integrates; the line is its linear Padé two-port and the valves'
+simulator's kernel integrates; the piping (the paper's one line as any chain) is its
+linear blocks with Padé delays (:mod:`~compressor_control.model.chains`) and the valves'
 actuators are the compiled actuator law. ``ct.interconnect`` joins them by signal name.
 States are named and ordered as in :mod:`compressor_control.signals`.
 """
@@ -176,9 +177,10 @@ def nonlinear_system(system, pade_order: int = 8):
     Inputs :attr:`~compressor_control.CompressionSystem.inputs` (``speed`` in rev/min, then
     the valve openings), outputs :attr:`~compressor_control.CompressionSystem.outputs`
     (``m_c``, ``p_c``, ``p_2``, ``m_t`` and ``m_b`` with a bleed valve; kg/s and Pa).
-    ``ct.interconnect`` of the actuators, the Greitzer block and — with a line — the line
-    two-port with Padé delays of ``pade_order``, whose inlet feedthrough is moved into the
-    Greitzer block so that the bleed junction has no algebraic loop. States as
+    ``ct.interconnect`` of the actuators, the Greitzer block and — with piping — the chain's
+    blocks with Padé delays of ``pade_order``, whose instantaneous part at the compressor
+    outlet is moved into the Greitzer block so that the bleed junction has no algebraic
+    loop. States as
     :meth:`~compressor_control.CompressionSystem.states` with ``pade_order``;
     :func:`steady_state` gives the consistent initial state.
 
@@ -193,7 +195,7 @@ def nonlinear_system(system, pade_order: int = 8):
     actuators = [system.actuator(name).nonlinear_block(name) for name in valves]
     connections = []
     piped = {name: "piping" for name in system.chain_signals}
-    if not system.single_line and (system.discharge or system.suction):
+    if system.discharge or system.suction:  # the piping, the paper's one line included
         checked_order(pade_order)
         chain, d = _chain_block(system, pade_order)
         blocks = [_greitzer(system, d[0, 0], "m_in", 1.0, d), chain]
@@ -209,13 +211,6 @@ def nonlinear_system(system, pade_order: int = 8):
                                    outputs=["p_1"], name="reservoir"))
             connections += [["piping.m_c", "greitzer.m_c"], ["piping.p_1", "reservoir.p_1"],
                             ["greitzer.p_s", "piping.p_s"]]
-    elif system.pipeline is not None:
-        checked_order(pade_order)
-        line, z_ii = _split_inlet(system.pipeline.two_port(pade_order=pade_order, name="line"))
-        blocks = [greitzer_block(system, inlet_impedance=z_ii), line]
-        connections = [["line.q_i", "greitzer.q_i"], ["line.p_j", "greitzer.p_2"],
-                       ["greitzer.psi_i", "line.psi_i"],
-                       ["greitzer.m_p", ("line", "q_j", -system.pipeline.density)]]
     else:
         blocks = [greitzer_block(system)]
     connections += [[f"greitzer.{name}_actual", f"{name}_actuator.{name}_actual"]
@@ -284,8 +279,8 @@ def steady_state(system, op, pade_order: int = 8) -> np.ndarray:
     """
     _checks.instance("op", op, OperatingPoint)
     parts = [np.array([op.m_dot, op.p_2] if system.has_plenum else [op.m_dot])]
-    if not system.single_line and (system.discharge or system.suction):
-        chain, d = _chain_block(system, pade_order)
+    if system.discharge or system.suction:
+        chain, d = _chain_block(system, checked_order(pade_order))
         u = []
         if system.discharge:
             m_in = op.m_dot - op.m_bleed  # and p_2, or without a plenum ṁ_t = ṁ_in
@@ -293,10 +288,6 @@ def steady_state(system, op, pade_order: int = 8) -> np.ndarray:
         if system.suction:
             u += [op.m_dot, system.p_ambient]
         parts.append(_chain_steady(system, op, chain, d, np.array(u)))
-    elif system.pipeline is not None:
-        line = system.pipeline.two_port(pade_order=pade_order)
-        u = np.array([(op.m_dot - op.m_bleed) / system.pipeline.density, op.p_2])
-        parts.append(-np.linalg.solve(line.A, line.B @ u))
     if system.rotor is not None:
         parts.append(np.array([op.speed]))
     positions = {"throttle_opening": op.throttle_opening, "bleed_opening": op.bleed_opening,
@@ -317,12 +308,3 @@ def _chain_steady(system, op, chain, d, u):
                             np.concatenate([-chain.B @ u, [psi_t]]), rcond=None)
     return x
 
-
-def _split_inlet(two_port):
-    """The two-port with output ψ_i = p_i - Z q_i instead of p_i, and Z = ∂p_i/∂q_i at s → ∞."""
-    z = float(two_port.D[0, 0])
-    D = two_port.D.copy()
-    D[0, 0] = 0.0
-    line = ct.ss(two_port.A, two_port.B, two_port.C, D, inputs=two_port.input_labels,
-                 outputs=["psi_i", "q_j"], states=two_port.state_labels, name="line")
-    return line, z

@@ -23,6 +23,7 @@ from ..components.piping import (
     end_flow,
     end_pressure,
     junction_pressure,
+    volume_rate,
 )
 from .history import interpolate, locate, stencil
 from .structures import (
@@ -162,17 +163,10 @@ def chain_rates(m, work, x, dx, m_c, m_b, st0, row, Y, full):
         v = c.volume[n]
         if v < 0:
             continue
-        flow = 0.0  # mass flow into the volume
         up, down = c.upstream[n], c.downstream[n]
-        if up >= 0:
-            flow -= ends[up, RHO] * ends[up, Q_J]
-        if down >= 0:
-            flow -= ends[down, RHO] * ends[down, Q_I]
-        if c.kind[n] == OUTLET:
-            flow += m_c - m_b
-        elif c.kind[n] == INLET:
-            flow -= m_c
-        dx[v] = c.capacitance[n] * flow
+        into = -ends[up, RHO] * ends[up, Q_J] if up >= 0 else 0.0  # from the line ending here
+        out = ends[down, RHO] * ends[down, Q_I] if down >= 0 else 0.0  # into the next line
+        dx[v] = volume_rate(c.capacitance[n], c.kind[n], into, out, m_c, m_b)
     for line in range(c.n_lines):
         st = state_of(m, line, st0)
         first = c.first[line]

@@ -133,6 +133,36 @@ def end_rates(st, x, e, c_delayed, q, dx):
 
 
 @njit(**INLINE)
+def end_flow(p, psi, inverse_z0):
+    """The volume flow (m³/s) into a line end held at pressure ``p``: (p - ψ)/Z0.
+
+    Parameters
+    ----------
+    p, psi : float
+        The end's pressure and ψ in Pa.
+    inverse_z0 : float
+        1/Z0 in m³/(s·Pa).
+    """
+    return (p - psi) * inverse_z0
+
+
+@njit(**INLINE)
+def end_pressure(psi, z0, q):
+    """The pressure (Pa) at a line end with volume flow ``q`` into it: ψ + Z0 q.
+
+    Parameters
+    ----------
+    psi : float
+        The end's ψ in Pa.
+    z0 : float
+        Z0 in Pa·s/m³.
+    q : float
+        The volume flow into the line in m³/s.
+    """
+    return psi + z0 * q
+
+
+@njit(**INLINE)
 def leaving(st, p, q):
     """The wave c = p + Z0 q leaving an end with pressure ``p`` and inflow ``q``."""
     return p + st.z0 * q
@@ -144,7 +174,7 @@ def line_ends(st, x, first, c_j_delayed, c_i_delayed, p_j):
     waves and the pressure ``p_j`` prescribed at j."""
     psi_i = arriving(st, x, first, c_j_delayed)[0]
     psi_j = arriving(st, x, first + end_size(st), c_i_delayed)[0]
-    return psi_i, (p_j - psi_j) * st.inverse_z0
+    return psi_i, end_flow(p_j, psi_j, st.inverse_z0)
 
 
 @njit(**INLINE)
@@ -163,7 +193,7 @@ def line_body(st, x, q_i, p_j, c_j_delayed, c_i_delayed, dx):
     (p_i, q_j, c_i, c_j): the end pressure and flow and the waves leaving each end.
     """
     psi_i, q_j = line_ends(st, x, 0, c_j_delayed, c_i_delayed, p_j)
-    p_i = psi_i + st.z0 * q_i
+    p_i = end_pressure(psi_i, st.z0, q_i)
     line_rates(st, x, 0, c_j_delayed, c_i_delayed, q_i, q_j, dx)
     return p_i, q_j, leaving(st, p_i, q_i), leaving(st, p_j, q_j)
 

@@ -39,6 +39,28 @@ class GreitzerLaw(NamedTuple):
     ccv_gain: float       #: k of the close-coupled valve in series; 0 if none
 
 
+class ValvePositions(NamedTuple):
+    """The valves' actual positions, in [0, 1] (the close-coupled valve's in (0, 1])."""
+
+    throttle: float
+    bleed: float
+    ccv: float
+
+
+class OutletEnd(NamedTuple):
+    """What the compressor outlet is joined to: a discharge line's characteristic end, or
+    (``coupled`` False) the plenum directly."""
+
+    coupled: bool       #: a discharge chain starts at the outlet
+    psi: float          #: its ψ in Pa (p_c = ψ + k ṁ into it)
+    k: float            #: its instantaneous k = Z0/ρ in Pa per kg/s
+    line_inflow: float  #: ṁ_p in kg/s, the flow the chain delivers into the plenum
+
+
+#: The compressor outlet on the plenum (no discharge line).
+PLENUM_OUTLET = OutletEnd(coupled=False, psi=0.0, k=0.0, line_inflow=0.0)
+
+
 class GreitzerRates(NamedTuple):
     """What :func:`greitzer_rates` gives, by name."""
 
@@ -110,22 +132,23 @@ def outlet_junction(g, psi, k, m_c, bleed_opening):
 
 
 @njit(**INLINE)
-def greitzer_rates(g, m_c, p_2, speed, c, dc, throttle_opening, bleed_opening, ccv_opening,
-                   coupled, psi, k, line_inflow, p_s):
+def greitzer_rates(g, m_c, p_2, speed, weights, valves, outlet, p_s):
     """The Greitzer block's rates and signals, a :class:`GreitzerRates`.
 
-    Valve openings are the actual positions. With ``coupled`` the outlet junction is solved
-    with the line's ψ_i and k = Z0/ρ and the plenum receives ``line_inflow``; otherwise
-    p_c = p_2 and the plenum receives ṁ_c - ṁ_b. ``p_s``: the suction pressure (Pa).
+    ``m_c`` (kg/s), ``p_2`` (Pa) and ``speed`` (rev/min); ``weights`` the map's interpolation
+    weights at that speed and their speed derivatives (two rows, :func:`~.map_law.map_weights`);
+    ``valves`` the :class:`ValvePositions`; ``outlet`` an :class:`OutletEnd`: with a discharge
+    line the outlet junction is solved with its ψ and k and the plenum receives its inflow,
+    otherwise p_c = p_2 and the plenum receives ṁ_c - ṁ_b; ``p_s`` the suction pressure (Pa).
     """
-    m_t = valve_flow(g.throttle, p_2, g.p_ambient, throttle_opening)[0]
-    if coupled:
-        p_c, m_b, status = outlet_junction(g, psi, k, m_c, bleed_opening)
-        m_p = line_inflow
+    m_t = valve_flow(g.throttle, p_2, g.p_ambient, valves.throttle)[0]
+    if outlet.coupled:
+        p_c, m_b, status = outlet_junction(g, outlet.psi, outlet.k, m_c, valves.bleed)
+        m_p = outlet.line_inflow
     else:
         p_c, status = p_2, CONVERGED
-        m_b = valve_flow(g.bleed, p_2, g.p_ambient, bleed_opening)[0]
+        m_b = valve_flow(g.bleed, p_2, g.p_ambient, valves.bleed)[0]
         m_p = m_c - m_b
-    rise = compressor_rise(g, m_c, speed, c, dc, ccv_opening)[0]
+    rise = compressor_rise(g, m_c, speed, weights[0], weights[1], valves.ccv)[0]
     d_m, d_p = greitzer_core(g, rise, p_c, p_s, m_p, m_t)
     return GreitzerRates(d_m=d_m, d_p=d_p, p_c=p_c, m_b=m_b, m_t=m_t, m_p=m_p, status=status)

@@ -14,7 +14,15 @@ import numpy as np
 from .. import _checks
 from ..components import interconnect
 from ..components.delay import checked_order
-from ..components.greitzer import CONVERGED, greitzer_rates, outlet_junction, valve_junction
+from ..components.greitzer import (
+    CONVERGED,
+    PLENUM_OUTLET,
+    OutletEnd,
+    ValvePositions,
+    greitzer_rates,
+    outlet_junction,
+    valve_junction,
+)
 from ..components.map_law import map_weights
 from ..components.rotor import rotor_rate
 from ..errors import ConvergenceError
@@ -91,9 +99,11 @@ def _greitzer(system, k, flow_output, flow_scale, feedthrough=None):
             p_2 = float(x[1])
         else:  # the second input is the chain's ψ at the throttle, not ṁ_p
             p_2, m_p, psi = _end_junctions(law, psi, m_p, d, float(x[0]), y_b, float(u[1]))
-        result = greitzer_rates(law, float(x[0]), p_2, speed, weights[0], weights[1],
-                                float(u[1]), float(y_b), float(y_c), coupled, psi, k,
-                                m_p, float(p_s))
+        valves = ValvePositions(throttle=float(u[1]), bleed=float(y_b), ccv=float(y_c))
+        outlet = OutletEnd(coupled=True, psi=psi, k=k, line_inflow=m_p) if coupled \
+            else PLENUM_OUTLET
+        result = greitzer_rates(law, float(x[0]), p_2, speed, weights, valves, outlet,
+                                float(p_s))
         if result.status != CONVERGED:
             raise ConvergenceError("the compressor-outlet junction (bleed valve) did not "
                                    "converge")

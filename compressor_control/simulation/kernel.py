@@ -27,7 +27,13 @@ from numba import njit
 from .._jit import KERNEL, KERNEL_INLINE
 from ..components.actuators import ActuatorLaw, actuator_rate, actuator_switching
 from ..components.feedback import feedback, feedback_errors, measured
-from ..components.greitzer import CONVERGED, GreitzerRates, greitzer_rates
+from ..components.greitzer import (
+    CONVERGED,
+    GreitzerRates,
+    OutletEnd,
+    ValvePositions,
+    greitzer_rates,
+)
 from ..components.map_law import map_weights
 from ..components.rotor import rotor_rate
 from ..signals import (
@@ -215,8 +221,9 @@ def rhs(m, inputs, grid, last, u, regime, p, x, dx, row, work, full):
                 psi, k = ends[first, PSI_I], ends[first, Z0] * ends[first, INV_RHO]
             last_line = c.upstream[c.plenum]
             m_p = -ends[last_line, RHO] * ends[last_line, Q_J]
-        result = greitzer_rates(g, x[0], p_2, speed, work.weights[0], work.weights[1],
-                                y_0, y_1, y_2, m.coupled, psi, k, m_p, p_s)
+        result = greitzer_rates(g, x[0], p_2, speed, work.weights,
+                                ValvePositions(throttle=y_0, bleed=y_1, ccv=y_2),
+                                OutletEnd(coupled=m.coupled, psi=psi, k=k, line_inflow=m_p), p_s)
         settled = abs(result.p_c - p_c) <= 1e-12 * abs(p_c)
         p_c = result.p_c
         if iterations > 1 and settled:

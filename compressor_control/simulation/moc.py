@@ -37,7 +37,7 @@ from scipy.optimize import brentq
 
 from .. import _checks
 from ..components.friction import KINDS, LinearFriction, check_regime, secant
-from ..components.greitzer import CONVERGED, greitzer_rates
+from ..components.greitzer import CONVERGED, OutletEnd, ValvePositions, greitzer_rates
 from ..components.line import TransmissionLine
 from ..components.map_law import map_weights
 from ..errors import ConvergenceError, ParameterError
@@ -388,8 +388,10 @@ def simulate_system(system, times, values, *, reaches: int = 32, friction=None):
                                    "pressure p_2 fell to zero or below")
         speed, y_t, y_b, y_c = commands(t)
         m_p = rho * (c_plus - p_2) / b_plus
-        result = greitzer_rates(law, m_c, p_2, speed, weights[0], weights[1], y_t, y_b, y_c,
-                                True, c_minus, b_minus / rho, m_p, law.p_ambient)
+        result = greitzer_rates(law, m_c, p_2, speed, weights,
+                                ValvePositions(throttle=y_t, bleed=y_b, ccv=y_c),
+                                OutletEnd(coupled=True, psi=c_minus, k=b_minus / rho,
+                                          line_inflow=m_p), law.p_ambient)
         if result.status != CONVERGED:
             raise ConvergenceError(f"simulation (MOC line) failed at t = {t:.6g} s: the "
                                    "compressor-outlet junction did not converge")

@@ -43,6 +43,16 @@ def test_flow_reversals_and_the_transient_period():
     assert rev.mean_transient_period == pytest.approx(0.25, rel=1e-2)
 
 
+
+def test_flow_reversals_refuse_a_record_that_is_not_uniformly_sampled():
+    """The high-pass that isolates the transients is designed for one sample rate: a record
+    whose steps drift by 0.1 % per second was filtered at its mean rate without a word."""
+    res = synthetic()
+    uneven = np.asarray(res.time) * (1 + 1e-3 * np.asarray(res.time))
+    with pytest.raises(ParameterError, match="^response: must be uniformly sampled"):
+        flow_reversals(ct.TimeResponseData(uneven, res.outputs, output_labels=["m_c", "p_c"],
+                                           issiso=False))
+
 def test_power_spectrum_peaks_at_the_tone():
     t = np.arange(0.0, 64.0, 1 / FS)
     y = 1e3 * np.sin(2 * np.pi * 3.0 * t)

@@ -205,8 +205,8 @@ def flow_reversals(response, *, t_start=None, window: float = 0.8,
     """
     t, m = _window(*_output(response, "m_c"), t_start)
     _, p = _window(*_output(response, "p_c"), t_start)
+    fs = 1.0 / _checks.uniform_step("response", t)  # the high-pass needs one rate
     down, up = _crossings(t, m, upward=False), _crossings(t, m, upward=True)
-    fs = 1.0 / np.mean(np.diff(t))
     sos = signal.butter(4, _checks.positive("high_pass", high_pass), "highpass", fs=fs,
                         output="sos")
     fast = signal.sosfiltfilt(sos, p - p.mean())

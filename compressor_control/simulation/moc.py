@@ -366,13 +366,14 @@ def simulate_system(system, times, values, *, reaches: int = 32, friction=None):
     held = [None]
     recent = {}  # an RK4 step asks at 3 times, 5 times over: the commands of the last ones
 
-    def commands(t):
+    def commands(t):  # (speed, ValvePositions) at t
         if t not in recent:
             if len(recent) > 3:
                 recent.clear()
-            recent[t] = tuple(float(v(t)) if callable(v) else float(v) for v in (
+            speed, y_t, y_b, y_c = (float(v(t)) if callable(v) else float(v) for v in (
                 values["speed"], values["throttle_opening"], values["bleed_opening"],
                 values["ccv_opening"]))
+            recent[t] = speed, ValvePositions(throttle=y_t, bleed=y_b, ccv=y_c)
         speed = recent[t][0]
         if speed != held[0]:
             map_weights(law.compressor, speed, weights[0], weights[1])
@@ -386,10 +387,9 @@ def simulate_system(system, times, values, *, reaches: int = 32, friction=None):
         if not p_2 > 0.0:
             raise ConvergenceError(f"simulation (MOC line) failed at t = {t:.6g} s: the plenum "
                                    "pressure p_2 fell to zero or below")
-        speed, y_t, y_b, y_c = commands(t)
+        speed, valves = commands(t)
         m_p = rho * (c_plus - p_2) / b_plus
-        result = greitzer_rates(law, m_c, p_2, speed, weights,
-                                ValvePositions(throttle=y_t, bleed=y_b, ccv=y_c),
+        result = greitzer_rates(law, m_c, p_2, speed, weights, valves,
                                 OutletEnd(coupled=True, psi=c_minus, k=b_minus / rho,
                                           line_inflow=m_p), law.p_ambient)
         if result.status != CONVERGED:
@@ -397,8 +397,8 @@ def simulate_system(system, times, values, *, reaches: int = 32, friction=None):
                                    "compressor-outlet junction did not converge")
         return result
 
-    speed0, y_t0, y_b0, y_c0 = commands(0.0)
-    op = system._equilibrium(speed0, y_t0, y_b0, y_c0)
+    speed0, valves0 = commands(0.0)
+    op = system._equilibrium(speed0, valves0.throttle, valves0.bleed, valves0.ccv)
     m_c, p_2 = op.m_dot, op.p_2
     x = np.linspace(0.0, line.length, reaches + 1)
     flow = (op.m_dot - op.m_bleed) / rho

@@ -80,3 +80,29 @@ def test_ctrl_c_while_the_command_starts_exits_with_one_line(delay):
     _, err = process.communicate(timeout=600)
     assert process.returncode == 130 and "Traceback" not in err, err
     assert err.strip() == "compressor-control: interrupted; no results written"
+
+
+@pytest.mark.parametrize("cause", [KeyboardInterrupt(), None])
+def test_ctrl_c_inside_an_extension_module_s_import_is_an_interrupt(monkeypatch, capsys, cause):
+    """Ctrl-C while a C extension initialises (scipy's HiGHS, in CI under load) surfaced as
+    ``ImportError: initialization failed`` from the KeyboardInterrupt, with a traceback: it
+    exits 130 with the one line; an ImportError of another cause still propagates."""
+    import builtins
+
+    import compressor_control_launcher as launcher
+
+    real_import = builtins.__import__
+
+    def failing_import(name, *args, **kwargs):
+        if name == "compressor_control.cli":
+            raise ImportError("initialization failed") from cause
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", failing_import)
+    if cause is None:
+        with pytest.raises(ImportError, match="initialization failed"):
+            launcher.main()
+        return
+    assert launcher.main() == 130
+    assert capsys.readouterr().err.strip() == ("compressor-control: interrupted; no results "
+                                               "written")

@@ -11,8 +11,9 @@ paper's rig without and with its line (constant inputs, 128 s), in one process:
 * the minimal loop (``minimal_loop.py``) of the closed-form model: its time per step (five
   evaluations of its right-hand side).
 
-Run by hand:  python benchmarks/bench_kernel_parts.py [--repeat 5]
-(compiles its own loop over ``kernel.rhs`` once: about a minute the first time.)
+Run by hand:  python benchmarks/bench_kernel_parts.py [--repeat 5] [--busy 1]
+(compiles its own loop over ``kernel.rhs`` once: about a minute the first time; ``--busy N``
+measures beside N busy processes.)
 """
 
 import argparse
@@ -21,6 +22,7 @@ import time
 import closed_form
 import minimal_loop
 import numpy as np
+from bench_startup import busy
 from numba import njit
 from timing import best_of
 
@@ -80,21 +82,27 @@ def measure(name, simulate, capture, repeat):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--busy", type=int, default=0)
     args = parser.parse_args()
+    with busy(args.busy):
+        _measure_all(args.repeat, args.busy)
+
+
+def _measure_all(repeat, neighbours):
     capture = _Capture()
     kernel.run = capture  # the simulator calls the kernel through its module
     rig = closed_form.system(2.0)
     x0 = closed_form.initial_state(rig)
-    print("kernel.run, per step:")
+    print(f"kernel.run, per step (beside {neighbours} busy processes):")
     measure("closed form, omega_l = 2/tau", lambda: rig.simulate(
-        RECORD, closed_form.SPEED, closed_form.OPENING, initial_state=x0), capture, args.repeat)
+        RECORD, closed_form.SPEED, closed_form.OPENING, initial_state=x0), capture, repeat)
     for pipeline in (False, True):
         paper = van_helvoirt_2007(pipeline=pipeline)
         measure(f"paper rig, {'with' if pipeline else 'without'} its line",
-                lambda paper=paper: paper.simulate(RECORD, 15723.0, 0.6), capture, args.repeat)
+                lambda paper=paper: paper.simulate(RECORD, 15723.0, 0.6), capture, repeat)
     arguments = closed_form.minimal_loop_arguments(rig, RECORD)
     minimal_loop.record(*arguments)
-    t_loop, _ = best_of(lambda: minimal_loop.record(*arguments), args.repeat)
+    t_loop, _ = best_of(lambda: minimal_loop.record(*arguments), repeat)
     steps = arguments[3]
     print(f"  {'minimal loop, closed form':34s} step {t_loop / steps * 1e9:5.0f} ns "
           f"(5 right-hand sides; {steps} steps, the record's interpolation included)")

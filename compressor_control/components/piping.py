@@ -46,8 +46,9 @@ __all__ = ["NODE_KINDS", "Node", "SteadyFlow", "Volume", "chain", "element_names
            "end_pressure", "end_signals", "junction_pressure", "nodes", "steady_drop",
            "steady_flow", "volume_rate"]
 
-#: Node kinds, in the kernel's codes.
+# Node kinds, in the kernel's codes (their names: NODE_KINDS).
 RESERVOIR, OUTLET, JUNCTION, VOLUME, PLENUM, INLET, THROTTLE = range(7)
+#: The node kinds' names, indexed by their codes (``NODE_KINDS[OUTLET] == "outlet"``).
 NODE_KINDS = ("reservoir", "outlet", "junction", "volume", "plenum", "inlet", "throttle")
 
 

@@ -31,11 +31,13 @@ states, in order            meaning (unit)                     present
                             travel)                            ``time_constant > 0``
 ``bleed_position``          bleed valve position               the same
 ``ccv_position``            close-coupled valve position       the same
+``recycle_position``        recycle valve position             the same
 ``controller_x0``, ...      feedback controller states         with a controller (simulate)
 ==========================  =================================  ==============================
 
 Outputs: ``m_c``, ``p_c``, ``p_2`` (without a plenum the pressure upstream of the throttle,
-at the discharge line's end), ``m_t``, with a bleed valve ``m_b`` and with a rotor
+at the discharge line's end), ``m_t``, with a bleed valve ``m_b``, with a recycle valve
+``m_r`` and with a rotor
 ``speed`` in the python-control models; :func:`~compressor_control.simulate` adds ``m_p``
 (flow into the plenum) after ``m_t``, ``omega_l`` with a line, the valve positions, with a
 feedback controller every valve's command (``throttle_command``, ...) and with a rotor
@@ -47,6 +49,7 @@ with a sampled controller on the drive torque). With a rotor the first input is 
 import re
 
 __all__ = [
+    "ABSENT_VALVE_COMMANDS",
     "COMMANDS",
     "GREITZER_STATES",
     "MEASUREMENTS",
@@ -80,30 +83,35 @@ def greitzer_states(plenum: bool = True) -> tuple:
 ROTOR_STATE = "speed"
 
 #: Valve inputs, in the order of the actuator slots.
-VALVE_INPUTS = ("throttle_opening", "bleed_opening", "ccv_opening")
+VALVE_INPUTS = ("throttle_opening", "bleed_opening", "ccv_opening", "recycle_opening")
+#: The command that stands for an absent valve, by input (the default where it is optional):
+#: a bleed or recycle valve shut, a close-coupled valve open.
+ABSENT_VALVE_COMMANDS = {"bleed_opening": 0.0, "ccv_opening": 1.0, "recycle_opening": 0.0}
 #: The input a sampled controller may command besides the valves (a free rotor's), and its
 #: slot in the controller's law (the valves' are their indices in VALVE_INPUTS).
 DRIVE_TORQUE, DRIVE_TORQUE_SLOT = "drive_torque", -1
 
 #: Valve positions (states of dynamic actuators, outputs of simulate), by slot.
-POSITIONS = ("throttle_position", "bleed_position", "ccv_position")
+POSITIONS = ("throttle_position", "bleed_position", "ccv_position", "recycle_position")
 
 #: Valve commands as the actuators receive them (outputs of simulate with a controller: the
 #: controlled valve's from the controller once it is active, the others' the inputs), by slot.
-COMMANDS = ("throttle_command", "bleed_command", "ccv_command")
+COMMANDS = ("throttle_command", "bleed_command", "ccv_command", "recycle_command")
 
 #: Signals a feedback controller can measure; ``scl_deviation`` = ṁ_SCL(Δp_c) - ṁ_c needs a
 #: surge control line.
 MEASUREMENTS = ("m_c", "p_c", "p_2", "m_t", "m_b", "scl_deviation")
 
 #: Every output the kernel computes, in the kernel's slots (simulate keeps those that apply).
-SIMULATION_OUTPUTS = ("m_c", "p_c", "p_2", "m_t", "m_p", "omega_l", "m_b", *POSITIONS,
+SIMULATION_OUTPUTS = ("m_c", "p_c", "p_2", "m_t", "m_p", "omega_l", "m_b", "m_r", *POSITIONS,
                       *COMMANDS, ROTOR_STATE, "compressor_torque", "torque_command")
 
-# Kernel output slots (indices into SIMULATION_OUTPUTS) and measurement codes.
-OUT_M_C, OUT_P_C, OUT_P_2, OUT_M_T, OUT_M_P, OUT_OMEGA_L, OUT_M_B = range(7)
-OUT_POSITION, OUT_COMMAND = 7, 10
-OUT_SPEED, OUT_TORQUE, OUT_DRIVE = 13, 14, 15
+# Kernel output slots (indices into SIMULATION_OUTPUTS; the positions and commands from their
+# first, by valve slot) and measurement codes.
+(OUT_M_C, OUT_P_C, OUT_P_2, OUT_M_T, OUT_M_P, OUT_OMEGA_L, OUT_M_B, OUT_M_R, OUT_POSITION,
+ OUT_COMMAND, OUT_SPEED, OUT_TORQUE, OUT_DRIVE) = (SIMULATION_OUTPUTS.index(name) for name in (
+    "m_c", "p_c", "p_2", "m_t", "m_p", "omega_l", "m_b", "m_r", POSITIONS[0], COMMANDS[0],
+    ROTOR_STATE, "compressor_torque", "torque_command"))
 N_OUTPUTS = len(SIMULATION_OUTPUTS)
 SCL_DEVIATION = MEASUREMENTS.index("scl_deviation")
 
@@ -112,7 +120,7 @@ SCL_DEVIATION = MEASUREMENTS.index("scl_deviation")
 #: are looked up by :func:`unit`.
 UNITS = {
     "time": "s", "m_c": "kg/s", "p_c": "Pa", "p_2": "Pa", "m_t": "kg/s", "m_p": "kg/s",
-    "m_b": "kg/s", "omega_l": "rad/s", "speed": "rev/min", "scl_deviation": "kg/s",
+    "m_b": "kg/s", "m_r": "kg/s", "omega_l": "rad/s", "speed": "rev/min", "scl_deviation": "kg/s",
     "drive_torque": "N·m", "compressor_torque": "N·m", "torque_command": "N·m",
     **{name: "1" for name in (*VALVE_INPUTS, *POSITIONS, *COMMANDS)},
 }
@@ -194,8 +202,9 @@ def state_names(*, plenum: bool, lines, volumes, rotor: bool, positions,
     return names + ([ROTOR_STATE] if rotor else []) + list(positions)
 
 
-if (SIMULATION_OUTPUTS[OUT_POSITION] != POSITIONS[0] or SIMULATION_OUTPUTS[OUT_COMMAND] !=
-        COMMANDS[0] or MEASUREMENTS[:4] != SIMULATION_OUTPUTS[:4]
-        or SIMULATION_OUTPUTS[OUT_SPEED] != ROTOR_STATE
-        or SIMULATION_OUTPUTS[OUT_DRIVE] != "torque_command"):
+# The kernel writes the positions and commands by slot from their first, and the first four
+# measurement codes are the output slots of the same signals.
+if (SIMULATION_OUTPUTS[OUT_POSITION:OUT_POSITION + len(POSITIONS)] != POSITIONS
+        or SIMULATION_OUTPUTS[OUT_COMMAND:OUT_COMMAND + len(COMMANDS)] != COMMANDS
+        or MEASUREMENTS[:4] != SIMULATION_OUTPUTS[:4]):
     raise ImportError("signals: the kernel's output slots and measurement codes disagree")

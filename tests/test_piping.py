@@ -31,14 +31,15 @@ def rig():
 def test_a_volume_node_integrates_the_mass_flows_into_it():
     """(V/c²) dp/dt = Σ ṁ in, the one mass balance of the kernel and the linear blocks: the
     line ending at the node delivers, the next one draws; the compressor adds ṁ_c - ṁ_b at
-    its outlet and takes ṁ_c at its inlet, and nowhere else (the values are exact in binary,
-    so the balance is checked exactly)."""
+    its outlet and takes ṁ_c at its inlet, where a recycle valve's ṁ_r comes in, and nowhere
+    else (the values are exact in binary, so the balance is checked exactly)."""
     c = Volume(2.0, 348.7).capacitance
-    assert piping.volume_rate(c, piping.VOLUME, 3.0, 1.0, 9.0, 9.0) == 2.0 * c
-    assert piping.volume_rate(c, piping.OUTLET, 0.0, 2.5, 3.0, 0.5) == 0.0
-    assert piping.volume_rate(c, piping.OUTLET, 0.0, 2.0, 3.0, 0.5) == 0.5 * c
-    assert piping.volume_rate(c, piping.INLET, 2.5, 0.0, 2.5, 0.0) == 0.0
-    assert piping.volume_rate(c, piping.INLET, 3.0, 0.0, 2.5, 0.0) == 0.5 * c
+    assert piping.volume_rate(c, piping.VOLUME, 3.0, 1.0, 9.0, 9.0, 9.0) == 2.0 * c
+    assert piping.volume_rate(c, piping.OUTLET, 0.0, 2.5, 3.0, 0.5, 9.0) == 0.0
+    assert piping.volume_rate(c, piping.OUTLET, 0.0, 2.0, 3.0, 0.5, 9.0) == 0.5 * c
+    assert piping.volume_rate(c, piping.INLET, 2.5, 0.0, 2.5, 0.0, 0.0) == 0.0
+    assert piping.volume_rate(c, piping.INLET, 3.0, 0.0, 2.5, 0.0, 0.0) == 0.5 * c
+    assert piping.volume_rate(c, piping.INLET, 1.5, 0.0, 2.5, 9.0, 1.0) == 0.0
 
 
 def segment(line, length, **changes):

@@ -5,9 +5,12 @@ Compiled laws, written once; the simulator's kernel, the python-control block of
 them. In full dimensions::
 
     (L_c/A_c) dṁ_c/dt = Δp_c(ṁ_c, N) - Δp_ccv(ṁ_c, u_ccv) - (p_c - p_s)
-    (V_2/c_2²) dp_2/dt = ṁ_p - ṁ_t(p_2, p_1, y)
+    (V_2/c_2²) dp_2/dt = ṁ_p - ṁ_t(p_2, p_1, y) - ṁ_r(p_2, p_s, y_r)
 
 p_s is the suction pressure at the compressor inlet: p_1, or the end of a suction chain.
+ṁ_r is the optional recycle valve from the plenum back to the suction volume at the
+compressor inlet (its flow enters that volume's balance,
+:func:`~compressor_control.components.piping.volume_rate`).
 Without a line p_c = p_2 and ṁ_p = ṁ_c - ṁ_b(p_2). With a line the compressor outlet is the
 line's flow-prescribed end: p_c = ψ_i + (Z0/ρ) (ṁ_c - ṁ_b(p_c)), solved by
 :func:`outlet_junction`, and ṁ_p comes from the line's far end. Without a plenum (a
@@ -37,6 +40,7 @@ class GreitzerLaw(NamedTuple):
     throttle: tuple       #: plenum to ambient: a ValveLaw (square-root or IEC kind)
     bleed: tuple          #: compressor outlet to ambient: a ValveLaw, NO_VALVE if none
     ccv_gain: float       #: k of the close-coupled valve in series; 0 if none
+    recycle: tuple        #: plenum to the suction volume: a ValveLaw, NO_VALVE if none
 
 
 class ValvePositions(NamedTuple):
@@ -45,6 +49,7 @@ class ValvePositions(NamedTuple):
     throttle: float
     bleed: float
     ccv: float
+    recycle: float
 
 
 class OutletEnd(NamedTuple):
@@ -70,14 +75,16 @@ class GreitzerRates(NamedTuple):
     m_b: float    #: bleed flow in kg/s
     m_t: float    #: throttle flow in kg/s
     m_p: float    #: flow into the plenum in kg/s
+    m_r: float    #: recycle flow in kg/s, plenum to the suction volume
     status: int   #: CONVERGED, or NOT_CONVERGED where the outlet junction failed
 
 
 @njit(**INLINE)
-def greitzer_core(g, rise, p_c, p_s, m_p, m_t):
+def greitzer_core(g, rise, p_c, p_s, m_p, m_out):
     """(dṁ_c/dt, dp_2/dt) of Eqs. 1-2 from the compressor rise, outlet and inlet pressures,
-    plenum inflow and throttle flow; linear in its arguments."""
-    return g.duct * (rise - (p_c - p_s)), g.plenum * (m_p - m_t)
+    plenum inflow and outflow (the throttle's and the recycle valve's); linear in its
+    arguments."""
+    return g.duct * (rise - (p_c - p_s)), g.plenum * (m_p - m_out)
 
 
 @njit(**INLINE)
@@ -139,9 +146,12 @@ def greitzer_rates(g, m_c, p_2, speed, weights, valves, outlet, p_s):
     weights at that speed and their speed derivatives (two rows, :func:`~.map_law.map_weights`);
     ``valves`` the :class:`ValvePositions`; ``outlet`` an :class:`OutletEnd`: with a discharge
     line the outlet junction is solved with its ψ and k and the plenum receives its inflow,
-    otherwise p_c = p_2 and the plenum receives ṁ_c - ṁ_b; ``p_s`` the suction pressure (Pa).
+    otherwise p_c = p_2 and the plenum receives ṁ_c - ṁ_b; ``p_s`` the suction pressure (Pa),
+    into which the recycle valve returns its flow from the plenum.
     """
     m_t = valve_flow(g.throttle, p_2, g.p_ambient, valves.throttle)[0]
+    m_r = valve_flow(g.recycle, p_2, p_s, valves.recycle)[0] if valve_present(g.recycle) \
+        else 0.0
     if outlet.coupled:
         p_c, m_b, status = outlet_junction(g, outlet.psi, outlet.k, m_c, valves.bleed)
         m_p = outlet.line_inflow
@@ -150,5 +160,6 @@ def greitzer_rates(g, m_c, p_2, speed, weights, valves, outlet, p_s):
         m_b = valve_flow(g.bleed, p_2, g.p_ambient, valves.bleed)[0]
         m_p = m_c - m_b
     rise = compressor_rise(g, m_c, speed, weights[0], weights[1], valves.ccv)[0]
-    d_m, d_p = greitzer_core(g, rise, p_c, p_s, m_p, m_t)
-    return GreitzerRates(d_m=d_m, d_p=d_p, p_c=p_c, m_b=m_b, m_t=m_t, m_p=m_p, status=status)
+    d_m, d_p = greitzer_core(g, rise, p_c, p_s, m_p, m_t + m_r)
+    return GreitzerRates(d_m=d_m, d_p=d_p, p_c=p_c, m_b=m_b, m_t=m_t, m_p=m_p, m_r=m_r,
+                         status=status)

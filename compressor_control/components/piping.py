@@ -15,7 +15,8 @@ elements are *nodes*:
   p = (ψ_a/k_a + ψ_b/k_b)/(1/k_a + 1/k_b) — solved exactly, no state;
 * the compressor outlet prescribes the flow into the first discharge element (the duct's
   ṁ_c less the bleed), the plenum the pressure at the last; the reservoir prescribes p_1 at
-  the suction chain's start and the compressor inlet the flow ṁ_c out of its end;
+  the suction chain's start and the compressor inlet the flow ṁ_c out of its end (a volume
+  there also receives a recycle valve's flow from the plenum);
 * without a plenum (``plenum_volume=None``, the paper's Sect. 3.3) the discharge chain's last
   line ends in the throttle to the reservoir: a node without capacitance where
   p = ψ_j - k ṁ_t(p, p_1, y), solved exactly like the bleed valve's outlet junction
@@ -98,7 +99,7 @@ def junction_pressure(psi_a, w_a, psi_b, w_b):
 
 
 @njit(**INLINE)
-def volume_rate(capacitance, kind, m_arriving, m_leaving, m_c, m_b):
+def volume_rate(capacitance, kind, m_arriving, m_leaving, m_c, m_b, m_r):
     """dp/dt (Pa/s) of a volume node: (c²/V) Σ ṁ in, the mass balance of :class:`Volume`.
 
     Parameters
@@ -107,19 +108,20 @@ def volume_rate(capacitance, kind, m_arriving, m_leaving, m_c, m_b):
         c²/V in m⁻¹ s⁻².
     kind : int
         The node's kind (:data:`NODE_KINDS`): at the compressor outlet the duct's flow less
-        the bleed comes in, at its inlet the duct's flow goes out.
+        the bleed comes in; at its inlet the duct's flow goes out and the recycle valve's
+        comes in.
     m_arriving : float
         The mass flow in kg/s out of the line that ends at the node, into it (0: none).
     m_leaving : float
         The mass flow in kg/s out of the node into the line that starts there (0: none).
-    m_c, m_b : float
-        The compressor's and the bleed valve's mass flows in kg/s.
+    m_c, m_b, m_r : float
+        The compressor's, the bleed valve's and the recycle valve's mass flows in kg/s.
     """
     inflow = m_arriving - m_leaving
     if kind == OUTLET:
         inflow += m_c - m_b
     elif kind == INLET:
-        inflow -= m_c
+        inflow += m_r - m_c
     return capacitance * inflow
 
 
@@ -296,9 +298,10 @@ class SteadyFlow(NamedTuple):
 
 
 def steady_flow(suction: tuple, discharge: tuple, *, m_c: float, m_bleed: float, p_1: float,
-                p_2: float) -> SteadyFlow:
-    """Steady flow ``m_c`` through the suction chain from p_1 and ``m_c - m_bleed`` through
-    the discharge chain to p_2 (kg/s, Pa): each line drops R ṁ/ρ, a volume none.
+                p_2: float, m_recycle: float = 0.0) -> SteadyFlow:
+    """Steady flow ``m_c - m_recycle`` through the suction chain from p_1 and
+    ``m_c - m_bleed`` through the discharge chain to p_2 (kg/s, Pa): each line drops R ṁ/ρ,
+    a volume none.
 
     Parameters
     ----------
@@ -309,15 +312,19 @@ def steady_flow(suction: tuple, discharge: tuple, *, m_c: float, m_bleed: float,
     p_1, p_2 : float
         Reservoir and plenum pressures in Pa (without a plenum p_2 is the throttle's
         upstream pressure, at the discharge chain's end).
+    m_recycle : float, default 0.0
+        The recycle valve's mass flow in kg/s, from the plenum into the suction volume at
+        the compressor inlet: the suction lines carry the rest of ``m_c``.
     """
     volumes, ahead = {}, []
     p = p_1
+    m_in = m_c - m_recycle
     for element, name in zip(suction, element_names("suction", suction), strict=True):
         if isinstance(element, Volume):
             volumes[name] = p
             continue
-        p_j = p - element.resistance * m_c / element.density
-        ahead.append((m_c / element.density, p_j))
+        p_j = p - element.resistance * m_in / element.density
+        ahead.append((m_in / element.density, p_j))
         p = p_j
     p_s, p, behind = p, p_2, []
     m_dot = m_c - m_bleed

@@ -10,6 +10,7 @@ import numpy as np
 
 from .. import surge_control as sc
 from ..errors import ApproximationWarning, ConvergenceError, ParameterError
+from ..signals import ABSENT_VALVE_COMMANDS
 from ..simulation.pack import PiecewiseLinear
 
 __all__ = ["check_report"]
@@ -202,7 +203,7 @@ def _command(value, pick):
 
 def _operating_point(system, run, when, pick, surge_flows):
     commands = {"throttle_opening": _command(run.throttle_opening, pick)}
-    for name, default in (("bleed_opening", 0.0), ("ccv_opening", 1.0)):
+    for name, default in ABSENT_VALVE_COMMANDS.items():
         if name in system.valve_inputs:
             commands[name] = _command(run.options.get(name, default), pick)
     given = ", ".join(f"{k} {v:g}" for k, v in commands.items())

@@ -3,6 +3,7 @@
 from .. import _checks
 from .. import surge_control as sc
 from ..errors import ConfigError, ConvergenceError, ParameterError
+from ..signals import ABSENT_VALVE_COMMANDS
 from .schema import CHAIN
 from .values import checked, same
 
@@ -15,7 +16,7 @@ ESTIMATOR_KEYS = {"kalman": ("measurements", "process_noise", "sensor_noise"),
 
 #: The valve sections and the inputs they add.
 VALVE_SECTIONS = {"throttle_opening": "throttle", "bleed_opening": "bleed_valve",
-                  "ccv_opening": "close_coupled_valve"}
+                  "ccv_opening": "close_coupled_valve", "recycle_opening": "recycle_valve"}
 
 
 def controller(c, system, run):
@@ -83,8 +84,7 @@ def _equilibrium(system, run, key, throttle=None):
     """The equilibrium of the run's speed and valve commands at t = 0 (the throttle's, or
     ``throttle``); a failure is a ConfigError naming ``key``."""
     commands = {}
-    for name, default in (("throttle_opening", None), ("bleed_opening", 0.0),
-                          ("ccv_opening", 1.0)):
+    for name, default in (("throttle_opening", None), *ABSENT_VALVE_COMMANDS.items()):
         value = default if run[name] is None else run[name]
         commands[name] = float(value(0.0)) if callable(value) else value
     if throttle is not None:

@@ -23,7 +23,7 @@ from ..components.rotor import Rotor
 from ..components.valves import RIG_VALVES
 from ..errors import ConfigError
 from ..model.system import CompressionSystem
-from ..signals import VALVE_INPUTS
+from ..signals import ABSENT_VALVE_COMMANDS, VALVE_INPUTS
 from .controllers import VALVE_SECTIONS, controller
 from .schema import SCHEMA
 from .values import checked, same, section_values
@@ -187,6 +187,8 @@ def _system(v):
              if "bleed_valve" in v else None,
              "close_coupled_valve": _valve("close_coupled_valve", v["close_coupled_valve"], gas)
              if "close_coupled_valve" in v else None,
+             "recycle_valve": _valve("recycle_valve", v["recycle_valve"], gas)
+             if "recycle_valve" in v else None,
              "actuators": {valve: checked(f"actuators.{valve}", lambda a=a: Actuator(**a),
                                            same(*a)) for valve, a in actuators.items()},
              "rotor": checked("rotor", lambda: Rotor(**v["rotor"]), same(*v["rotor"]))
@@ -294,7 +296,7 @@ def _run_settings(v, system):
         if system.rotor is None:
             raise ConfigError("run.drive_torque", "the rig has no [rotor]")
         options["drive_torque"] = run["drive_torque"]
-    for valve in ("bleed_opening", "ccv_opening"):
+    for valve in ABSENT_VALVE_COMMANDS:
         if run[valve] is not None:
             if valve not in system.valve_inputs:
                 raise ConfigError(f"run.{valve}", f"the rig has no [{VALVE_SECTIONS[valve]}], "

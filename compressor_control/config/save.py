@@ -24,6 +24,7 @@ from ..components.rig_form import rig_keys
 from ..components.valves import RIG_VALVES
 from ..errors import ParameterError
 from ..model.system import CompressionSystem
+from ..signals import ABSENT_VALVE_COMMANDS
 from ..simulation.pack import PiecewiseLinear
 from ..surge_control import FeedbackController
 from .load import RunSettings
@@ -81,7 +82,7 @@ def _sections(system, run):
                       "sound_speed": system.sound_speed},
            "compressor": _compressor(system.compressor, system.impeller_diameter),
            "throttle": _valve("throttle", system.throttle, gas)}
-    for name in ("bleed_valve", "close_coupled_valve"):
+    for name in ("bleed_valve", "close_coupled_valve", "recycle_valve"):
         if getattr(system, name) is not None:
             out[name] = _valve(name, getattr(system, name), gas)
     if isinstance(system.pipeline, TransmissionLine):
@@ -103,7 +104,7 @@ def _sections(system, run):
         out["controller"] = _controller(controller)
     r = {"t_final": run.t_final, "speed": _schedule("speed", run.speed, "speed"),
          "throttle_opening": _schedule("throttle_opening", run.throttle_opening)}
-    for valve in ("bleed_opening", "ccv_opening"):
+    for valve in ABSENT_VALVE_COMMANDS:
         if valve in options:
             r[valve] = _schedule(valve, options.pop(valve))
     start = options.pop("initial_state", None)

@@ -251,6 +251,9 @@ SCHEMA = (
            "adds the input bleed_opening."),
     _valve("close_coupled_valve", "Loss in series with the compressor (optional); adds the "
            "input ccv_opening.", types=("square_root",)),
+    _valve("recycle_valve", "Anti-surge recycle valve from the plenum back to the compressor "
+           "inlet (optional; the [[suction_line]] must end in a volume there); adds the input "
+           "recycle_opening."),
     Section("line", "The discharge line (omit it for the Greitzer model). Give pressure and "
             "temperature or density and speed_of_sound; resistance_per_length or resistance "
             "(optional with a friction law, which has its own); omega_l_tau or omega_l.",
@@ -272,7 +275,8 @@ SCHEMA = (
         Key("reverse_torque_ratio", "positive", "1", "k_r: reverse-flow torque per kg/s over "
             "the forward one", 1.0, "reverse_torque_ratio"))),
     Section("actuators", "A valve's actuator, as [actuators.throttle_opening], "
-            "[actuators.bleed_opening] or [actuators.ccv_opening] (optional: without one the "
+            "[actuators.bleed_opening], [actuators.ccv_opening] or [actuators.recycle_opening] "
+            "(optional: without one the "
             "valve follows its command at once).", ("Actuator",), (
         Key("time_constant", "nonnegative", "s", "first-order lag", 0.0, "time_constant"),
         Key("opening_rate", "positive_or_inf", "1/s", "largest opening speed", float("inf"),
@@ -400,6 +404,8 @@ SCHEMA = (
             "0, shut, if not given)", None),
         Key("ccv_opening", "schedule", "1", "close-coupled valve command (with a "
             "[close_coupled_valve]; 1, open, if not given)", None),
+        Key("recycle_opening", "schedule", "1", "recycle valve command (with a "
+            "[recycle_valve]; 0, shut, if not given)", None),
         Key("initial_state", "numbers", "kg/s, Pa", "start from [m_c, p_2] with the line in "
             "steady flow m_c (a kinked start; default: the equilibrium at t = 0)", None),
         Key("output_rate", "positive", "Hz", "output sampling rate", 256.0),
@@ -422,6 +428,7 @@ PARTS = {"CompressionSystem.compressor": "[compressor]",
          "CompressionSystem.pipeline": "[line] or [[pipeline]]", "CompressionSystem.gas": "[gas]",
          "CompressionSystem.bleed_valve": "[bleed_valve]",
          "CompressionSystem.close_coupled_valve": "[close_coupled_valve]",
+         "CompressionSystem.recycle_valve": "[recycle_valve]",
          "CompressionSystem.actuators": "[actuators.<valve input>]",
          "CompressionSystem.rotor": "[rotor]",
          "CompressionSystem.suction_line": "[[suction_line]]",

@@ -7,7 +7,8 @@ each node is a static block (or, with a volume, a one-state block) built from th
 node laws. Signal names carry the element's name (``pipeline1_q_i``, ``pipeline1_psi_j``,
 ...); the chains' external signals are ``m_in`` (ṁ_c less the bleed, into the discharge
 chain), ``p_2`` (or, without a plenum, ``m_t`` out through the throttle), ``m_c``, ``p_1``
-(when ``reservoir`` is a signal), and they give ``p_c``, ``m_p`` (into the plenum; ``p_2``
+(when ``reservoir`` is a signal), ``m_r`` (a recycle valve's flow into the suction volume),
+and they give ``p_c``, ``m_p`` (into the plenum; ``p_2``
 and ``m_p`` = ``m_t`` without one), ``p_s`` (at the compressor inlet), the pressures and
 mass flows at every element end (``<element>_p_i``, ``_m_i`` into the line, ``_p_j``,
 ``_m_j`` out of it) and the volumes' pressures (``<element>_p``).
@@ -65,20 +66,23 @@ def _static(law, inputs, outputs, name):
     return ct.ss([], [], [], D, inputs=list(inputs), outputs=list(outputs), name=name)
 
 
-def _volume(point, up, down, states, name, outputs):
+def _volume(point, up, down, states, name, outputs, recycle):
     """A volume node, its mass balance the compiled :func:`~compressor_control.components.
     piping.volume_rate`: state ``<name>_p``, its pressure out under ``outputs``; inputs the
     volume flows into the lines' ends there and the compressor's flow at its outlet
-    (``m_in``, ṁ_c less the bleed) or inlet (``m_c``)."""
+    (``m_in``, ṁ_c less the bleed) or inlet (``m_c``, and with a ``recycle`` valve its flow
+    ``m_r``)."""
+    at_inlet = ["m_c", *(["m_r"] if recycle else [])]
     inputs = [*([f"{up}_q_j"] if up else []), *([f"{down}_q_i"] if down else []),
-              *({piping.OUTLET: ["m_in"], piping.INLET: ["m_c"]}.get(point.kind, []))]
+              *({piping.OUTLET: ["m_in"], piping.INLET: at_inlet}.get(point.kind, []))]
 
     def law(x, u):
         value = dict(zip(inputs, u, strict=True))
         arriving = -states[up].density * value[f"{up}_q_j"] if up else 0.0
         leaving = states[down].density * value[f"{down}_q_i"] if down else 0.0
         m_c = value.get("m_in", value.get("m_c", 0.0))
-        rate = piping.volume_rate(point.capacitance, point.kind, arriving, leaving, m_c, 0.0)
+        rate = piping.volume_rate(point.capacitance, point.kind, arriving, leaving, m_c, 0.0,
+                                  value.get("m_r", 0.0))
         return np.array([rate]), np.full(len(outputs), x[0])
 
     A, B, C, D = interconnect.linear_law_matrices(law, 1, len(inputs))
@@ -107,12 +111,13 @@ def chain_blocks(system, *, reservoir: bool = False):
         blocks.append(_static(lambda u, st=st: np.array([st.density * u[0], -st.density * u[1]]),
                               [f"{name}_q_i", f"{name}_q_j"], [f"{name}_m_i", f"{name}_m_j"],
                               f"{name}_flows"))
+    recycle = system.recycle_valve is not None
     for k, point in enumerate(points):
-        blocks += _node(point, names, states, reservoir, f"node{k}")
+        blocks += _node(point, names, states, reservoir, f"node{k}", recycle)
     return blocks
 
 
-def _node(point, names, states, reservoir, label):
+def _node(point, names, states, reservoir, label, recycle):
     """The blocks of one node."""
     up = names[point.upstream] if point.upstream >= 0 else None
     down = names[point.downstream] if point.downstream >= 0 else None
@@ -122,7 +127,7 @@ def _node(point, names, states, reservoir, label):
         pressure = [*([f"{up}_p_j"] if up else []), *([f"{down}_p_i"] if down else []),
                     *({piping.OUTLET: ["p_c"], piping.INLET: ["p_s"]}.get(kind, []))]
         out.append(_volume(point, up, down, states, point.volume,
-                           [f"{point.volume}_p", *pressure]))
+                           [f"{point.volume}_p", *pressure], recycle))
         for line, st, end in ((up, a, "j"), (down, b, "i")):
             if line:
                 out.append(_static(lambda u, st=st: np.array([piping.end_flow(

@@ -54,14 +54,16 @@ def linear_blocks(system, op):
     valves = system.valve_inputs
     ccv = ["ccv_opening_actual"] if "ccv_opening" in valves else []
     suction, plenum = bool(system.suction), system.has_plenum
+    recycle = system.recycle_valve is not None
     throttle = _static([[g, g_y]], ["p_2", "throttle_opening_actual"], ["m_t"], "throttle")
-    parts = [_core(law._replace(p_ambient=0.0), suction, plenum),  # deviations: no p_1
+    parts = [_core(law._replace(p_ambient=0.0), suction, plenum, recycle),  # deviations
              _static([[rise_m, rise_n, *([rise_y] if ccv else [])]], ["m_c", "speed", *ccv],
                      ["rise"], "compressor"), *([throttle] if plenum else [])]
     # The Greitzer block with its own dynamics (finite at s = 0, unlike the bare core);
     # without a plenum the throttle is the chain end's (its p_2 from the end node).
     inputs = ["speed", *(["throttle_opening_actual"] if plenum else []), *ccv, "p_c",
-              *(["m_p"] if plenum else []), *(["p_s"] if suction else [])]
+              *(["m_p"] if plenum else []), *(["m_r"] if recycle else []),
+              *(["p_s"] if suction else [])]
     blocks = [interconnect.state_space(parts, inputs, ["m_c", "p_2", "m_t"] if plenum else
                                        ["m_c"], pade_order=1, name="greitzer"),
               *([] if plenum else [throttle])]
@@ -72,6 +74,8 @@ def linear_blocks(system, op):
             raise ParameterError("op", "the bleed valve has no finite slope at zero drop")
         blocks.append(_static([[b_p, b_u]], ["p_c", "bleed_opening_actual"], ["m_b"], "bleed"))
         bleed = ["m_b"]
+    if recycle:
+        blocks.append(_recycle(system, law, op))
     if not system.discharge:
         blocks += [_static([[1.0]], ["p_2"], ["p_c"], "compressor_end"),
                    _static([[1.0, *(-1.0 for _ in bleed)]], ["m_c", *bleed], ["m_p"],
@@ -85,6 +89,17 @@ def linear_blocks(system, op):
     return blocks + [system.actuator(name).linear_block(name) for name in valves]
 
 
+def _recycle(system, law, op):
+    """The recycle valve's flow ṁ_r(p_2, p_s, y_r) linearised, its partials from the
+    compiled valve law at the plenum and suction-volume pressures of ``op``."""
+    p_s = op.p_1 - float(system.suction_drop(op.m_dot - op.m_recycle))
+    _, r_2, r_s, r_y = valve_flow(law.recycle, op.p_2, p_s, op.recycle_opening)
+    if not math.isfinite(r_2):
+        raise ParameterError("op", "the recycle valve has no finite slope at zero drop")
+    return _static([[r_2, r_s, r_y]], ["p_2", "p_s", "recycle_opening_actual"], ["m_r"],
+                   "recycle")
+
+
 def _rotor(law, op):
     """The spool equation linearised: dN/dt = a (τ_d - ∂τ_c/∂ṁ ṁ - ∂τ_c/∂N N), a = 60/(2π J)."""
     _, tau_m, tau_n = compressor_torque(law, op.m_dot, op.speed)
@@ -94,18 +109,20 @@ def _rotor(law, op):
                  name="rotor")
 
 
-def _core(law, suction=False, plenum=True):
+def _core(law, suction=False, plenum=True, recycle=False):
     """Eqs. 1-2 as a block: states m_c, p_2 (m_c alone without a plenum); inputs rise, p_c,
-    m_p, m_t (without a plenum rise, p_c) and p_s with a suction chain (else p_s = p_1, a
-    deviation of zero); outputs the states."""
+    m_p, m_t (without a plenum rise, p_c), m_r with a recycle valve and p_s with a suction
+    chain (else p_s = p_1, a deviation of zero); outputs the states."""
     states = list(greitzer_states(plenum))
 
     def core(x, u):
+        m_out = (u[3] + (u[4] if recycle else 0.0)) if plenum else 0.0  # out of the plenum
         rates = greitzer_core(law, u[0], u[1], u[-1] if suction else 0.0,
-                              *((u[2], u[3]) if plenum else (0.0, 0.0)))
+                              u[2] if plenum else 0.0, m_out)
         return np.array(rates[:len(states)]), x
 
-    inputs = ["rise", "p_c", *(["m_p", "m_t"] if plenum else []), *(["p_s"] if suction else [])]
+    inputs = ["rise", "p_c", *(["m_p", "m_t"] if plenum else []), *(["m_r"] if recycle else []),
+              *(["p_s"] if suction else [])]
     A, B, C, D = interconnect.linear_law_matrices(core, len(states), len(inputs))
     return ct.ss(A, B, C, D, inputs=inputs, outputs=states, states=states, name="greitzer")
 

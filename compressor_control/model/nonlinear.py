@@ -68,7 +68,8 @@ def greitzer_block(system, inlet_impedance: float | None = None) -> ct.Nonlinear
 def _greitzer(system, k, flow_output, flow_scale, feedthrough=None):
     """The Greitzer block; with a discharge chain it takes ``psi_i`` and ``m_p`` and gives
     ``flow_output`` = ``flow_scale`` (ṁ_c - ṁ_b), the outlet junction solved with the
-    chain's instantaneous k (Pa per kg/s); with a suction chain it takes ``p_s``. Without a
+    chain's instantaneous k (Pa per kg/s); with a suction chain it takes ``p_s`` (and with a
+    recycle valve gives its flow ``m_r`` from the plenum into the suction volume). Without a
     plenum it takes ``psi_t`` instead of ``m_p`` and solves the throttle junction at the
     chain's end too, with the chain's instantaneous ``feedthrough`` from (ṁ_in, ṁ_t) to
     (p_c, p_2) (:func:`_end_junctions`)."""
@@ -81,7 +82,7 @@ def _greitzer(system, k, flow_output, flow_scale, feedthrough=None):
     slot = {name: 1 + i for i, name in enumerate(valves)}
     n_in = 1 + len(valves)
     weights = np.empty((2, len(cmap.lines)))
-    bleed = system.bleed_valve is not None
+    bleed, recycle = system.bleed_valve is not None, system.recycle_valve is not None
 
     # The outputs do not depend on the speed, only the rates do: they are evaluated at a
     # measured speed, for python-control iterates the outputs with internal signals (a
@@ -93,13 +94,15 @@ def _greitzer(system, k, flow_output, flow_scale, feedthrough=None):
         map_weights(law.compressor, speed, weights[0], weights[1])
         y_b = u[slot["bleed_opening"]] if "bleed_opening" in slot else 0.0
         y_c = u[slot["ccv_opening"]] if "ccv_opening" in slot else 1.0
+        y_r = u[slot["recycle_opening"]] if recycle else 0.0
         psi, m_p = (float(u[n_in]), float(u[n_in + 1])) if coupled else (0.0, 0.0)
         p_s = u[-1] if suction else law.p_ambient
         if plenum:
             p_2 = float(x[1])
         else:  # the second input is the chain's ψ at the throttle, not ṁ_p
             p_2, m_p, psi = _end_junctions(law, psi, m_p, d, float(x[0]), y_b, float(u[1]))
-        valves = ValvePositions(throttle=float(u[1]), bleed=float(y_b), ccv=float(y_c))
+        valves = ValvePositions(throttle=float(u[1]), bleed=float(y_b), ccv=float(y_c),
+                                recycle=float(y_r))
         outlet = OutletEnd(coupled=True, psi=psi, k=k, line_inflow=m_p) if coupled \
             else PLENUM_OUTLET
         result = greitzer_rates(law, float(x[0]), p_2, speed, weights, valves, outlet,
@@ -116,13 +119,15 @@ def _greitzer(system, k, flow_output, flow_scale, feedthrough=None):
     def out(t, x, u, params):
         result, p_2 = evaluate(x, u, rates=False)
         p_c, m_b, m_t = result.p_c, result.m_b, result.m_t
-        values = [x[0], p_c, p_2, m_t, *([m_b] if bleed else [])]
+        values = [x[0], p_c, p_2, m_t, *([m_b] if bleed else []), *([result.m_r] if recycle
+                                                                   else [])]
         if coupled:
             values.append((x[0] - m_b) * flow_scale)
         return np.array(values)
 
     inputs = ["speed", *(f"{name}_actual" for name in valves)]
-    outputs = ["m_c", "p_c", "p_2", "m_t", *(["m_b"] if bleed else [])]
+    outputs = ["m_c", "p_c", "p_2", "m_t", *(["m_b"] if bleed else []),
+               *(["m_r"] if recycle else [])]
     if coupled:
         inputs += ["psi_i", "m_p" if plenum else "psi_t"]
         outputs.append(flow_output)
@@ -221,6 +226,8 @@ def nonlinear_system(system, pade_order: int = 8):
                                    outputs=["p_1"], name="reservoir"))
             connections += [["piping.m_c", "greitzer.m_c"], ["piping.p_1", "reservoir.p_1"],
                             ["greitzer.p_s", "piping.p_s"]]
+            if system.recycle_valve is not None:  # its flow into the suction volume
+                connections.append(["piping.m_r", "greitzer.m_r"])
     else:
         blocks = [greitzer_block(system)]
     connections += [[f"greitzer.{name}_actual", f"{name}_actuator.{name}_actual"]
@@ -244,7 +251,8 @@ def nonlinear_system(system, pade_order: int = 8):
 def _chain_block(system, pade_order):
     """(the piping as one ``control.StateSpace`` named ``piping``, with Padé delays, and its
     feedthrough d, 2 x 2): inputs ``m_in``, ``p_2`` (with a discharge chain; ``m_t`` without
-    a plenum), ``m_c``, ``p_1`` (with a suction chain); outputs ``psi_c`` (p_c less its
+    a plenum), ``m_c``, ``p_1`` (with a suction chain), ``m_r`` (with a recycle valve);
+    outputs ``psi_c`` (p_c less its
     instantaneous part d₀₀ ṁ_in, moved into the Greitzer block), ``m_p`` (without a plenum
     ``psi_t``: p_2 less its instantaneous part from ṁ_in and ṁ_t, moved there too),
     ``p_s`` and the chain's signals."""
@@ -254,7 +262,7 @@ def _chain_block(system, pade_order):
         if not system.has_plenum:
             inputs[1], outputs[1] = "m_t", "p_2"
     if system.suction:
-        inputs += ["m_c", "p_1"]
+        inputs += ["m_c", "p_1", *(["m_r"] if system.recycle_valve is not None else [])]
         outputs.append("p_s")
     outputs += system.chain_signals
     sys = interconnect.state_space(chains.chain_blocks(system, reservoir=True), inputs,
@@ -296,12 +304,13 @@ def steady_state(system, op, pade_order: int = 8) -> np.ndarray:
             m_in = op.m_dot - op.m_bleed  # and p_2, or without a plenum ṁ_t = ṁ_in
             u += [m_in, op.p_2 if system.has_plenum else m_in]
         if system.suction:
-            u += [op.m_dot, system.p_ambient]
+            u += [op.m_dot, system.p_ambient,
+                  *([op.m_recycle] if system.recycle_valve is not None else [])]
         parts.append(_chain_steady(system, op, chain, d, np.array(u)))
     if system.rotor is not None:
         parts.append(np.array([op.speed]))
     positions = {"throttle_opening": op.throttle_opening, "bleed_opening": op.bleed_opening,
-                 "ccv_opening": op.ccv_opening}
+                 "ccv_opening": op.ccv_opening, "recycle_opening": op.recycle_opening}
     parts += [np.array([positions[name]]) for name in system.valve_inputs
               if system.actuator(name).is_dynamic]
     return np.concatenate(parts)

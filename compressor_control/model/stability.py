@@ -90,14 +90,15 @@ def spectral_abscissa(system, speed, throttle_opening, pade_order=8) -> float:
     return float(system.poles(op, pade_order=pade_order)[0].real)
 
 
-def _scanned_abscissa(system, speed, throttle_opening, pade_order):
+def _scanned_abscissa(system, speed, throttle_opening, pade_order, recycle_opening=0.0):
     """:func:`spectral_abscissa` for the scan: its sign only, so without equilibrium()'s
     warning where the map is continued (the surge point itself is checked)."""
-    op = system._equilibrium(speed, throttle_opening, 0.0, 1.0)
+    op = system._equilibrium(speed, throttle_opening, 0.0, 1.0, recycle_opening)
     return float(system.poles(op, pade_order=pade_order)[0].real)
 
 
-def surge_line(system, speeds, *, pade_order: int = 8, openings=None) -> SurgeLine:
+def surge_line(system, speeds, *, pade_order: int = 8, openings=None,
+               recycle_opening: float = 0.0) -> SurgeLine:
     """Find, for each speed, the throttle opening where the equilibrium loses stability.
 
     The spectral abscissa α(y) of the linearisation is evaluated on a grid of
@@ -117,6 +118,10 @@ def surge_line(system, speeds, *, pade_order: int = 8, openings=None) -> SurgeLi
     openings : array_like, optional
         Decreasing grid of openings for the bracketing scan; default 60 points
         from 1 to 0.02.
+    recycle_opening : float, default 0.0
+        With a recycle valve: its opening, held while the throttle is scanned (the
+        compressor then passes the recycle flow too, so the boundary moves to smaller
+        throttle openings; ``m_dot`` is the compressor's flow).
 
     Raises
     ------
@@ -128,6 +133,8 @@ def surge_line(system, speeds, *, pade_order: int = 8, openings=None) -> SurgeLi
     if speeds.ndim != 1 or speeds.size == 0:
         raise ParameterError("speeds", "must be a non-empty 1-D array of speeds in rev/min")
     checked_order(pade_order)
+    recycle_opening = _checks.fraction("recycle_opening", recycle_opening)
+    system.check_valve_commands(recycle_opening=recycle_opening)
     grid = (np.linspace(1.0, 0.02, 60) if openings is None
             else _checks.numbers_array("openings", openings))
     if grid.ndim != 1 or grid.size < 2 or np.any(np.diff(grid) >= 0):
@@ -135,7 +142,7 @@ def surge_line(system, speeds, *, pade_order: int = 8, openings=None) -> SurgeLi
     rows = []
     for speed in speeds:
         def alpha(y, speed=speed):
-            return _scanned_abscissa(system, speed, y, pade_order)
+            return _scanned_abscissa(system, speed, y, pade_order, recycle_opening)
 
         values = []
         for y in grid:
@@ -149,7 +156,7 @@ def surge_line(system, speeds, *, pade_order: int = 8, openings=None) -> SurgeLi
                                    "no surge line found on the grid")
         k = len(values) - 1
         y_star = brentq(alpha, grid[k], grid[k - 1], xtol=1e-10)
-        op = system.equilibrium(speed, y_star)
+        op = system.equilibrium(speed, y_star, recycle_opening=recycle_opening)
         crossing = system.poles(op, pade_order=pade_order)[0]
         rows.append((speed, y_star, op.m_dot, op.pressure_rise, abs(crossing.imag)))
     cols = np.array(rows).T

@@ -4,14 +4,15 @@ Greitzer model (Eqs. 1-2, :mod:`compressor_control.components.greitzer`), in ful
 dimensions::
 
     (L_c/A_c) dṁ_c/dt = Δp_c(ṁ_c, N) - Δp_ccv(ṁ_c, u_ccv) - (p_c - p_1)
-    (V_2/c_2²) dp_2/dt = ṁ_p - ṁ_t(p_2, p_1, y)
+    (V_2/c_2²) dp_2/dt = ṁ_p - ṁ_t(p_2, p_1, y) - ṁ_r(p_2, p_s, y_r)
 
 Without a line, p_c = p_2 and ṁ_p = ṁ_c - ṁ_b. With a line (Figs. 9-12) the
 duct prescribes the line's inlet flow q_i = (ṁ_c - ṁ_b)/ρ_2, the plenum
 prescribes its far pressure p_j = p_2, the line returns p_c = p_i, and the
 flow delivered into the plenum is ṁ_p = -ρ_2 q_j (flows entering the line are
 positive). ṁ_b is the optional blow-off (bleed) valve at the compressor outlet,
-Δp_ccv the optional close-coupled valve in series with the compressor.
+Δp_ccv the optional close-coupled valve in series with the compressor, ṁ_r the optional
+recycle valve from the plenum back to a volume at the compressor inlet (at pressure p_s).
 
 :class:`CompressionSystem` holds the parts and finds equilibria; the nonlinear I/O system
 (:mod:`~compressor_control.model.nonlinear`), the linearisation and its frequency responses
@@ -29,7 +30,6 @@ from types import MappingProxyType
 
 import control as ct
 import numpy as np
-from scipy.optimize import brentq
 
 from .. import _checks, simulation
 from ..components import piping
@@ -41,10 +41,10 @@ from ..components.greitzer import GreitzerLaw
 from ..components.line import TransmissionLine
 from ..components.rotor import NO_ROTOR, Rotor, RotorLaw
 from ..components.valves import NO_VALVE, IECValve, SquareRootThrottle
-from ..errors import ConvergenceError, ParameterError
-from ..signals import ROTOR_STATE, VALVE_INPUTS, state_names
+from ..errors import ParameterError
+from ..signals import ABSENT_VALVE_COMMANDS, ROTOR_STATE, VALVE_INPUTS, state_names
 from . import linear, nonlinear, stability
-from .operating_point import OperatingPoint
+from .operating_point import OperatingPoint, solve_equilibrium
 
 __all__ = ["CompressionSystem", "OperatingPoint"]
 
@@ -89,7 +89,7 @@ class CompressionSystem:
         Δp_c); adds the input ``ccv_opening`` (> 0).
     actuators : mapping of str to Actuator, optional
         Dynamics per valve input (``"throttle_opening"``, ``"bleed_opening"``,
-        ``"ccv_opening"``); inputs without an entry act at once.
+        ``"ccv_opening"``, ``"recycle_opening"``); inputs without an entry act at once.
     suction_line : TransmissionLine or sequence of TransmissionLine and Volume, optional
         Suction piping from the inlet reservoir (p_1) to the compressor inlet: the compressor's
         pressure rise then acts between its end and the discharge side.
@@ -97,6 +97,11 @@ class CompressionSystem:
         A free spool (:mod:`compressor_control.components.rotor`): the speed becomes the
         state ``speed`` (rev/min, also an output) and the input ``speed`` is replaced by
         ``drive_torque`` (N·m). Its tip radius defaults to half ``impeller_diameter``.
+    recycle_valve : SquareRootThrottle or IECValve, optional
+        The anti-surge recycle line: a valve from the plenum back to the suction volume at
+        the compressor inlet (``suction_line`` must end in a :class:`Volume` there, and the
+        system needs a plenum); adds the input ``recycle_opening`` and the output ``m_r``.
+        The recycled gas returns at the suction gas's state (the model is isothermal).
     """
 
     duct_length: float
@@ -114,6 +119,7 @@ class CompressionSystem:
     actuators: Mapping = field(default_factory=dict)
     rotor: Rotor | None = None
     suction_line: object = None
+    recycle_valve: object | None = None
 
     def __post_init__(self):
         for name in ("duct_length", "duct_area", "plenum_volume", "sound_speed", "p_ambient"):
@@ -124,9 +130,9 @@ class CompressionSystem:
                                  "throttle) needs a pipeline: give the plenum's volume")
         if not isinstance(self.compressor, CompressorMap):
             raise ParameterError("compressor", f"must be a CompressorMap, got {self.compressor!r}")
-        for name in ("throttle", "bleed_valve"):
+        for name in ("throttle", "bleed_valve", "recycle_valve"):
             valve = getattr(self, name)
-            if valve is None and name == "bleed_valve":
+            if valve is None and name != "throttle":
                 continue
             if not isinstance(valve, VALVE_TYPES):
                 raise ParameterError(name, f"must be a SquareRootThrottle or an IECValve, got "
@@ -141,6 +147,8 @@ class CompressionSystem:
                 object.__setattr__(self, name, elements)  # a chain: kept as a tuple
         if len(self.delays) > 8:
             raise ParameterError("pipeline", "the chains hold more than 8 lines")
+        if self.recycle_valve is not None:
+            self._check_recycle_line()
         if self.impeller_diameter is not None:
             _checks.positive("impeller_diameter", self.impeller_diameter)
         _checks.instance("gas", self.gas, Gas)
@@ -160,6 +168,17 @@ class CompressionSystem:
                 self.rotor_law()
             except ParameterError as exc:
                 raise ParameterError("rotor", exc.message) from None
+
+    def _check_recycle_line(self):
+        """The recycle valve draws from the plenum and returns into a suction volume."""
+        if not self.has_plenum:
+            raise ParameterError("recycle_valve", "draws from the plenum: the system has none "
+                                 "(plenum_volume=None); give the plenum's volume")
+        suction = self.suction
+        if not suction or not isinstance(suction[-1], piping.Volume):
+            got = type(suction[-1]).__name__ if suction else "no suction_line"
+            raise ParameterError("recycle_valve", "returns its flow into a volume at the "
+                                 f"compressor inlet: end suction_line in a Volume (got {got})")
 
     def __reduce__(self):
         """Pickle by the init fields (a read-only mapping does not pickle): process pools
@@ -211,13 +230,15 @@ class CompressionSystem:
     @property
     def valve_inputs(self) -> tuple:
         """The valve inputs this system has, in order."""
-        present = (True, self.bleed_valve is not None, self.close_coupled_valve is not None)
+        present = (True, self.bleed_valve is not None, self.close_coupled_valve is not None,
+                   self.recycle_valve is not None)
         return tuple(name for name, yes in zip(VALVE_INPUTS, present, strict=True) if yes)
 
-    def check_valve_commands(self, *, bleed_opening=0.0, ccv_opening=1.0) -> None:
+    def check_valve_commands(self, *, bleed_opening=0.0, ccv_opening=1.0,
+                             recycle_opening=0.0) -> None:
         """Refuse commands for valves the system does not have (a ParameterError naming the
-        command): only the defaults, 0 for a bleed valve and 1 for a close-coupled valve, stand
-        for an absent one.
+        command): only the defaults, 0 for a bleed or recycle valve and 1 for a close-coupled
+        valve, stand for an absent one.
 
         Parameters
         ----------
@@ -225,12 +246,16 @@ class CompressionSystem:
             The bleed valve's command.
         ccv_opening : float or callable, default 1.0
             The close-coupled valve's command.
+        recycle_opening : float or callable, default 0.0
+            The recycle valve's command.
         """
-        for name, value, default in (("bleed_opening", bleed_opening, 0.0),
-                                     ("ccv_opening", ccv_opening, 1.0)):
+        given = {"bleed_opening": bleed_opening, "ccv_opening": ccv_opening,
+                 "recycle_opening": recycle_opening}
+        for name, default in ABSENT_VALVE_COMMANDS.items():
+            value = given[name]
             if name not in self.valve_inputs and (callable(value) or value != default):
-                valve = "bleed valve" if name == "bleed_opening" else "close-coupled valve"
-                raise ParameterError(name, f"the system has no {valve}, got {value!r}")
+                valve = name.removesuffix("_opening").replace("ccv", "close-coupled")
+                raise ParameterError(name, f"the system has no {valve} valve, got {value!r}")
 
     @property
     def inputs(self) -> list:
@@ -242,6 +267,7 @@ class CompressionSystem:
     def outputs(self) -> list:
         """Output names of :meth:`nonlinear_system` and :meth:`linearize`."""
         return ["m_c", "p_c", "p_2", "m_t", *(["m_b"] if self.bleed_valve is not None else []),
+                *(["m_r"] if self.recycle_valve is not None else []),
                 *([ROTOR_STATE] if self.rotor is not None else []), *self.chain_signals]
 
     def states(self, pade_order: int | None = None) -> list:
@@ -273,7 +299,8 @@ class CompressionSystem:
         Parameters
         ----------
         name : str
-            A valve input (``"throttle_opening"``, ``"bleed_opening"``, ``"ccv_opening"``).
+            A valve input (``"throttle_opening"``, ``"bleed_opening"``, ``"ccv_opening"``,
+            ``"recycle_opening"``).
         """
         _checks.choice("name", name, VALVE_INPUTS)
         return self.actuators.get(name, Actuator())
@@ -287,7 +314,8 @@ class CompressionSystem:
             p_ambient=float(self.p_ambient), compressor=self.compressor.table,
             throttle=self.throttle.law(),
             bleed=NO_VALVE if self.bleed_valve is None else self.bleed_valve.law(),
-            ccv_gain=0.0 if ccv is None else float(ccv.gain))
+            ccv_gain=0.0 if ccv is None else float(ccv.gain),
+            recycle=NO_VALVE if self.recycle_valve is None else self.recycle_valve.law())
 
     def rotor_law(self) -> RotorLaw:
         """The rotor's parameters as the compiled laws take them (a null law without one)."""
@@ -353,28 +381,22 @@ class CompressionSystem:
         """
         return piping.steady_drop(self.suction, m_dot)
 
-    def _ccv_drop(self, m_dot, opening):
-        if self.close_coupled_valve is None:
-            return 0.0 * m_dot
-        return self.close_coupled_valve.pressure_drop(m_dot, opening)
-
-    def _bleed_flow(self, p_c, opening):
-        if self.bleed_valve is None:
-            return 0.0 * p_c
-        return self.bleed_valve.mass_flow(p_c, self.p_ambient, opening)
-
     # -- equilibria -----------------------------------------------------------------------
     def equilibrium(self, speed: float, throttle_opening: float, *, bleed_opening: float = 0.0,
-                    ccv_opening: float = 1.0) -> OperatingPoint:
+                    ccv_opening: float = 1.0, recycle_opening: float = 0.0) -> OperatingPoint:
         """The operating point at ``speed`` (rev/min) and the valve openings.
 
         For each plenum pressure p_2 (without a plenum: the pressure upstream of
         the throttle) the throttle passes ṁ_t(p_2), the line
         drops R ṁ_t/ρ_2 so p_c = p_2 + R ṁ_t/ρ_2, the bleed takes ṁ_b(p_c) and
         the compressor delivers ṁ_c = ṁ_t + ṁ_b; the equilibrium is where
-        Δp_c(ṁ_c) - Δp_ccv(ṁ_c) = p_c - p_1, solved for p_2 on
+        Δp_c(ṁ_c) - Δp_ccv(ṁ_c) = p_c - p_s, p_s = p_1 less the suction chain's drop,
+        solved for p_2 on
         [p_1, p_1 + max Δp_c]. Where the load line crosses the characteristic
-        more than once, the crossing with the largest flow is returned.
+        more than once, the crossing with the largest flow is returned. A recycle valve
+        takes ṁ_r(p_2, p_s) from the plenum back to the suction volume: the discharge chain
+        carries ṁ_t + ṁ_r, the suction chain ṁ_t + ṁ_b, and ṁ_c = ṁ_t + ṁ_b + ṁ_r (with a
+        bleed valve too, ṁ_b and ṁ_r are found by fixed-point iteration to 1e-13).
 
         Parameters
         ----------
@@ -386,6 +408,8 @@ class CompressionSystem:
             Bleed valve opening (with a bleed valve).
         ccv_opening : float, default 1.0
             Close-coupled valve opening (with one).
+        recycle_opening : float, default 0.0
+            Recycle valve opening (with one).
 
         Raises
         ------
@@ -399,50 +423,16 @@ class CompressionSystem:
         ApproximationWarning
             If the compressor flow lies beyond the map's largest measured flow.
         """
-        op = self._equilibrium(speed, throttle_opening, bleed_opening, ccv_opening)
+        op = self._equilibrium(speed, throttle_opening, bleed_opening, ccv_opening,
+                               recycle_opening)
         self.compressor.warn_beyond_measured(op.m_dot, op.speed, "equilibrium")
         return op
 
-    def _equilibrium(self, speed, throttle_opening, bleed_opening, ccv_opening):
+    def _equilibrium(self, speed, throttle_opening, bleed_opening, ccv_opening,
+                     recycle_opening=0.0):
         """:meth:`equilibrium` without its warning (simulate checks its whole run)."""
-        speed = _checks.positive("speed", speed)
-        y, y_b, y_c = (_checks.fraction(name, value) for name, value in (
-            ("throttle_opening", throttle_opening), ("bleed_opening", bleed_opening),
-            ("ccv_opening", ccv_opening)))
-        self.check_valve_commands(bleed_opening=y_b, ccv_opening=y_c)
-        p1 = self.p_ambient
-        peak_flow, _ = self.compressor.peak(speed)
-        flows = np.linspace(0.0, 4.0 * peak_flow, 801)
-        dp_max = 1.01 * float(np.max(self.compressor.pressure_rise(flows, speed)))
-
-        def state(p2):
-            m_t = self.throttle.mass_flow(p2, p1, y)
-            p_c = p2 + self.line_drop(m_t)
-            return m_t, p_c, m_t + self._bleed_flow(p_c, y_b)
-
-        def residual(p2):
-            _, p_c, m_c = state(p2)
-            return (self.compressor.pressure_rise(m_c, speed) - self._ccv_drop(m_c, y_c)
-                    - (p_c - p1 + self.suction_drop(m_c)))
-
-        grid = p1 + dp_max * np.linspace(1e-9, 1.0, 401)
-        values = residual(grid)
-        crossings = np.flatnonzero(np.sign(values[:-1]) != np.sign(values[1:]))
-        if crossings.size == 0:
-            raise ConvergenceError(
-                f"no equilibrium at speed {speed:g} rev/min, throttle_opening {y:g}: the "
-                "load line does not cross the compressor characteristic")
-        k = crossings[-1]
-        p2 = brentq(residual, grid[k], grid[k + 1], xtol=1e-10, rtol=1e-14)
-        if abs(residual(p2)) > 1e-6 * dp_max:
-            raise ConvergenceError(f"equilibrium solve did not converge at speed {speed:g}")
-        m_t, p_c, m_c = (float(v) for v in state(p2))
-        g = self.throttle.flow_derivatives(p2, p1, y)[0] if p2 > p1 else math.inf
-        torque = 0.0 if self.rotor is None else self.compressor_torque(m_c, speed)
-        return OperatingPoint(speed=speed, throttle_opening=y, m_dot=m_c, p_c=p_c, p_2=p2, p_1=p1,
-                              compressor_slope=float(self.compressor.slope(m_c, speed)),
-                              throttle_slope=float(g), bleed_opening=y_b, ccv_opening=y_c,
-                              m_bleed=m_c - m_t, drive_torque=torque)
+        return solve_equilibrium(self, speed, throttle_opening, bleed_opening, ccv_opening,
+                                 recycle_opening)
 
     # -- models ---------------------------------------------------------------------------
     def greitzer_block(self, inlet_impedance: float | None = None) -> ct.NonlinearIOSystem:
@@ -558,7 +548,8 @@ class CompressionSystem:
         pade_order : int, default 8
             Padé order of the line's delays.
         **kwargs
-            As for :func:`compressor_control.model.stability.surge_line` (``openings``).
+            As for :func:`compressor_control.model.stability.surge_line` (``openings``,
+            ``recycle_opening``).
         """
         return stability.surge_line(self, speeds, pade_order=pade_order, **kwargs)
 

@@ -154,9 +154,10 @@ def node_flows(m, work, x, p_1, throttle_opening):
 
 
 @njit(**KERNEL_INLINE)
-def chain_rates(m, work, x, dx, m_c, m_b, st0, row, Y, full):
-    """The lines' filter rates, the volumes' pressure rates and, with ``full``, the waves and
-    end signals (p_i, ṁ_i into the line, p_j, ṁ_j out of it) into sample row ``row``."""
+def chain_rates(m, work, x, dx, m_c, m_b, m_r, st0, row, Y, full):
+    """The lines' filter rates, the volumes' pressure rates (``m_c``, ``m_b``, ``m_r``: the
+    compressor's, bleed's and recycle flows in kg/s) and, with ``full``, the waves and end
+    signals (p_i, ṁ_i into the line, p_j, ṁ_j out of it) into sample row ``row``."""
     c = m.chains
     ends = work.ends
     for n in range(c.kind.size):
@@ -166,7 +167,7 @@ def chain_rates(m, work, x, dx, m_c, m_b, st0, row, Y, full):
         up, down = c.upstream[n], c.downstream[n]
         into = -ends[up, RHO] * ends[up, Q_J] if up >= 0 else 0.0  # from the line ending here
         out = ends[down, RHO] * ends[down, Q_I] if down >= 0 else 0.0  # into the next line
-        dx[v] = volume_rate(c.capacitance[n], c.kind[n], into, out, m_c, m_b)
+        dx[v] = volume_rate(c.capacitance[n], c.kind[n], into, out, m_c, m_b, m_r)
     for line in range(c.n_lines):
         st = state_of(m, line, st0)
         first = c.first[line]

@@ -43,6 +43,7 @@ from ..signals import (
     OUT_M_B,
     OUT_M_C,
     OUT_M_P,
+    OUT_M_R,
     OUT_M_T,
     OUT_OMEGA_L,
     OUT_P_2,
@@ -84,6 +85,7 @@ from .structures import (
     LINE_PRESSURE,
     MODE,
     N_INPUTS,
+    N_SLOTS,
     NEXT_ROW,
     NONFINITE,
     OK,
@@ -184,16 +186,15 @@ def rhs(m, inputs, grid, last, u, regime, p, x, dx, row, work, full):
         map_weights(g.compressor, speed, work.weights[0], work.weights[1])
         work.speed[0] = speed
     # Valve commands and positions, by slot.
-    states = m.actuators.state
-    u_0, u_1, u_2 = values[1], values[2], values[3]
-    y_0 = min(max(x[states[0]], 0.0), 1.0) if states[0] >= 0 else u_0
-    y_1 = min(max(x[states[1]], 0.0), 1.0) if states[1] >= 0 else u_1
-    y_2 = min(max(x[states[2]], 0.0), 1.0) if states[2] >= 0 else u_2
+    states, commands, positions = m.actuators.state, work.commands, work.positions
+    for a in range(N_SLOTS):
+        commands[a] = values[1 + a]
+        positions[a] = min(max(x[states[a]], 0.0), 1.0) if states[a] >= 0 else commands[a]
     c = m.chains
     ends = work.ends
     psi = k = m_p = 0.0
     p_s = g.p_ambient
-    result = GreitzerRates(d_m=0.0, d_p=0.0, p_c=p_2, m_b=0.0, m_t=0.0, m_p=0.0,
+    result = GreitzerRates(d_m=0.0, d_p=0.0, p_c=p_2, m_b=0.0, m_t=0.0, m_p=0.0, m_r=0.0,
                            status=CONVERGED)
     # A line that follows the pressure has its parameters at p_c, which its waves set: a
     # fixed point, iterated from the last sample's p_c until it is still to 1e-12.
@@ -205,7 +206,7 @@ def rhs(m, inputs, grid, last, u, regime, p, x, dx, row, work, full):
         status = arriving_waves(m, grid, last, u, work, x, st0)
         if status != OK:
             return status
-        p_s, p_t, status = node_flows(m, work, x, g.p_ambient, y_0)
+        p_s, p_t, status = node_flows(m, work, x, g.p_ambient, positions[0])
         if status != OK:
             return status
         if not plenum:
@@ -222,7 +223,8 @@ def rhs(m, inputs, grid, last, u, regime, p, x, dx, row, work, full):
             last_line = c.upstream[c.plenum]
             m_p = -ends[last_line, RHO] * ends[last_line, Q_J]
         result = greitzer_rates(g, x[0], p_2, speed, work.weights,
-                                ValvePositions(throttle=y_0, bleed=y_1, ccv=y_2),
+                                ValvePositions(throttle=positions[0], bleed=positions[1],
+                                               ccv=positions[2], recycle=positions[3]),
                                 OutletEnd(coupled=m.coupled, psi=psi, k=k, line_inflow=m_p), p_s)
         settled = abs(result.p_c - p_c) <= 1e-12 * abs(p_c)
         p_c = result.p_c
@@ -230,18 +232,18 @@ def rhs(m, inputs, grid, last, u, regime, p, x, dx, row, work, full):
             break
         if iteration == iterations - 1 and iterations > 1:
             return LINE_PRESSURE
-    d_m, d_p, p_c, m_b, m_t, m_p, status = result
-    if status != CONVERGED:
+    p_c, m_b, m_t, m_p, m_r = result.p_c, result.m_b, result.m_t, result.m_p, result.m_r
+    if result.status != CONVERGED:
         return JUNCTION
-    dx[0] = d_m
+    dx[0] = result.d_m
     if plenum:
-        dx[m.plenum_state] = d_p
+        dx[m.plenum_state] = result.d_p
     if m.coupled and c.volume[c.outlet] < 0:  # the outlet junction's flow into the line
         first = c.downstream[c.outlet]
         ends[first, Q_I] = (x[0] - m_b) * ends[first, INV_RHO]
         ends[first, P_I] = p_c
     Y = grid.Y
-    chain_rates(m, work, x, dx, x[0], m_b, st0, row, Y, full)
+    chain_rates(m, work, x, dx, x[0], m_b, m_r, st0, row, Y, full)
     torque = drive = 0.0
     if m.rotor_state >= 0:
         drive = values[0]
@@ -251,11 +253,9 @@ def rhs(m, inputs, grid, last, u, regime, p, x, dx, row, work, full):
         dx[m.rotor_state], torque = rotor_rate(m.rotor, x[0], speed, drive)
     if full:
         Y[row, OUT_M_C], Y[row, OUT_P_C], Y[row, OUT_P_2], Y[row, OUT_M_T] = x[0], p_c, p_2, m_t
-        Y[row, OUT_M_P], Y[row, OUT_M_B] = m_p, m_b
+        Y[row, OUT_M_P], Y[row, OUT_M_B], Y[row, OUT_M_R] = m_p, m_b, m_r
         Y[row, OUT_OMEGA_L] = state_of(m, c.downstream[c.outlet], st0).omega_l \
             if m.coupled else 0.0
-        Y[row, OUT_POSITION], Y[row, OUT_POSITION + 1] = y_0, y_1
-        Y[row, OUT_POSITION + 2] = y_2
         Y[row, OUT_SPEED], Y[row, OUT_TORQUE], Y[row, OUT_DRIVE] = speed, torque, drive
     f = m.feedback
     if f.start_time < math.inf:  # a controller overrides its valve's command
@@ -271,23 +271,16 @@ def rhs(m, inputs, grid, last, u, regime, p, x, dx, row, work, full):
             feedback_errors(f, signals, p_c - g.p_ambient, work.errors)
             command, active = feedback(f, regime * m.h, x, m.first_controller_state,
                                        work.errors, dx)
-        if active:
-            if f.slot == 0:
-                u_0 = command
-            elif f.slot == 1:
-                u_1 = command
-            elif f.slot == 2:
-                u_2 = command
+        if active and f.slot >= 0:  # (a sampled law on the drive torque holds p.held)
+            commands[f.slot] = command
     if full:
-        Y[row, OUT_COMMAND], Y[row, OUT_COMMAND + 1], Y[row, OUT_COMMAND + 2] = u_0, u_1, u_2
+        for a in range(N_SLOTS):
+            Y[row, OUT_POSITION + a], Y[row, OUT_COMMAND + a] = positions[a], commands[a]
         work.events[RELAY_EVENT] = (x[0] + m.relay.hysteresis if mode > 0
                                     else x[0] - m.relay.hysteresis)
-    if states[0] >= 0:
-        _actuate(m.actuators, 0, u_0, x, dx, work.events, full)
-    if states[1] >= 0:
-        _actuate(m.actuators, 1, u_1, x, dx, work.events, full)
-    if states[2] >= 0:
-        _actuate(m.actuators, 2, u_2, x, dx, work.events, full)
+    for a in range(N_SLOTS):
+        if states[a] >= 0:
+            _actuate(m.actuators, a, commands[a], x, dx, work.events, full)
     return OK
 
 

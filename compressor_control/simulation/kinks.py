@@ -21,11 +21,14 @@ from .structures import (
     DECLARED,
     DECLARED_KINK,
     ECHO,
+    EVENTS_PER_SLOT,
     HEAD,
     MAX_KINK_ORDER,
     N_EVENTS,
+    N_SLOTS,
     NO_KINK,
     OK,
+    RELAY_EVENT,
     TAIL,
     TOO_MANY_KINKS,
 )
@@ -54,16 +57,20 @@ def hermite_slope(x0, f0, x1, f1, h, theta, out):
 @njit(**KERNEL_INLINE)
 def watched(m, j):
     """Whether event function j is live: the relay's, or one of a dynamic actuator's."""
-    if j == 0:
+    if j == RELAY_EVENT:
         return m.relay.enabled
-    return m.actuators.state[(j - 1) // 4] >= 0
+    return m.actuators.state[(j - RELAY_EVENT - 1) // EVENTS_PER_SLOT] >= 0
 
 
 @njit(**KERNEL_INLINE)
 def live(m):
     """Whether any event function is watched (the relay, or a dynamic actuator)."""
-    states = m.actuators.state
-    return m.relay.enabled or states[0] >= 0 or states[1] >= 0 or states[2] >= 0
+    if m.relay.enabled:
+        return True
+    for a in range(N_SLOTS):
+        if m.actuators.state[a] >= 0:
+            return True
+    return False
 
 
 @njit(**KERNEL)

@@ -373,7 +373,7 @@ def simulate_system(system, times, values, *, reaches: int = 32, friction=None):
             speed, y_t, y_b, y_c = (float(v(t)) if callable(v) else float(v) for v in (
                 values["speed"], values["throttle_opening"], values["bleed_opening"],
                 values["ccv_opening"]))
-            recent[t] = speed, ValvePositions(throttle=y_t, bleed=y_b, ccv=y_c)
+            recent[t] = speed, ValvePositions(throttle=y_t, bleed=y_b, ccv=y_c, recycle=0.0)
         speed = recent[t][0]
         if speed != held[0]:
             map_weights(law.compressor, speed, weights[0], weights[1])

@@ -37,6 +37,7 @@ from .structures import (
     N_EVENTS,
     N_INPUTS,
     N_PROGRESS,
+    N_SLOTS,
     Actuators,
     Chains,
     Grid,
@@ -202,7 +203,8 @@ def declared_kinks(corners, feedback, explicit_start, t_final, h):
 
 
 def inputs(tables) -> Inputs:
-    """The kernel's :class:`Inputs` from the tables of speed and the three valve commands."""
+    """The kernel's :class:`Inputs` from the tables (times, values, kinks) of speed and of
+    each valve slot's command."""
     first = np.cumsum([0] + [t[0].size for t in tables]).astype(np.int64)
     varying = np.flatnonzero(np.diff(first) > 1).astype(np.int64)
     times, values, kinks = (np.ascontiguousarray(np.concatenate([t[k] for t in tables]))
@@ -266,8 +268,9 @@ def state_layout(system, n_controller: int):
                         volumes=[p.volume for p in points if p.volume is not None],
                         rotor=system.rotor is not None,
                         positions=[POSITIONS[a] for a in dynamic])
-    table = Actuators(state=np.full(3, -1, dtype=np.int64), time_constant=np.ones(3),
-                      opening_rate=np.full(3, math.inf), closing_rate=np.full(3, math.inf))
+    table = Actuators(state=np.full(N_SLOTS, -1, dtype=np.int64), time_constant=np.ones(N_SLOTS),
+                      opening_rate=np.full(N_SLOTS, math.inf),
+                      closing_rate=np.full(N_SLOTS, math.inf))
     for a in dynamic:
         table.state[a] = names.index(POSITIONS[a])
         table.time_constant[a], table.opening_rate[a], table.closing_rate[a] = \
@@ -440,7 +443,8 @@ def work(system, feedback=None) -> Work:
     return Work(weights=np.zeros((2, speed_lines)), speed=np.array([math.nan]),
                 cursors=np.zeros(LINE_CURSORS + MAX_LINES, dtype=np.int64),
                 nodes=np.zeros(4, dtype=np.int64), w=np.zeros(4),
-                errors=np.zeros(max(n_errors, 1)), inputs=np.zeros(N_INPUTS), delay_cache=cache,
+                errors=np.zeros(max(n_errors, 1)), inputs=np.zeros(N_INPUTS),
+                commands=np.zeros(N_SLOTS), positions=np.zeros(N_SLOTS), delay_cache=cache,
                 ends=np.zeros((MAX_LINES, 12)), signals=np.zeros(5), events=np.zeros(N_EVENTS),
                 scratch=np.zeros(n_discrete))
 

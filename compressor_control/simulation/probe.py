@@ -5,6 +5,8 @@ evaluates the kernel once: at a chosen state, inputs and delayed waves (the line
 held at them). The tests tie every path of the kernel to the python-control model with it.
 """
 
+import math
+
 import numpy as np
 
 from ..components import piping
@@ -18,9 +20,9 @@ __all__ = ["derivatives"]
 
 
 def derivatives(system, state, *, speed, throttle_opening, bleed_opening=0.0, ccv_opening=1.0,
-                controller=None, time=0.0, delayed_waves=None, pressure_dependent=False,
-                switched_cutoff=None, reverse_mode=False, p_c_guess=None, drive_torque=0.0,
-                p_2=None):
+                recycle_opening=0.0, controller=None, time=0.0, delayed_waves=None,
+                pressure_dependent=False, switched_cutoff=None, reverse_mode=False,
+                p_c_guess=None, drive_torque=0.0, p_2=None):
     """The kernel's state derivative, outputs and event functions at one state.
 
     Parameters
@@ -28,7 +30,7 @@ def derivatives(system, state, *, speed, throttle_opening, bleed_opening=0.0, cc
     system : CompressionSystem
     state : array_like
         The kernel's state vector, in the order of the names returned.
-    speed, throttle_opening, bleed_opening, ccv_opening : float
+    speed, throttle_opening, bleed_opening, ccv_opening, recycle_opening : float
         Inputs (rev/min; valve commands in [0, 1]). With a rotor the speed is the state's
         and ``speed`` is not read.
     controller : FeedbackController, optional
@@ -80,10 +82,12 @@ def derivatives(system, state, *, speed, throttle_opening, bleed_opening=0.0, cc
                        first_controller=first, rotor_state=rotor_state)
     values = {"speed": speed if system.rotor is None else drive_torque,
               "throttle_opening": throttle_opening, "bleed_opening": bleed_opening,
-              "ccv_opening": ccv_opening}
+              "ccv_opening": ccv_opening, "recycle_opening": recycle_opening}
     tables = [pack.table(name, float(values[name]), np.zeros(1), h, np.zeros(0))
               for name in ("speed", *VALVE_INPUTS)]
-    pre = 64
+    # History before the sample: the longest delay and the stencils' reach (16 steps).
+    longest = max((line.tau for _, line in chain_lines), default=0.0)
+    pre = max(64, math.ceil(longest / h) + 16)
     lines = system.piping_nodes[0]
     grid = pack.grid(pre + 2, len(names), len(lines))
     grid.T[: pre + 1] = np.arange(-pre, 1, dtype=float) + time / h

@@ -53,7 +53,7 @@ class Run:
 
 
 def describe(system, t_final, speed, throttle_opening, *, bleed_opening, ccv_opening,
-             controller, initial_state, output_rate, max_step, pressure_dependent,
+             recycle_opening, controller, initial_state, output_rate, max_step, pressure_dependent,
              switched_cutoff, progress, line_model, reaches, friction, drive_torque,
              dry_run) -> Run:
     """The :class:`Run` of ``simulate``'s arguments (see there), each bad one refused by
@@ -72,9 +72,10 @@ def describe(system, t_final, speed, throttle_opening, *, bleed_opening, ccv_ope
     values = {name: pack.sampled(name, value, T) for name, value in (
         (first, speed if system.rotor is None else drive_torque),
         ("throttle_opening", throttle_opening), ("bleed_opening", bleed_opening),
-        ("ccv_opening", ccv_opening))}
+        ("ccv_opening", ccv_opening), ("recycle_opening", recycle_opening))}
     system.check_valve_commands(bleed_opening=values["bleed_opening"],
-                                ccv_opening=values["ccv_opening"])
+                                ccv_opening=values["ccv_opening"],
+                                recycle_opening=values["recycle_opening"])
     _checks.choice("line_model", line_model, {"krus", "moc"})
     if line_model == "moc":
         _check_moc(system, controller=controller, initial_state=initial_state,

@@ -89,7 +89,7 @@ class RunPlan(NamedTuple):
 
 
 def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv_opening=1.0,
-             controller=None, initial_state=None, output_rate=None,
+             recycle_opening=0.0, controller=None, initial_state=None, output_rate=None,
              max_step=DEFAULT_MAX_STEP,
              pressure_dependent=False, switched_cutoff=None,
              progress=None, line_model="krus", reaches=None,
@@ -104,12 +104,15 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
         End time in s; or, as python-control's ``T``, the times in s (increasing, from
         t >= 0) at which the outputs are reported and array inputs are given (the run
         starts at t = 0 and ends at the last).
-    speed, throttle_opening, bleed_opening, ccv_opening : float, callable or array_like
+    speed, throttle_opening : float, callable or array_like
         Constants, functions of time t (s), or samples at the times ``T`` (python-control's
         ``U``, read linearly between them) of rev/min and openings in [0, 1] (the valve
-        commands; ``bleed_opening``/``ccv_opening`` where the system has those valves). A
-        function with a ``breakpoints`` attribute (times in s where it has corners, as
-        :func:`piecewise_linear` gives) has its corners tracked; so have the samples.
+        commands). A function with a ``breakpoints`` attribute (times in s where it has
+        corners, as :func:`piecewise_linear` gives) has its corners tracked; so have the
+        samples.
+    bleed_opening, ccv_opening, recycle_opening : float, callable or array_like
+        The other valves' commands, as ``throttle_opening``, where the system has those
+        valves (the defaults, 0, 1 and 0, stand for an absent one).
     controller : FeedbackController, optional
         Feedback from measured outputs to one valve command, active from its
         ``start_time`` (see :mod:`compressor_control.surge_control`); the valve it
@@ -156,7 +159,8 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
     control.TimeResponseData
         Outputs ``m_c`` (kg/s), ``p_c``, ``p_2`` (Pa), ``m_t`` (throttle
         flow), ``m_p`` (flow into the plenum), with a line ``omega_l``
-        (rad/s), with a bleed valve ``m_b``, and ``<valve>_position`` for
+        (rad/s), with a bleed valve ``m_b``, with a recycle valve ``m_r`` (plenum back to
+        the compressor inlet), and ``<valve>_position`` for
         valves with a dynamic actuator, with a controller ``<valve>_command`` for every
         valve (the command its actuator receives: the controller's from its start), with a
         rotor ``speed`` (rev/min) and ``compressor_torque`` (N·m); states
@@ -177,7 +181,8 @@ def simulate(system, t_final, speed, throttle_opening, *, bleed_opening=0.0, ccv
         If the run fails (with the time and the reason).
     """
     run = describe(system, t_final, speed, throttle_opening, bleed_opening=bleed_opening,
-                   ccv_opening=ccv_opening, controller=controller, initial_state=initial_state,
+                   ccv_opening=ccv_opening, recycle_opening=recycle_opening,
+                   controller=controller, initial_state=initial_state,
                    output_rate=output_rate, max_step=max_step,
                    pressure_dependent=pressure_dependent, switched_cutoff=switched_cutoff,
                    progress=progress, line_model=line_model, reaches=reaches,
@@ -420,10 +425,10 @@ def _fill_start(system, grid, pre, x0, p_2, op, pressure_dependent):
         grid.Y[: pre + 1, OUT_P_C] = p_2
         return
     names = pack.state_layout(system, 0)[0]
-    m_bleed = 0.0 if op is None else op.m_bleed
+    m_bleed, m_recycle = (0.0, 0.0) if op is None else (op.m_bleed, op.m_recycle)
     lines, _ = system.piping_nodes
     steady = piping.steady_flow(system.suction, system.discharge, m_c=x0[0], m_bleed=m_bleed,
-                                p_1=system.p_ambient, p_2=p_2)
+                                p_1=system.p_ambient, p_2=p_2, m_recycle=m_recycle)
     p_c = steady.p_c
     for k, ((name, line), (q_i, p_j)) in enumerate(zip(lines, steady.lines, strict=True)):
         if pressure_dependent:  # the single line, at the starting p_c: its own steady drop
@@ -488,7 +493,8 @@ def _chosen(system, names, switched_cutoff, feedback, end_columns):
     volume's from its state), and the states but the low-pass states of lines without one."""
     coupled = bool(system.discharge)
     wanted = ["m_c", "p_c", "p_2", "m_t", "m_p", *(["omega_l"] if coupled else []),
-              *(["m_b"] if system.bleed_valve is not None else [])]
+              *(["m_b"] if system.bleed_valve is not None else []),
+              *(["m_r"] if system.recycle_valve is not None else [])]
     wanted += [name for name in POSITIONS if name in names]
     if feedback is not None:
         wanted += [COMMANDS[VALVE_INPUTS.index(name)] for name in system.valve_inputs]

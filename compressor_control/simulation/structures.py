@@ -181,6 +181,8 @@ class Work(NamedTuple):
     w: np.ndarray
     errors: np.ndarray
     inputs: np.ndarray     #: the N_INPUTS inputs read: speed, then the valve commands
+    commands: np.ndarray   #: per valve slot, the command its actuator receives
+    positions: np.ndarray  #: per valve slot, the valve's position in [0, 1]
     delay_cache: np.ndarray  #: per line, its last delayed look-up (columns CACHED_*)
     ends: np.ndarray       #: per line: ψ_i, ψ_j, the arriving waves, q_i, q_j, p_i, p_j
     signals: np.ndarray    #: measured signals, in signals.MEASUREMENTS order

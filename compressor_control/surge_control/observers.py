@@ -43,13 +43,17 @@ from ..components.map_law import map_weights
 from ..components.valves import NO_VALVE_KIND, valve_flow
 from ..errors import ConvergenceError, ParameterError
 from ..model.operating_point import OperatingPoint
-from ..signals import COMMANDS, POSITIONS
+from ..signals import COMMANDS, POSITIONS, VALVE_INPUTS
 
 __all__ = ["MassFlowObserver", "mass_flow_observer"]
 
 #: What the observer reads, in the order of its measurement vector (positions: the valves'
 #: actual openings; a valve without an actuator is at its command).
-MEASURED = ("p_c", "p_2", "speed", *POSITIONS)
+#: The valves of the observer's model (it refuses a suction chain, so a recycle valve too).
+_VALVES = ("throttle_opening", "bleed_opening", "ccv_opening")
+_POSITIONS, _COMMANDS = ([names[VALVE_INPUTS.index(v)] for v in _VALVES]
+                         for names in (POSITIONS, COMMANDS))
+MEASURED = ("p_c", "p_2", "speed", *_POSITIONS)
 _P_C, _P_2, _SPEED, _THROTTLE, _BLEED, _CCV = range(len(MEASURED))
 
 
@@ -250,7 +254,7 @@ class MassFlowObserver:
         needed = ["p_c", "p_2", "speed"]
         missing = [name for name in needed if name not in outputs]
         values = [outputs.get(name, 0.0) for name in needed]
-        for position, command, present in zip(POSITIONS, COMMANDS, has, strict=True):
+        for position, command, present in zip(_POSITIONS, _COMMANDS, has, strict=True):
             if position in outputs or command in outputs or not present:
                 values.append(outputs.get(position, outputs.get(command, 0.0)))
             else:

@@ -180,7 +180,10 @@ def damped_modes(time, values, order: int = 8) -> DampedModes:
 
 def _pencil_poles(t, y, order, step):
     """The matrix pencil's poles of the samples ``y`` at the uniform times ``t``."""
-    hankel = np.lib.stride_tricks.sliding_window_view(y, y.size // 3 + 1)
+    y = np.ascontiguousarray(y)
+    columns = y.size // 3 + 1  # the Hankel matrix of y, as sliding_window_view, cheaper
+    hankel = np.lib.stride_tricks.as_strided(y, (y.size - columns + 1, columns),
+                                             (y.strides[0], y.strides[0]), writeable=False)
     basis = np.linalg.svd(hankel, full_matrices=False)[2][:order].T  # (HᵀH's eigenvectors
     # would be faster, but square the conditioning: 2e-6 off on exact synthetic modes)
     before, after = basis[:-1], basis[1:]
@@ -323,10 +326,10 @@ class _Search:
     def pole(self, t, y, start, stop, near=None):
         """The ringing in-band mode of [start, stop] carrying the most energy, or the one
         nearest the pole ``near``; None if there is none."""
-        keep = (t >= start) & (t <= stop)
-        if keep.sum() < 3 * self.order:
+        first, end = np.searchsorted(t, start, "left"), np.searchsorted(t, stop, "right")
+        if end - first < 3 * self.order:  # (t is increasing: the samples in [start, stop])
             return None
-        window, values = t[keep], y[keep] - y[keep].mean()
+        window, values = t[first:end], y[first:end] - y[first:end].mean()
         if near is None:  # the energies need the amplitudes
             modes = damped_modes(window, values, self.order)
             poles = modes.poles

@@ -71,7 +71,9 @@ from .history import MIN_GAP, interpolate, locate, stencil
 from .sampler import AT_INSTANT
 from .structures import (
     BAD_PRESSURE,
+    BLEED_SLOT,
     CACHED_LAST,
+    CCV_SLOT,
     CONTROLLER_INSTANT,
     EVENTS_PER_SLOT,
     GRID_FULL,
@@ -90,11 +92,13 @@ from .structures import (
     NONFINITE,
     OK,
     QUEUE_FULL,
+    RECYCLE_SLOT,
     RELAY_EVENT,
     ROW_CURSOR,
     SAMPLE_DUE,
     SAMPLES,
     SPEED_RANGE,
+    THROTTLE_SLOT,
     WAVE_I,
 )
 
@@ -206,7 +210,7 @@ def rhs(m, inputs, grid, last, u, regime, p, x, dx, row, work, full):
         status = arriving_waves(m, grid, last, u, work, x, st0)
         if status != OK:
             return status
-        p_s, p_t, status = node_flows(m, work, x, g.p_ambient, positions[0])
+        p_s, p_t, status = node_flows(m, work, x, g.p_ambient, positions[THROTTLE_SLOT])
         if status != OK:
             return status
         if not plenum:
@@ -223,8 +227,10 @@ def rhs(m, inputs, grid, last, u, regime, p, x, dx, row, work, full):
             last_line = c.upstream[c.plenum]
             m_p = -ends[last_line, RHO] * ends[last_line, Q_J]
         result = greitzer_rates(g, x[0], p_2, speed, work.weights,
-                                ValvePositions(throttle=positions[0], bleed=positions[1],
-                                               ccv=positions[2], recycle=positions[3]),
+                                ValvePositions(throttle=positions[THROTTLE_SLOT],
+                                               bleed=positions[BLEED_SLOT],
+                                               ccv=positions[CCV_SLOT],
+                                               recycle=positions[RECYCLE_SLOT]),
                                 OutletEnd(coupled=m.coupled, psi=psi, k=k, line_inflow=m_p), p_s)
         settled = abs(result.p_c - p_c) <= 1e-12 * abs(p_c)
         p_c = result.p_c

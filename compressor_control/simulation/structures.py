@@ -38,6 +38,9 @@ def n_columns(n_lines: int) -> int:
 #: The tabulated inputs (Inputs.first): the speed (or the drive torque), then one command per
 #: actuator slot (signals.VALVE_INPUTS).
 N_SLOTS = len(VALVE_INPUTS)
+#: The slots by valve.
+THROTTLE_SLOT, BLEED_SLOT, CCV_SLOT, RECYCLE_SLOT = (VALVE_INPUTS.index(name) for name in (
+    "throttle_opening", "bleed_opening", "ccv_opening", "recycle_opening"))
 N_INPUTS = 1 + N_SLOTS
 #: Event functions (Work.events): the relay's, then EVENTS_PER_SLOT per actuator slot.
 RELAY_EVENT, EVENTS_PER_SLOT = 0, 4

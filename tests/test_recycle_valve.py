@@ -240,6 +240,29 @@ def test_a_pi_controller_on_the_recycle_valve_stops_the_surge(recycling):
     assert held["m_c"][-1] == pytest.approx(op.m_dot, rel=1e-9)
 
 
+def test_the_loop_analysis_of_a_p_law_on_the_recycle_valve_is_what_the_rig_does(recycling):
+    """A P law from p_2 to the recycle valve, biased at 0.02 (the rig still unstable there):
+    ``analyse_loop`` (exact characteristic roots and Padé poles, agreeing) calls the gain
+    5.7e-5 per Pa stable and 1.6e-5 unstable (the stable window, ``stable_gain_range``, is
+    3.3e-5 to 9.8e-5); simulated from the equilibrium at a 1 % wider throttle, the first
+    settles on the point (p_2's swing below 1e-3 Pa over the last 2 s) and the second
+    surges (tens of kPa)."""
+    system = dataclasses.replace(recycling, actuators={
+        "recycle_opening": Actuator(time_constant=0.05)})
+    op = system.equilibrium(N0, SURGING, recycle_opening=0.02)
+    assert system.poles(op)[0].real > 0.5
+    start = system.equilibrium(N0, SURGING + 0.01, recycle_opening=0.02)
+    for gain, stable in ((5.7e-5, True), (1.6e-5, False)):
+        law = sc.proportional(gain, measurement="p_2", actuator="recycle_opening",
+                              setpoint=op.p_2, bias=0.02)
+        loop = sc.analyse_loop(system, op, law)
+        assert loop.stable is stable and not loop.disagreeing
+        res = system.simulate(20.0, N0, SURGING, recycle_opening=0.02, controller=law,
+                              initial_state=start)
+        swing = np.ptp(outputs(res)["p_2"][-512:])
+        assert (swing < 1e-3) if stable else (swing > 1e4), (gain, swing)
+
+
 def test_rig_file_with_a_recycle_valve_round_trips(tmp_path, recycling):
     system = dataclasses.replace(recycling, recycle_valve=IECValve(kv=400.0, x_t=0.6),
                                  actuators={"recycle_opening": Actuator(time_constant=0.1)})

@@ -8,10 +8,10 @@ node laws. Signal names carry the element's name (``pipeline1_q_i``, ``pipeline1
 ...); the chains' external signals are ``m_in`` (ṁ_c less the bleed, into the discharge
 chain), ``p_2`` (or, without a plenum, ``m_t`` out through the throttle), ``m_c``, ``p_1``
 (when ``reservoir`` is a signal), ``m_r`` (a recycle valve's flow into the suction volume),
-and they give ``p_c``, ``m_p`` (into the plenum; ``p_2``
-and ``m_p`` = ``m_t`` without one), ``p_s`` (at the compressor inlet), the pressures and
-mass flows at every element end (``<element>_p_i``, ``_m_i`` into the line, ``_p_j``,
-``_m_j`` out of it) and the volumes' pressures (``<element>_p``).
+and they give ``p_c``, ``m_p`` (into the plenum; ``p_2`` and ``m_p`` = ``m_t`` without one),
+``p_s`` (at the compressor inlet), the pressures and mass flows at every element end
+(``<element>_p_i``, ``_m_i`` into the line, ``_p_j``, ``_m_j`` out of it) and the volumes'
+pressures (``<element>_p``).
 """
 
 import control as ct

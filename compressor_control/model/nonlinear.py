@@ -252,10 +252,9 @@ def _chain_block(system, pade_order):
     """(the piping as one ``control.StateSpace`` named ``piping``, with Padé delays, and its
     feedthrough d, 2 x 2): inputs ``m_in``, ``p_2`` (with a discharge chain; ``m_t`` without
     a plenum), ``m_c``, ``p_1`` (with a suction chain), ``m_r`` (with a recycle valve);
-    outputs ``psi_c`` (p_c less its
-    instantaneous part d₀₀ ṁ_in, moved into the Greitzer block), ``m_p`` (without a plenum
-    ``psi_t``: p_2 less its instantaneous part from ṁ_in and ṁ_t, moved there too),
-    ``p_s`` and the chain's signals."""
+    outputs ``psi_c`` (p_c less its instantaneous part d₀₀ ṁ_in, moved into the Greitzer
+    block), ``m_p`` (without a plenum ``psi_t``: p_2 less its instantaneous part from ṁ_in
+    and ṁ_t, moved there too), ``p_s`` and the chain's signals."""
     inputs, outputs = [], []
     if system.discharge:
         inputs, outputs = ["m_in", "p_2"], ["p_c", "m_p"]

@@ -3,6 +3,7 @@
 from .. import _checks
 from .. import surge_control as sc
 from ..errors import ConfigError, ConvergenceError, ParameterError
+from ..model.system import VALVE_FIELDS
 from ..signals import ABSENT_VALVE_COMMANDS
 from .schema import CHAIN
 from .values import checked, same
@@ -14,9 +15,8 @@ ESTIMATOR_KEYS = {"kalman": ("measurements", "process_noise", "sensor_noise"),
                   "mass_flow_observer": ("flow_noise", "line_noise", "p_c_noise",
                                          "p_2_rate_noise")}
 
-#: The valve sections and the inputs they add.
-VALVE_SECTIONS = {"throttle_opening": "throttle", "bleed_opening": "bleed_valve",
-                  "ccv_opening": "close_coupled_valve", "recycle_opening": "recycle_valve"}
+#: The valve sections, by the input they add.
+VALVE_SECTIONS = VALVE_FIELDS
 
 
 def controller(c, system, run):

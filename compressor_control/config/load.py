@@ -22,7 +22,7 @@ from ..components.rig_form import from_rig_keys
 from ..components.rotor import Rotor
 from ..components.valves import RIG_VALVES
 from ..errors import ConfigError
-from ..model.system import CompressionSystem
+from ..model.system import OPTIONAL_VALVES, CompressionSystem
 from ..signals import ABSENT_VALVE_COMMANDS, VALVE_INPUTS
 from .controllers import VALVE_SECTIONS, controller
 from .schema import SCHEMA
@@ -183,12 +183,8 @@ def _system(v):
              "throttle": _valve("throttle", v["throttle"], gas),
              "pipeline": _piping(v, "pipeline", gas),
              "suction_line": _piping(v, "suction_line", gas),
-             "bleed_valve": _valve("bleed_valve", v["bleed_valve"], gas)
-             if "bleed_valve" in v else None,
-             "close_coupled_valve": _valve("close_coupled_valve", v["close_coupled_valve"], gas)
-             if "close_coupled_valve" in v else None,
-             "recycle_valve": _valve("recycle_valve", v["recycle_valve"], gas)
-             if "recycle_valve" in v else None,
+             **{name: _valve(name, v[name], gas) if name in v else None
+                for name in OPTIONAL_VALVES},
              "actuators": {valve: checked(f"actuators.{valve}", lambda a=a: Actuator(**a),
                                            same(*a)) for valve, a in actuators.items()},
              "rotor": checked("rotor", lambda: Rotor(**v["rotor"]), same(*v["rotor"]))

@@ -23,7 +23,7 @@ from ..components.piping import Volume
 from ..components.rig_form import rig_keys
 from ..components.valves import RIG_VALVES
 from ..errors import ParameterError
-from ..model.system import CompressionSystem
+from ..model.system import OPTIONAL_VALVES, CompressionSystem
 from ..signals import ABSENT_VALVE_COMMANDS
 from ..simulation.pack import PiecewiseLinear
 from ..surge_control import FeedbackController
@@ -82,7 +82,7 @@ def _sections(system, run):
                       "sound_speed": system.sound_speed},
            "compressor": _compressor(system.compressor, system.impeller_diameter),
            "throttle": _valve("throttle", system.throttle, gas)}
-    for name in ("bleed_valve", "close_coupled_valve", "recycle_valve"):
+    for name in OPTIONAL_VALVES:
         if getattr(system, name) is not None:
             out[name] = _valve(name, getattr(system, name), gas)
     if isinstance(system.pipeline, TransmissionLine):

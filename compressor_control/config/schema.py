@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from ..components.friction import RIG_FRICTION_LAWS
 from ..components.rig_form import default_of
 from ..components.valves import RIG_VALVES
+from ..model.system import OPTIONAL_VALVES
 from ..signals import MEASUREMENTS, VALVE_INPUTS
 
 __all__ = ["KINDS", "PARTS", "REQUIRED", "SCHEMA", "Key", "Section", "reference", "section"]
@@ -426,9 +427,7 @@ SCHEMA = (
 PARTS = {"CompressionSystem.compressor": "[compressor]",
          "CompressionSystem.throttle": "[throttle]",
          "CompressionSystem.pipeline": "[line] or [[pipeline]]", "CompressionSystem.gas": "[gas]",
-         "CompressionSystem.bleed_valve": "[bleed_valve]",
-         "CompressionSystem.close_coupled_valve": "[close_coupled_valve]",
-         "CompressionSystem.recycle_valve": "[recycle_valve]",
+         **{f"CompressionSystem.{name}": f"[{name}]" for name in OPTIONAL_VALVES},
          "CompressionSystem.actuators": "[actuators.<valve input>]",
          "CompressionSystem.rotor": "[rotor]",
          "CompressionSystem.suction_line": "[[suction_line]]",

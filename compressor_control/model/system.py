@@ -51,6 +51,12 @@ __all__ = ["CompressionSystem", "OperatingPoint"]
 #: Valve types every analysis (the compiled laws) supports.
 VALVE_TYPES = (SquareRootThrottle, IECValve)
 
+#: The field of :class:`CompressionSystem` (and the rig file's section) of each valve input.
+VALVE_FIELDS = {"throttle_opening": "throttle", "bleed_opening": "bleed_valve",
+                "ccv_opening": "close_coupled_valve", "recycle_opening": "recycle_valve"}
+#: The fields of the valves a system may lack (those with an absent valve's command).
+OPTIONAL_VALVES = tuple(VALVE_FIELDS[name] for name in ABSENT_VALVE_COMMANDS)
+
 
 @dataclass(frozen=True, kw_only=True)
 class CompressionSystem:
@@ -230,9 +236,8 @@ class CompressionSystem:
     @property
     def valve_inputs(self) -> tuple:
         """The valve inputs this system has, in order."""
-        present = (True, self.bleed_valve is not None, self.close_coupled_valve is not None,
-                   self.recycle_valve is not None)
-        return tuple(name for name, yes in zip(VALVE_INPUTS, present, strict=True) if yes)
+        return tuple(name for name in VALVE_INPUTS
+                     if getattr(self, VALVE_FIELDS[name]) is not None)
 
     def check_valve_commands(self, *, bleed_opening=0.0, ccv_opening=1.0,
                              recycle_opening=0.0) -> None:

@@ -368,7 +368,8 @@ class _Search:
                 found.append((t0, np.median(poles.imag) / (2 * np.pi),
                               np.median(-poles.real / np.abs(poles)), scatter))
         times, frequency, zeta, scatter = np.array(found, dtype=float).reshape(-1, 4).T
-        return TransientFits(times, frequency, zeta, scatter, np.array(missed, dtype=float))
+        return TransientFits(times=times, frequency=frequency, damping_ratio=zeta,
+                             window_scatter=scatter, missed=np.array(missed, dtype=float))
 
 
 @one_blas_thread()

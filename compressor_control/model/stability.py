@@ -159,6 +159,7 @@ def surge_line(system, speeds, *, pade_order: int = 8, openings=None,
         op = system.equilibrium(speed, y_star, recycle_opening=recycle_opening)
         crossing = system.poles(op, pade_order=pade_order)[0]
         rows.append((speed, y_star, op.m_dot, op.pressure_rise, abs(crossing.imag)))
-    cols = np.array(rows).T
+    speed, opening, m_dot, rise, frequency = np.array(rows).T
     label = "Greitzer" if system.pipeline is None else "Greitzer + line"
-    return SurgeLine(*cols, label=label)
+    return SurgeLine(speed=speed, throttle_opening=opening, m_dot=m_dot, pressure_rise=rise,
+                     frequency=frequency, label=label)

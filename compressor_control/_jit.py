@@ -3,16 +3,22 @@
 * ``LAW``: a law compiled once and cached, without the GIL. numpy's error model: a division
   by zero gives inf or nan (which the callers check), not a test and an exception path at
   every division.
-* ``INLINE``: a law that reads arrays, inlined into its compiled callers by numba (IR
-  inlining). numba links separately compiled functions by pointer, so without it every call
-  passes its arguments — named tuples of arrays, flattened — through the stack.
-* ``KERNEL`` (``KERNEL_INLINE`` for the kernel's helpers, inlined): the simulator's stepping
-  functions, compiled without numba's reference counting (``_nrt=False``). They allocate
-  nothing; with reference counting, every array reached through a named tuple inside a
-  branch costs two atomic operations per evaluation, which numba's pruning does not remove
-  (numba#2345, numba#2350): the kernel ran 20-60 times slower (``docs/performance.md``).
-  ``_nrt`` is a long-standing but private numba option: where a numba version no longer
-  offers it, the kernel compiles with reference counting (correct, slower).
+* ``INLINE``: a law that reads arrays, inlined into its compiled callers by LLVM
+  (``forceinline``: LLVM's ``alwaysinline``). numba links separately compiled functions by
+  pointer, so without it every call passes its arguments — named tuples of arrays,
+  flattened — through the stack. numba's own IR inlining (``inline="always"``) gives the
+  same machine code but re-types every inlined body in each caller: it was most of the
+  kernel's compile (114 s against 46 s, ``docs/performance.md``).
+* ``KERNEL``: the simulator's entry point, compiled without numba's reference counting
+  (``_nrt=False``). The kernel allocates nothing; with reference counting, every array
+  reached through a named tuple inside a branch costs two atomic operations per evaluation,
+  which numba's pruning does not remove (numba#2345, numba#2350): the kernel ran 20-60
+  times slower. ``_nrt`` is a long-standing but private numba option: where a numba version
+  no longer offers it, the kernel compiles with reference counting (correct, slower).
+* ``KERNEL_STEP`` (``KERNEL_INLINE`` inlined): the kernel's helpers, called only from
+  compiled code. They get no Python or C entry point: numba would build one per function,
+  unboxing their arguments (the model alone is a named tuple of ~650 machine words), and
+  those wrappers took as long to compile as the helpers themselves.
 
 numba caches compiled code per source file and checks it against that file only: a kernel
 cached before a law it inlines was edited (in another file) would load with the old law, and
@@ -110,8 +116,9 @@ if PackageCacheLocator.__name__ not in {c.__name__ for c in caching.CacheImpl._l
     caching.CacheImpl._locator_classes.insert(0, PackageCacheLocator)
 
 LAW = {"cache": True, "nogil": True, "error_model": "numpy"}
-INLINE = {**LAW, "inline": "always"}
+INLINE = {**LAW, "forceinline": True}
 KERNEL = dict(LAW)
 if "_nrt" in dir(cpu.CPUTargetOptions):
     KERNEL["_nrt"] = False
-KERNEL_INLINE = {**KERNEL, "inline": "always"}
+KERNEL_STEP = {**KERNEL, "no_cpython_wrapper": True, "no_cfunc_wrapper": True}
+KERNEL_INLINE = {**KERNEL_STEP, "forceinline": True}

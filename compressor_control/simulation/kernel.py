@@ -24,7 +24,7 @@ import math
 
 from numba import njit
 
-from .._jit import KERNEL, KERNEL_INLINE
+from .._jit import KERNEL, KERNEL_INLINE, KERNEL_STEP
 from ..components.actuators import ActuatorLaw, actuator_rate, actuator_switching
 from ..components.feedback import feedback, feedback_errors, measured
 from ..components.greitzer import (
@@ -139,7 +139,7 @@ def _actuator_law(table, a):
                        closing_rate=table.closing_rate[a])
 
 
-@njit(**KERNEL)
+@njit(**KERNEL_STEP)
 def _actuate(table, a, command, x, dx, events, full):
     """The position rate of slot a's actuator and, with ``full``, its switching functions."""
     law = _actuator_law(table, a)
@@ -290,7 +290,7 @@ def rhs(m, inputs, grid, last, u, regime, p, x, dx, row, work, full):
     return OK
 
 
-@njit(**KERNEL)
+@njit(**KERNEL_STEP)
 def _hold_history(grid, last, n_lines):
     """Give the constant history before the first sample that sample's outputs and end
     signals (its waves are set already): the records' stencils near t = 0 reach into it."""
@@ -351,7 +351,7 @@ def _emit(grid, p, work, record, through):
     p.ints[NEXT_ROW], p.ints[ROW_CURSOR] = r, k
 
 
-@njit(**KERNEL)
+@njit(**KERNEL_STEP)
 def _slide(m, grid, p, work):
     """Drop the samples older than the history still read (twice the delay and the
     stencils' reach): move the rest to the window's start."""

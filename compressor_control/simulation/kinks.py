@@ -14,7 +14,7 @@ import math
 
 from numba import njit
 
-from .._jit import KERNEL, KERNEL_INLINE
+from .._jit import KERNEL_INLINE, KERNEL_STEP
 from . import sampler
 from .structures import (
     CONTROLLER_INSTANT,
@@ -73,7 +73,7 @@ def live(m):
     return False
 
 
-@njit(**KERNEL)
+@njit(**KERNEL_STEP)
 def crossing(m, p, events):
     """The first live event function to change side at a tentative step end (-1: none)."""
     for j in range(N_EVENTS):
@@ -82,7 +82,7 @@ def crossing(m, p, events):
     return -1
 
 
-@njit(**KERNEL)
+@njit(**KERNEL_STEP)
 def illinois(lo, hi, f_lo, f_hi, side, theta, f, rising):
     """One Illinois (modified regula falsi) update of the bracket [lo, hi] with f(θ); returns
     (lo, hi, f_lo, f_hi, side, next θ). ``rising``: f goes from < 0 to > 0 over the bracket."""
@@ -102,7 +102,7 @@ def illinois(lo, hi, f_lo, f_hi, side, theta, f, rising):
     return lo, hi, f_lo, f_hi, side, nxt
 
 
-@njit(**KERNEL)
+@njit(**KERNEL_STEP)
 def echo(m, p, u, order):
     """Queue the echoes of a kink of ``order`` at u, a delay later for each line (while they
     matter): a single line without a low-pass carries a jump for ever; otherwise each pass
@@ -132,7 +132,7 @@ def room(p, n):
     return tail - head + n <= p.fifo_time.size
 
 
-@njit(**KERNEL)
+@njit(**KERNEL_STEP)
 def _queue(p, t, order):
     """Insert an echo at step time t into the queue, kept sorted by time."""
     if order > MAX_KINK_ORDER:
@@ -179,7 +179,7 @@ def pop(p, source):
         p.ints[HEAD] += 1
 
 
-@njit(**KERNEL)
+@njit(**KERNEL_STEP)
 def accept_events(p, events, crossed):
     """Record the event functions at a new sample; ``crossed`` has just changed side."""
     for j in range(events.size):

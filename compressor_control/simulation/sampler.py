@@ -17,7 +17,7 @@ import numbers
 
 from numba import njit
 
-from .._jit import KERNEL, KERNEL_INLINE
+from .._jit import KERNEL_INLINE, KERNEL_STEP
 from ..components.feedback import measured, sample, sensed
 from ..errors import ParameterError
 from ..signals import OUT_M_B, OUT_M_T, OUT_P_2, OUT_P_C, SIMULATION_OUTPUTS
@@ -63,7 +63,7 @@ def _measure(m, grid, row, m_c, work, out):
     measured(m.feedback, signals, Y[row, OUT_P_C] - m.greitzer.p_ambient, out)
 
 
-@njit(**KERNEL)
+@njit(**KERNEL_STEP)
 def start_filter(m, grid, last, work):
     """Start an anti-alias low-pass's states at the measurements of the first sample (as if
     the sensor had been on for ever); returns whether they changed (then the first sample
@@ -85,7 +85,7 @@ def start_filter(m, grid, last, work):
     return changed
 
 
-@njit(**KERNEL)
+@njit(**KERNEL_STEP)
 def act(m, p, grid, row, x, work, u):
     """At step time u: take the samples due (the measurements from state ``x`` and the
     outputs in sample row ``row``, evaluated with the command held so far) and apply the

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from compressor_control import ParameterError, TransmissionLine
+from compressor_control import ConvergenceError, ParameterError, TransmissionLine
 from compressor_control.analysis import ring_down
 from compressor_control.components.friction import (
     BlasiusFriction,
@@ -276,6 +276,44 @@ def test_the_coupled_rig_with_an_moc_line_converges_to_the_krus_line_without_low
             for n in (16, 32, 64)]
     # Measured (40 s): 0.64 %, 0.32 %, 0.16 %.
     assert gaps[2] < 0.003 and gaps[0] / gaps[1] > 1.6 and gaps[1] / gaps[2] > 1.6
+
+
+def test_the_moc_system_march_resumes_across_its_chunks_bit_for_bit(monkeypatch):
+    """The compiled march runs MARCH_CHUNK steps a call and carries its state over: chunks
+    of 7 steps give the same record as the default, exactly (a bleed valve and a throttle
+    ramp given as a function, so every command row and the outlet junction take part)."""
+    import dataclasses
+
+    from compressor_control import IECValve
+    from compressor_control.rigs import van_helvoirt_2007
+    from compressor_control.simulation import moc
+
+    rig = dataclasses.replace(van_helvoirt_2007(pipeline=True), bleed_valve=IECValve(
+        kv=300.0, x_t=0.7, temperature=302.6))
+
+    def run():
+        return np.asarray(rig.simulate(0.3, 15723.0, lambda t: 0.5 - 0.5 * t,
+                                       bleed_opening=0.2, line_model="moc").outputs)
+
+    whole = run()
+    monkeypatch.setattr(moc, "MARCH_CHUNK", 7)
+    np.testing.assert_array_equal(run(), whole)
+
+
+def test_an_moc_run_that_loses_its_plenum_pressure_fails_by_name_at_that_time():
+    """A plenum of 1 L behind the paper's line: its Helmholtz rate is far beyond what RK4
+    takes at the MOC step τ/32, so p_2 swings below zero within milliseconds. The run fails
+    with a ConvergenceError at that time (4.83 ms); a run ending a step before is finite."""
+    import dataclasses
+
+    from compressor_control.rigs import van_helvoirt_2007
+
+    rig = dataclasses.replace(van_helvoirt_2007(pipeline=True), plenum_volume=1e-3)
+    with pytest.raises(ConvergenceError, match=r"at t = 0\.00483\d* s: the plenum pressure p_2 "
+                                               "fell to zero"):
+        rig.simulate(0.01, 15723.0, 0.3, line_model="moc")
+    before = rig.simulate(0.0048, 15723.0, 0.3, line_model="moc")
+    assert np.all(np.isfinite(np.asarray(before.outputs)))
 
 
 @pytest.mark.parametrize("options, name", [

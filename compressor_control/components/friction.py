@@ -13,10 +13,11 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
-from scipy.optimize import nnls
-from scipy.special import jn_zeros, jve, polygamma
+from numba import njit
+from scipy.special import jn_zeros, polygamma
 
 from .. import _checks
+from .._jit import INLINE
 from ..errors import ApproximationWarning, ParameterError
 from .rig_form import RigForm, RigKey
 
@@ -30,10 +31,56 @@ BLASIUS_TANGENT = 1.0 + BLASIUS_EXPONENT
 CRITICAL_REYNOLDS = 2300.0
 
 __all__ = ["BLASIUS_COEFFICIENT", "BLASIUS_EXPONENT", "BLASIUS_TANGENT", "CRITICAL_REYNOLDS",
-           "FIT_BAND", "KINDS", "MAX_LOSS", "RIG_FRICTION_LAWS", "BlasiusFriction",
+           "KINDS", "MAX_LOSS", "RIG_FRICTION_LAWS", "BlasiusFriction",
            "LinearFriction", "QuadraticFriction", "VardyBrownFriction", "ZielkeFriction",
            "blasius_resistance", "check_regime", "checked_resistance", "diameter_of",
-           "friction_factor", "secant", "steady_resistance", "unsteady_filters"]
+           "power_secant", "secant", "secant_power", "steady_resistance"]
+
+
+@njit(**INLINE)
+def power_secant(q, coefficient, exponent, out):
+    """j(Q)/Q = ``coefficient`` abs(Q)^``exponent`` at each flow of ``q`` into ``out``:
+    every steady law's secant has this form (its ``secant_power``); the method of
+    characteristics' compiled march evaluates it at the nodes.
+
+    Parameters
+    ----------
+    q : numpy.ndarray
+        Volume flows in m³/s (1-D).
+    coefficient, exponent : float
+        c in Pa·s/m⁴ per (m³/s)^e, and e.
+    out : numpy.ndarray
+        The secants in Pa·s/m⁴, as ``q``.
+    """
+    for k in range(q.size):
+        out[k] = coefficient if exponent == 0.0 else coefficient * abs(q[k]) ** exponent
+    return out
+
+
+def _secant(q, form):
+    """The secant of the power ``form`` (coefficient, exponent) at the flows ``q``, in q's
+    shape."""
+    q = np.asarray(q, dtype=float)
+    out = np.empty(q.shape)
+    power_secant(np.ascontiguousarray(q).reshape(-1), float(form[0]), float(form[1]),
+                 out.reshape(-1))
+    return out
+
+
+class _PowerSecant:
+    """The secant of a law given by its ``secant_power(density, area)``."""
+
+    def secant(self, q, density: float, area: float):
+        """j(Q)/Q = c abs(Q)^e in Pa·s/m⁴, (c, e) the law's :meth:`secant_power`.
+
+        Parameters
+        ----------
+        q : array_like
+            Volume flow in m³/s.
+        density, area : float
+            ρ in kg/m³ and the cross-section A in m².
+        """
+        return _secant(q, self.secant_power(density, area))
 
 
 @dataclass(frozen=True)
@@ -52,6 +99,16 @@ class LinearFriction:
     def __post_init__(self):
         _checks.nonnegative("resistance", self.resistance)
 
+    def secant_power(self, length: float):
+        """(c, e) of j(Q)/Q = c abs(Q)^e: R/L in Pa·s/m⁴, and 0.
+
+        Parameters
+        ----------
+        length : float
+            The line's length in m.
+        """
+        return self.resistance / length, 0.0
+
     def secant(self, q, length: float):
         """j(Q)/Q in Pa·s/m⁴ for a line of ``length`` m.
 
@@ -62,11 +119,11 @@ class LinearFriction:
         length : float
             The line's length in m.
         """
-        return np.full(np.shape(q), self.resistance / length)
+        return _secant(q, self.secant_power(length))
 
 
 @dataclass(frozen=True)
-class QuadraticFriction:
+class QuadraticFriction(_PowerSecant):
     """Darcy–Weisbach friction j = f ρ Q abs(Q) / (2 D A²) with a constant friction factor.
 
     Parameters
@@ -84,22 +141,19 @@ class QuadraticFriction:
         _checks.nonnegative("friction_factor", self.friction_factor)
         _optional_diameter(self)
 
-    def secant(self, q, density: float, area: float):
-        """j(Q)/Q = f ρ abs(Q) / (2 D A²) in Pa·s/m⁴.
+    def secant_power(self, density: float, area: float):
+        """(c, e) of j(Q)/Q = c abs(Q)^e: f ρ / (2 D A²), and 1.
 
         Parameters
         ----------
-        q : array_like
-            Volume flow in m³/s.
         density, area : float
             ρ in kg/m³ and the cross-section A in m².
         """
-        return (self.friction_factor * density * np.abs(q)
-                / (2.0 * diameter_of(self, area) * area**2))
+        return self.friction_factor * density / (2.0 * diameter_of(self, area) * area**2), 1.0
 
 
 @dataclass(frozen=True)
-class BlasiusFriction:
+class BlasiusFriction(_PowerSecant):
     """Blasius' smooth-pipe turbulent friction, f = 0.316 Re^(-1/4) (roughly 4e3 < Re < 1e5):
     j = 0.1582 Re^(3/4) μ V / D² (the paper's Eq. 15) with V = Q/A and Re = ρ abs(V) D / μ.
 
@@ -118,20 +172,19 @@ class BlasiusFriction:
         _checks.positive("viscosity", self.viscosity)
         _optional_diameter(self)
 
-    def secant(self, q, density: float, area: float):
-        """j(Q)/Q = 0.1582 Re^(3/4) μ / (D² A) in Pa·s/m⁴ (zero at Q = 0).
+    def secant_power(self, density: float, area: float):
+        """(c, e) of j(Q)/Q = c abs(Q)^e: 0.1582 (ρ D / (A μ))^(3/4) μ / (D² A), and 3/4
+        (Re = ρ abs(Q) D / (A μ)).
 
         Parameters
         ----------
-        q : array_like
-            Volume flow in m³/s.
         density, area : float
             ρ in kg/m³ and the cross-section A in m².
         """
         d = diameter_of(self, area)
-        reynolds = density * np.abs(np.asarray(q, dtype=float)) / area * d / self.viscosity
-        return (BLASIUS_COEFFICIENT * reynolds**BLASIUS_EXPONENT * self.viscosity
-                / (d**2 * area))
+        per_flow = density * d / (area * self.viscosity)  # Re per m³/s
+        return (BLASIUS_COEFFICIENT * per_flow**BLASIUS_EXPONENT * self.viscosity
+                / (d**2 * area)), BLASIUS_EXPONENT
 
 
 #: The keys the frequency-dependent laws share in a rig file.
@@ -142,7 +195,7 @@ _DIAMETER = RigKey(name="diameter", check="positive", unit="m",
 
 
 @dataclass(frozen=True)
-class ZielkeFriction:
+class ZielkeFriction(_PowerSecant):
     """Laminar friction with its frequency dependence (Zielke 1968): Poiseuille's steady part
     j_s = 32 μ V / D², and the unsteady part (16 μ / D²) ∫ W(τ - τ') ∂V/∂t' dt' with
     Zielke's weighting function of the dimensionless time τ = 4 ν t / D².
@@ -171,17 +224,15 @@ class ZielkeFriction:
         _checks.positive("viscosity", self.viscosity)
         _optional_diameter(self)
 
-    def secant(self, q, density: float, area: float):
-        """Poiseuille's j_s/Q = 32 μ / (D² A) in Pa·s/m⁴ (the steady part).
+    def secant_power(self, density: float, area: float):
+        """(c, e) of the steady part's j_s/Q = c abs(Q)^e: Poiseuille's 32 μ / (D² A), and 0.
 
         Parameters
         ----------
-        q : array_like
-            Volume flow in m³/s.
         density, area : float
             ρ in kg/m³ and the cross-section A in m².
         """
-        return np.full(np.shape(q), 32.0 * self.viscosity / (diameter_of(self, area)**2 * area))
+        return 32.0 * self.viscosity / (diameter_of(self, area)**2 * area), 0.0
 
     def recursion(self, step: float, density: float, area: float, cutoff: float = 50.0):
         """The convolution's recursion over time steps of ``step`` s.
@@ -216,7 +267,7 @@ class ZielkeFriction:
 
 
 @dataclass(frozen=True)
-class VardyBrownFriction:
+class VardyBrownFriction(_PowerSecant):
     """Turbulent smooth-pipe friction with its frequency dependence (Vardy & Brown 2003):
     Blasius' steady part, and the unsteady part (16 μ / D²) ∫ W(τ - τ') ∂V/∂t' dt' with the
     weighting function W(τ) = A* e^(-B* τ)/√τ, A* = 1/(2√π), B* = Re^κ/12.86,
@@ -263,17 +314,15 @@ class VardyBrownFriction:
         kappa = math.log10(15.29 / self.reynolds**0.0567)
         return self.reynolds**kappa / 12.86
 
-    def secant(self, q, density: float, area: float):
-        """Blasius' steady j_s/Q in Pa·s/m⁴ (see :class:`BlasiusFriction`).
+    def secant_power(self, density: float, area: float):
+        """(c, e) of Blasius' steady j_s/Q = c abs(Q)^e (see :class:`BlasiusFriction`).
 
         Parameters
         ----------
-        q : array_like
-            Volume flow in m³/s.
         density, area : float
             ρ in kg/m³ and the cross-section A in m².
         """
-        return BlasiusFriction(self.viscosity, self.diameter).secant(q, density, area)
+        return BlasiusFriction(self.viscosity, self.diameter).secant_power(density, area)
 
     def mean_flow(self, density: float, area: float) -> float:
         """The mean volume flow of :attr:`reynolds` in m³/s.
@@ -416,55 +465,29 @@ def secant(friction, q, *, density: float, area: float, length: float):
 
     Parameters
     ----------
-    friction : LinearFriction, QuadraticFriction or BlasiusFriction
-        The law.
+    friction : one of :data:`KINDS`
+        The law (of an unsteady law, its steady part).
     q : array_like
         Volume flow in m³/s.
     density, area, length : float
         The line's ρ (kg/m³), cross-section (m²) and length (m).
     """
-    if isinstance(friction, LinearFriction):
-        return friction.secant(q, length)
-    return friction.secant(q, density, area)
+    return _secant(q, secant_power(friction, density=density, area=area, length=length))
 
 
-def friction_factor(friction, s, *, length: float, area: float, density: float,
-                    z0: float, tau: float):
-    """F(s) of Eq. 8 for small signals: the line's series impedance per unit length over its
-    inertance, and the resistance it tends to at s = 0.
-
-    Linear friction gives the paper's uniform F = 1 + R/(Z0 τ s) (Eq. 9); Zielke's laminar
-    friction the exact laminar line, F = 1/(1 - 2 J1(α)/(α J0(α))), α² = -s r²/ν; Vardy–Brown's
-    turbulent friction F = 1 + R_t/(Z0 τ s) + 2/√(B* + s D²/(4ν)) about its mean flow, R_t the
-    tangent of Blasius' law there (1.75 times its secant).
+def secant_power(friction, *, density: float, area: float, length: float):
+    """(c, e) of j(Q)/Q = c abs(Q)^e (Pa·s/m⁴ at Q in m³/s) of any of the laws above.
 
     Parameters
     ----------
-    friction : LinearFriction, ZielkeFriction or VardyBrownFriction
-        The law (the nonlinear steady laws need a mean flow: use a LinearFriction of their
-        tangent resistance).
-    s : array_like
-        Complex frequencies in rad/s, non-zero.
-    length, area, density, z0, tau : float
-        The line's L (m), A (m²), ρ (kg/m³), Z0 (Pa·s/m³) and τ (s).
-
-    Returns
-    -------
-    (numpy.ndarray, float)
-        F(s), and the steady resistance R in Pa·s/m³ (the limit of (F - 1) Z0 τ s).
+    friction : one of :data:`KINDS`
+        The law (of an unsteady law, its steady part).
+    density, area, length : float
+        The line's ρ (kg/m³), cross-section (m²) and length (m).
     """
-    s = np.asarray(s, dtype=complex)
     if isinstance(friction, LinearFriction):
-        r = friction.resistance
-        return 1.0 + r / (z0 * tau * s), r
-    r = steady_resistance(friction, length=length, area=area, density=density)
-    nu, d = friction.viscosity / density, diameter_of(friction, area)
-    if isinstance(friction, ZielkeFriction):
-        alpha = np.sqrt(-s * d**2 / (4.0 * nu))
-        # J1/J0 scaled by e^{-|Im α|} (jve): the ratio without the overflow of a wide pipe.
-        return 1.0 / (1.0 - 2.0 * jve(1, alpha) / (alpha * jve(0, alpha))), r
-    return (1.0 + r / (z0 * tau * s)
-            + 2.0 / np.sqrt(friction.decay_rate + s * d**2 / (4.0 * nu))), r
+        return friction.secant_power(length)
+    return friction.secant_power(density, area)
 
 
 def steady_resistance(friction, *, length: float, area: float, density: float) -> float:
@@ -494,58 +517,6 @@ def steady_resistance(friction, *, length: float, area: float, density: float) -
 #: The largest R/Z0 of a transmission line: beyond it no wave crosses (e^(-R/2Z0) < 2e-22) and
 #: the lead-lag's ω_n = ω_d e^(R/2Z0) is far beyond any step.
 MAX_LOSS = 100.0
-#: The band of the fitted unsteady filters, in units of the first quarter-wave frequency
-#: π/(2τ): the fit covers (0.05, 12), past the fifth resonance at 9, with rates from 1/3 of the
-#: band's bottom to 3 times its top at 3 per decade. Measured on a laminar and a turbulent
-#: water line and the paper's gas line: the first five peaks of abs(p_i/q_i) of the Krus line
-#: within 0.03 % in frequency and 1.5 % in height of the exact F(s) response
-#: (tests/test_friction.py).
-FIT_BAND = (0.05, 12.0)
-FIT_RATES = (FIT_BAND[0] / 3.0, 3.0 * FIT_BAND[1], 3)
-
-
-def unsteady_filters(friction, *, length: float, area: float, density: float,
-                     z0: float, tau: float):
-    """First-order filters for the frequency-dependent part of a law's friction.
-
-    The series impedance per unit length of a line is (ρ s/A) F(s); beyond its inertance
-    and steady resistance R, the whole line's unsteady resistance R_u(s) = Z0 τ s (F(s) - 1)
-    - R is fitted, over :data:`FIT_BAND`, as Σ_k β_k s/(s + a_k) with β_k >= 0 (non-negative
-    least squares, relative error): the first-order filters of Krus et al. (1994). Each adds
-    to G the lead-lag (e^{-β_k/(2 Z0)} s + a_k)/(s + a_k), DC gain one and high-frequency
-    gain the attenuation e^{-β_k/(2 Z0)} of a wave that term causes, as the steady
-    resistance's lead-lag does.
-
-    Parameters
-    ----------
-    friction : LinearFriction, ZielkeFriction or VardyBrownFriction
-        The law; linear friction has no unsteady part (empty arrays).
-    length, area, density, z0, tau : float
-        The line's L (m), A (m²), ρ (kg/m³), Z0 (Pa·s/m³) and τ (s).
-
-    Returns
-    -------
-    (numpy.ndarray, numpy.ndarray)
-        The rates a_k in rad/s and the resistances β_k in Pa·s/m³ of the filters kept
-        (β_k > 0), rates increasing.
-    """
-    if isinstance(friction, LinearFriction):
-        return np.zeros(0), np.zeros(0)
-    first = math.pi / (2.0 * tau)
-    s = 1j * first * np.geomspace(*FIT_BAND, 400)
-    f, r = friction_factor(friction, s, length=length, area=area, density=density, z0=z0,
-                           tau=tau)
-    target = z0 * tau * s * (f - 1.0) - r
-    bottom, top, per_decade = FIT_RATES
-    rates = first * np.geomspace(bottom, top, round(per_decade * math.log10(top / bottom)) + 1)
-    basis = s[:, None] / (s[:, None] + rates) / np.abs(target)[:, None]
-    scaled = target / np.abs(target)
-    weights, _ = nnls(np.vstack([basis.real, basis.imag]),
-                      np.concatenate([scaled.real, scaled.imag]))
-    keep = weights > 0.0
-    return rates[keep], weights[keep]
-
-
 def check_regime(friction, q, *, density: float, area: float, where: str) -> None:
     """Warn (:class:`~compressor_control.ApproximationWarning`) where a flow leaves the law's
     regime: Zielke's laminar friction above Re = 2300.

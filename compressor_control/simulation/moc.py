@@ -30,24 +30,42 @@ reported as the two-port does, positive *into* the line (``q_i = Q(0)``, ``q_j =
 """
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import control as ct
 import numpy as np
+from numba import njit
 from scipy.optimize import brentq
 
 from .. import _checks
-from ..components.friction import KINDS, LinearFriction, check_regime, secant
-from ..components.greitzer import CONVERGED, OutletEnd, ValvePositions, greitzer_rates
+from .._jit import INLINE, KERNEL, KERNEL_INLINE
+from ..components.friction import (
+    KINDS,
+    LinearFriction,
+    check_regime,
+    power_secant,
+    secant,
+    secant_power,
+)
+from ..components.greitzer import (
+    CONVERGED,
+    GreitzerRates,
+    OutletEnd,
+    ValvePositions,
+    greitzer_rates,
+)
 from ..components.line import TransmissionLine
 from ..components.map_law import map_weights
 from ..errors import ConvergenceError, ParameterError
+from . import pack
 
 __all__ = ["Boundary", "simulate_line", "simulate_system"]
 
 #: The most steps a run may take.
 MAX_STEPS = 50_000_000
-#: The most node updates (steps x nodes) a run may take: each costs about 35 ns on a 2-core
-#: machine (numpy over the nodes, plus about 80 µs per step), so this is a few minutes' run.
+#: The most node updates (steps x nodes) a run may take: in :func:`simulate_line` each costs
+#: about 35 ns on a 2-core machine (numpy over the nodes, plus about 80 µs per step), so this
+#: is a few minutes' run (:func:`simulate_system`'s compiled march is faster).
 MAX_NODE_STEPS = 2_000_000_000
 
 
@@ -183,7 +201,7 @@ def simulate_line(line: TransmissionLine, t_final: float, *, inlet: Boundary,
             p_new[-1] = outlet.at(t)
             q_new[-1] = (cp[-1] - p_new[-1]) / bp[-1]
         if unsteady:
-            memory, j_u = _unsteady(memory, q_new - q, *unsteady)
+            j_u = unsteady_step(memory, q_new, q, *unsteady, np.empty(q.size))
         p, q = p_new, q_new
         out[:, n] = p[0], q[0], p[-1], -q[-1]
         q_peak = max(q_peak, float(np.max(np.abs(q))))
@@ -219,25 +237,53 @@ def _feet(p, q, s, j_u, courant, mach):
     return fields
 
 
-def _characteristics(p, q, s, j_u, z, dx):
-    """One step's characteristics: (C+, B+) arriving at nodes 1..N from upstream, (C-, B-)
-    arriving at nodes 0..N-1 from downstream (p = C+ - B+ Q, p = C- + B- Q there), and the
-    interior nodes' new p and Q (the ends left for their boundaries). Steady friction by the
-    trapezoid on its secant ``s``, the unsteady gradient ``j_u`` at the foot; ``dx`` is a Δt
-    (the reach at Courant number 1). Each field is an array over the nodes (the feet are the
-    neighbouring nodes) or, off the nodes, a pair of arrays: its values at the feet of C+
-    (entries 0..N-1 for nodes 1..N) and of C- (entries 1..N for nodes 0..N-1)."""
-    (p_p, p_m), (q_p, q_m), (s_p, s_m), (j_p, j_m) = (
-        v if isinstance(v, tuple) else (v, v) for v in (p, q, s, j_u))
+class Characteristics(NamedTuple):
+    """One step's characteristics over a line of N reaches: C+ and B+ arriving at nodes
+    1..N from upstream, C- and B- arriving at nodes 0..N-1 from downstream (p = C+ - B+ Q,
+    p = C- + B- Q there; N entries each), and the new p and Q at the N + 1 nodes (the ends
+    left for their boundaries)."""
+
+    c_plus: np.ndarray
+    b_plus: np.ndarray
+    c_minus: np.ndarray
+    b_minus: np.ndarray
+    p: np.ndarray
+    q: np.ndarray
+
+
+def characteristics_for(nodes):
+    """Empty :class:`Characteristics` of a line of ``nodes`` nodes."""
+    return Characteristics(*(np.empty(n) for n in (nodes - 1,) * 4 + (nodes,) * 2))
+
+
+@njit(**INLINE)
+def characteristics(plus, minus, z, dx, out):
+    """One step's :class:`Characteristics` into ``out``. ``plus`` and ``minus`` are the
+    fields (p, Q, the steady friction's secant, the unsteady gradient; arrays over the nodes)
+    at the feet of C+ (entries 0..N-1 for nodes 1..N) and of C- (entries 1..N for nodes
+    0..N-1): on the grid at Courant number 1 the feet are the neighbouring nodes, and both
+    are the nodes' own values. Steady friction by the trapezoid on its secant, the unsteady
+    gradient at the foot; ``dx`` is a Δt (the reach at Courant number 1)."""
+    (p_p, q_p, s_p, j_p), (p_m, q_m, s_m, j_m) = plus, minus
     half = 0.5 * dx
-    cp = p_p[:-1] + (z - half * s_p[:-1]) * q_p[:-1] - dx * j_p[:-1]
-    bp = z + half * s_p[:-1]
-    cm = p_m[1:] - (z - half * s_m[1:]) * q_m[1:] + dx * j_m[1:]
-    bm = z + half * s_m[1:]
-    q_new, p_new = np.empty_like(q_p), np.empty_like(p_p)
-    q_new[1:-1] = (cp[:-1] - cm[1:]) / (bp[:-1] + bm[1:])
-    p_new[1:-1] = cp[:-1] - bp[:-1] * q_new[1:-1]
-    return cp, bp, cm, bm, p_new, q_new
+    n = out.c_plus.size
+    for k in range(n):
+        out.c_plus[k] = p_p[k] + (z - half * s_p[k]) * q_p[k] - dx * j_p[k]
+        out.b_plus[k] = z + half * s_p[k]
+        out.c_minus[k] = p_m[k + 1] - (z - half * s_m[k + 1]) * q_m[k + 1] + dx * j_m[k + 1]
+        out.b_minus[k] = z + half * s_m[k + 1]
+    for k in range(1, n):
+        out.q[k] = (out.c_plus[k - 1] - out.c_minus[k]) / (out.b_plus[k - 1] + out.b_minus[k])
+        out.p[k] = out.c_plus[k - 1] - out.b_plus[k - 1] * out.q[k]
+    return out
+
+
+def _characteristics(p, q, s, j_u, z, dx):
+    """:func:`characteristics` of the nodes' fields (each an array over the nodes, or, off
+    the nodes, the pair of its values at the feet of C+ and of C-), into new arrays."""
+    fields = [v if isinstance(v, tuple) else (v, v) for v in (p, q, s, j_u)]
+    plus, minus = (tuple(f[side] for f in fields) for side in (0, 1))
+    return characteristics(plus, minus, z, dx, characteristics_for(np.shape(fields[0][0])[0]))
 
 
 def _friction(friction, line):
@@ -260,11 +306,19 @@ def _unsteady_start(friction, dt, line, nodes):
     return constants, np.zeros((constants[0].size, nodes)), np.zeros(nodes)
 
 
-def _unsteady(memory, dq, decay, weight, tail, coefficient):
-    """Advance the unsteady friction's exponential-sum states by a step whose flow change is
-    ``dq``: (states, gradient in Pa/m)."""
-    memory = decay[:, None] * memory + weight[:, None] * dq
-    return memory, coefficient * (memory.sum(axis=0) + tail * dq)
+@njit(**INLINE)
+def unsteady_step(memory, q_new, q, decay, weight, tail, coefficient, gradient):
+    """Advance the unsteady friction's exponential-sum states (``memory``: terms x nodes) by
+    a step from flows ``q`` to ``q_new``, in place; the unsteady gradient (Pa/m) at each node
+    into ``gradient``."""
+    for k in range(q.size):
+        dq = q_new[k] - q[k]
+        total = 0.0
+        for i in range(decay.size):
+            memory[i, k] = decay[i] * memory[i, k] + weight[i] * dq
+            total += memory[i, k]
+        gradient[k] = coefficient * (total + tail * dq)
+    return gradient
 
 
 def _initial(line, inlet, outlet, reaches, initial_state, slope):
@@ -330,7 +384,10 @@ def simulate_system(system, times, values, *, reaches: int = 32, friction=None):
     (ṁ_c, p_2) by the classical Runge–Kutta method with the line's ends closed by the
     characteristics arriving at them: p_i = C⁻ + B⁻ q_i at the compressor (the outlet junction,
     with a bleed valve, solved by the Greitzer block's own law) and q_j from p_j = p_2 at the
-    plenum. The Greitzer laws are the compiled ones the kernel and the Python model use.
+    plenum. The march is compiled (:func:`march`, :data:`MARCH_CHUNK` steps a call, the
+    commands tabulated at each step's start, middle and end); its Greitzer laws are the ones
+    the kernel and the Python model use, and its characteristics and unsteady friction the
+    ones :func:`simulate_line` steps.
 
     Parameters
     ----------
@@ -359,84 +416,177 @@ def simulate_system(system, times, values, *, reaches: int = 32, friction=None):
     line = system.pipeline
     steps, dt = system_run_size(line, times[-1], reaches)
     friction = _friction(friction, line)
-    rho, z = line.density, line.Z0
-    dx = line.length / reaches
-    law = system.law()
-    weights = np.empty((2, len(system.compressor.lines)))
-    held = [None]
-    recent = {}  # an RK4 step asks at 3 times, 5 times over: the commands of the last ones
-
-    def commands(t):  # (speed, ValvePositions) at t
-        if t not in recent:
-            if len(recent) > 3:
-                recent.clear()
-            speed, y_t, y_b, y_c = (float(v(t)) if callable(v) else float(v) for v in (
-                values["speed"], values["throttle_opening"], values["bleed_opening"],
-                values["ccv_opening"]))
-            recent[t] = speed, ValvePositions(throttle=y_t, bleed=y_b, ccv=y_c, recycle=0.0)
-        speed = recent[t][0]
-        if speed != held[0]:
-            map_weights(law.compressor, speed, weights[0], weights[1])
-            held[0] = speed
-        return recent[t]
-
-    def slope(q):
-        return secant(friction, q, density=rho, area=line.area, length=line.length)
-
-    def rates(t, m_c, p_2, c_minus, b_minus, c_plus, b_plus):
-        if not p_2 > 0.0:
-            raise ConvergenceError(f"simulation (MOC line) failed at t = {t:.6g} s: the plenum "
-                                   "pressure p_2 fell to zero or below")
-        speed, valves = commands(t)
-        m_p = rho * (c_plus - p_2) / b_plus
-        result = greitzer_rates(law, m_c, p_2, speed, weights, valves,
-                                OutletEnd(coupled=True, psi=c_minus, k=b_minus / rho,
-                                          line_inflow=m_p), law.p_ambient)
-        if result.status != CONVERGED:
-            raise ConvergenceError(f"simulation (MOC line) failed at t = {t:.6g} s: the "
-                                   "compressor-outlet junction did not converge")
-        return result
-
-    speed0, valves0 = commands(0.0)
-    op = system._equilibrium(speed0, valves0.throttle, valves0.bleed, valves0.ccv)
-    m_c, p_2 = op.m_dot, op.p_2
-    x = np.linspace(0.0, line.length, reaches + 1)
-    flow = (op.m_dot - op.m_bleed) / rho
-    q = np.full(x.size, flow)
-    p = p_2 + float(slope(np.array([flow]))[0]) * flow * (line.length - x)
-    unsteady, memory, j_u = _unsteady_start(friction, dt, line, q.size)
+    march_line = _march_line(line, friction, dt, reaches)
+    law = pack.canonical(system.law())  # the kernel's types: its compiled laws serve here
+    op = system._equilibrium(*(float(v) for v in _commands(values, 1, 1, dt)[:, 0, 0]))
+    nodes = reaches + 1
+    flow = (op.m_dot - op.m_bleed) / line.density
+    state = March(
+        p=op.p_2 + float(secant(friction, flow, density=line.density, area=line.area,
+                                length=line.length)) * flow * (
+            line.length - np.linspace(0.0, line.length, nodes)),
+        q=np.full(nodes, flow), slope=np.empty(nodes), gradient=np.zeros(nodes),
+        memory=np.zeros((march_line.decay.size, nodes)), ends=characteristics_for(nodes),
+        weights=np.empty((2, len(system.compressor.lines))),
+        greitzer=np.array([op.m_dot, op.p_2, np.nan]))
     names = ["m_c", "p_c", "p_2", "m_t", "m_p", *(["m_b"] if system.bleed_valve else [])]
     record = np.empty((len(names), steps + 1))
-
-    def row(m, pp, r):  # the outputs, in the order of ``names``
-        return [m, r.p_c, pp, r.m_t, r.m_p, *([r.m_b] if system.bleed_valve else [])]
-
-    cp, bp, cm, bm, _, _ = _characteristics(p, q, slope(q), j_u, z, dx)
-    record[:, 0] = row(m_c, p_2, rates(0.0, m_c, p_2, cm[0], bm[0], cp[-1], bp[-1]))
-    for n in range(1, steps + 1):
-        t0 = (n - 1) * dt
-        cp, bp, cm, bm, p_new, q_new = _characteristics(p, q, slope(q), j_u, z, dx)
-        ends = (cm[0], bm[0], cp[-1], bp[-1])
-
-        def f(t, m, pp, ends=ends):
-            r = rates(t, m, pp, *ends)
-            return r.d_m, r.d_p
-
-        k1 = f(t0, m_c, p_2)
-        k2 = f(t0 + dt / 2, m_c + dt / 2 * k1[0], p_2 + dt / 2 * k1[1])
-        k3 = f(t0 + dt / 2, m_c + dt / 2 * k2[0], p_2 + dt / 2 * k2[1])
-        k4 = f(t0 + dt, m_c + dt * k3[0], p_2 + dt * k3[1])
-        m_c += dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-        p_2 += dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
-        r = rates(t0 + dt, m_c, p_2, *ends)
-        q_new[0] = (m_c - r.m_b) / rho
-        p_new[0] = r.p_c
-        q_new[-1] = (cp[-1] - p_2) / bp[-1]
-        p_new[-1] = p_2
-        if unsteady:
-            memory, j_u = _unsteady(memory, q_new - q, *unsteady)
-        p, q = p_new, q_new
-        record[:, n] = row(m_c, p_2, r)
+    for first in range(1, steps + 1, MARCH_CHUNK):
+        count = min(MARCH_CHUNK, steps + 1 - first)
+        status, t = march(law, march_line, state, _commands(values, first, count, dt), first,
+                          record)
+        if status == P2_LOST:
+            raise ConvergenceError(f"simulation (MOC line) failed at t = {t:.6g} s: the plenum "
+                                   "pressure p_2 fell to zero or below")
+        if status != CONVERGED:
+            raise ConvergenceError(f"simulation (MOC line) failed at t = {t:.6g} s: the "
+                                   "compressor-outlet junction did not converge")
     grid = dt * np.arange(steps + 1)
     outputs = np.array([np.interp(times, grid, row) for row in record])
     return outputs, outputs[[0, 2]], names
+
+
+#: Steps per compiled call of :func:`march` (the commands of a chunk are tabulated at once).
+MARCH_CHUNK = 4096
+#: :func:`march`'s status when p_2 fell to zero or below (else CONVERGED, or the outlet
+#: junction's NOT_CONVERGED).
+P2_LOST = -1
+#: The command rows of :func:`march`, in the order of ValvePositions less the recycle valve
+#: (the MOC line takes no suction chain).
+COMMANDS = ("speed", "throttle_opening", "bleed_opening", "ccv_opening")
+_GREITZER_M, _GREITZER_P, _HELD_SPEED = 0, 1, 2
+
+
+class MarchLine(NamedTuple):
+    """The line's constants in :func:`march`."""
+
+    density: float      #: ρ in kg/m³
+    z: float            #: Z0 in Pa·s/m³
+    dx: float           #: the reach in m (Courant number 1)
+    dt: float           #: the step in s
+    secant: float       #: the steady friction's j(Q)/Q = secant abs(Q)^exponent
+    exponent: float
+    decay: np.ndarray   #: the unsteady friction's recursion (no terms for a steady law)
+    weight: np.ndarray
+    tail: float
+    coefficient: float
+
+
+class March(NamedTuple):
+    """What :func:`march` carries from step to step (updated in place)."""
+
+    p: np.ndarray          #: the nodes' pressures in Pa
+    q: np.ndarray          #: and volume flows in m³/s (towards the plenum)
+    slope: np.ndarray      #: the steady friction's secant at the nodes
+    gradient: np.ndarray   #: the unsteady friction's gradient at the nodes in Pa/m
+    memory: np.ndarray     #: its exponential-sum states, terms x nodes
+    ends: Characteristics  #: the step's characteristics
+    weights: np.ndarray    #: the map's interpolation weights at the held speed
+    greitzer: np.ndarray   #: ṁ_c (kg/s), p_2 (Pa) and the speed the weights hold
+
+
+@njit(**KERNEL)
+def march(law, line, state, commands, first, record):
+    """Steps ``first`` .. of the system with its line by the method of characteristics (one
+    per column of ``commands``, :func:`_commands`), the outputs of each step's end into its
+    column of ``record`` (and the start's into column 0 with the first step); ``state`` (a
+    :class:`March`) carries on. Returns (CONVERGED, 0), or the status and time of a
+    failure (:data:`P2_LOST`, NOT_CONVERGED)."""
+    dt, rho, g, ends = line.dt, line.density, state.greitzer, state.ends
+    for i in range(commands.shape[1]):
+        n = first + i
+        t0 = (n - 1) * dt
+        power_secant(state.q, line.secant, line.exponent, state.slope)
+        nodes = (state.p, state.q, state.slope, state.gradient)
+        characteristics(nodes, nodes, line.z, line.dx, ends)
+        if n == 1:  # the start's outputs
+            r = _system_rates(law, line, state, commands[:, i, 0], g[_GREITZER_M],
+                              g[_GREITZER_P])
+            if r.status != CONVERGED:
+                return r.status, 0.0
+            _record(record, 0, g[_GREITZER_M], g[_GREITZER_P], r)
+        m_c, p_2 = g[_GREITZER_M], g[_GREITZER_P]
+        start, middle, end = commands[:, i, 0], commands[:, i, 1], commands[:, i, 2]
+        k1 = _system_rates(law, line, state, start, m_c, p_2)
+        if k1.status != CONVERGED:
+            return k1.status, t0
+        k2 = _system_rates(law, line, state, middle, m_c + dt / 2 * k1.d_m,
+                           p_2 + dt / 2 * k1.d_p)
+        if k2.status != CONVERGED:
+            return k2.status, t0 + dt / 2
+        k3 = _system_rates(law, line, state, middle, m_c + dt / 2 * k2.d_m,
+                           p_2 + dt / 2 * k2.d_p)
+        if k3.status != CONVERGED:
+            return k3.status, t0 + dt / 2
+        k4 = _system_rates(law, line, state, end, m_c + dt * k3.d_m, p_2 + dt * k3.d_p)
+        if k4.status != CONVERGED:
+            return k4.status, t0 + dt
+        m_c += dt / 6 * (k1.d_m + 2 * k2.d_m + 2 * k3.d_m + k4.d_m)
+        p_2 += dt / 6 * (k1.d_p + 2 * k2.d_p + 2 * k3.d_p + k4.d_p)
+        r = _system_rates(law, line, state, end, m_c, p_2)
+        if r.status != CONVERGED:
+            return r.status, t0 + dt
+        g[_GREITZER_M], g[_GREITZER_P] = m_c, p_2
+        last = ends.q.size - 1
+        ends.q[0], ends.p[0] = (m_c - r.m_b) / rho, r.p_c
+        ends.q[last], ends.p[last] = (ends.c_plus[-1] - p_2) / ends.b_plus[-1], p_2
+        if line.decay.size:
+            unsteady_step(state.memory, ends.q, state.q, line.decay, line.weight, line.tail,
+                          line.coefficient, state.gradient)
+        for j in range(state.p.size):
+            state.p[j], state.q[j] = ends.p[j], ends.q[j]
+        _record(record, n, m_c, p_2, r)
+    return CONVERGED, 0.0
+
+
+@njit(**KERNEL_INLINE)
+def _system_rates(law, line, state, command, m_c, p_2):
+    """The Greitzer block's rates with the line's ends closed by the step's characteristics
+    (a :class:`GreitzerRates`; status P2_LOST where p_2 is not positive)."""
+    if not p_2 > 0.0:
+        return GreitzerRates(d_m=0.0, d_p=0.0, p_c=0.0, m_b=0.0, m_t=0.0, m_p=0.0, m_r=0.0,
+                             status=P2_LOST)
+    g, ends = state.greitzer, state.ends
+    if command[0] != g[_HELD_SPEED]:
+        map_weights(law.compressor, command[0], state.weights[0], state.weights[1])
+        g[_HELD_SPEED] = command[0]
+    m_p = line.density * (ends.c_plus[-1] - p_2) / ends.b_plus[-1]
+    valves = ValvePositions(throttle=command[1], bleed=command[2], ccv=command[3], recycle=0.0)
+    return greitzer_rates(law, m_c, p_2, command[0], state.weights, valves, OutletEnd(
+        coupled=True, psi=ends.c_minus[0], k=ends.b_minus[0] / line.density, line_inflow=m_p),
+        law.p_ambient)
+
+
+@njit(**KERNEL_INLINE)
+def _record(record, n, m_c, p_2, r):
+    """The outputs (m_c, p_c, p_2, m_t, m_p, and m_b with a bleed valve) into column n."""
+    record[0, n], record[1, n], record[2, n], record[3, n], record[4, n] = (
+        m_c, r.p_c, p_2, r.m_t, r.m_p)
+    if record.shape[0] > 5:
+        record[5, n] = r.m_b
+
+
+def _march_line(line, friction, dt, reaches):
+    """:class:`MarchLine` of ``line`` with ``friction`` at the step ``dt``."""
+    coefficient, exponent = secant_power(friction, density=line.density, area=line.area,
+                                         length=line.length)
+    decay, weight, tail, unsteady = np.empty(0), np.empty(0), 0.0, 0.0
+    if hasattr(friction, "recursion"):
+        decay, weight, tail, unsteady = friction.recursion(dt, line.density, line.area)
+    return pack.canonical(MarchLine(
+        density=line.density, z=line.Z0, dx=line.length / reaches, dt=dt, secant=coefficient,
+        exponent=exponent, decay=decay, weight=weight, tail=tail, coefficient=unsteady))
+
+
+def _commands(values, first, count, dt):
+    """The commands (rows of :data:`COMMANDS`) at the start, middle and end of the steps
+    ``first`` .. ``first + count - 1`` (step n runs from (n - 1) dt to n dt): an array
+    4 x count x 3."""
+    start = dt * np.arange(first - 1, first - 1 + count, dtype=float)[:, None]
+    t = np.hstack([start, start + dt / 2, start + dt]).reshape(-1)
+    out = np.empty((len(COMMANDS), count, 3))
+    for row, name in enumerate(COMMANDS):
+        value = values[name]
+        out[row] = (pack._evaluate(name, value, t).reshape(count, 3) if callable(value)
+                    else float(value))
+    return out

@@ -10,7 +10,7 @@ then the lead-lag (s/ω_n + 1)/(s/ω_d + 1)) and adds to H q, giving
 
     ψ = G e^{-τs} c_far + H q,   p = Z0 q + ψ    (the end relation, either causality).
 
-A line with frequency-dependent friction (:func:`~.friction.unsteady_filters`) has more
+A line with frequency-dependent friction (:func:`~.friction_fit.unsteady_filters`) has more
 lead-lags in G, one per term of its fitted unsteady resistance, between the low-pass and the
 steady resistance's lead-lag.
 

@@ -47,8 +47,8 @@ from ..friction import (
     checked_resistance,
     diameter_of,
     steady_resistance,
-    unsteady_filters,
 )
+from .friction_fit import unsteady_filters
 from .law import (
     LineLaw,
     LineState,
@@ -100,7 +100,7 @@ class TransmissionLine:
         ``VardyBrownFriction(viscosity, reynolds)`` (turbulent, about that mean flow) add
         their frequency-dependent friction, realised in the Krus structure as first-order
         lead-lags in G fitted to the law's unsteady resistance
-        (:func:`~compressor_control.components.friction.unsteady_filters`); the two-port,
+        (:func:`~.friction_fit.unsteady_filters`); the two-port,
         the FRDs, the simulator and ``frequency_response(model="exact")`` (Eq. 8 with the
         law's F(s)) all use it.
 
@@ -180,7 +180,7 @@ class TransmissionLine:
     def friction_filters(self):
         """(rates a_k in rad/s, resistances β_k in Pa·s/m³) of the unsteady friction's
         lead-lags (empty arrays for steady friction); see
-        :func:`~compressor_control.components.friction.unsteady_filters`."""
+        :func:`~compressor_control.components.line.friction_fit.unsteady_filters`."""
         return self._filters
 
     def law(self, *, gamma: float = 1.4, pressure_dependent: bool = False) -> LineLaw:
@@ -437,7 +437,7 @@ class TransmissionLine:
             friction factor F(s) = R/(Z0 τ s) + 1 of Eq. 9, or that of the friction law.
         friction : LinearFriction, ZielkeFriction or VardyBrownFriction, optional
             With ``model="exact"``: the friction law whose F(s) Eq. 8 takes
-            (:func:`~compressor_control.components.friction.friction_factor`: the exact
+            (:func:`~.friction_fit.friction_factor`: the exact
             laminar line, or Vardy–Brown's turbulent one); default the line's own law.
         name : str, default "line"
             Name of the FRD.

@@ -18,7 +18,8 @@ from scipy.optimize import minimize_scalar
 from ... import _checks
 from ..._jit import LAW
 from ...errors import ConvergenceError, ParameterError
-from ..friction import LinearFriction, friction_factor
+from ..friction import LinearFriction
+from .friction_fit import friction_factor
 from .law import line_body
 
 

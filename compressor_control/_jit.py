@@ -1,24 +1,38 @@
 """The numba options of the package's compiled code, in one place.
 
-* ``LAW``: a law compiled once and cached, without the GIL. numpy's error model: a division
-  by zero gives inf or nan (which the callers check), not a test and an exception path at
-  every division.
+* ``LAW``: a law compiled once and cached, without the GIL and without numba's reference
+  counting (``_nrt=False``; the laws allocate nothing, their callers pass the arrays they
+  fill). numpy's error model: a division by zero gives inf or nan (which the callers
+  check), not a test and an exception path at every division. Reference counting made the
+  kernel 20-60 times slower: every array reached through a named tuple inside a branch
+  costs two atomic operations per evaluation, which numba's pruning does not remove
+  (numba#2345, numba#2350). It is off in each law's own options, not only in the kernel's:
+  numba compiles a callee once per argument types and otherwise gives it its first
+  caller's setting, so a law the Python model called first (reference counted) was what
+  the kernel then inlined (the kernel ran 2.5x slower when the map's laws were shared so).
+  ``_nrt`` is a long-standing but private numba option: where a numba version no longer
+  offers it, the laws compile with reference counting (correct, slower).
+* ``ALLOCATING``: ``LAW`` with reference counting, for the few compiled functions that
+  allocate their own arrays (called from Python only).
 * ``INLINE``: a law that reads arrays, inlined into its compiled callers by LLVM
   (``forceinline``: LLVM's ``alwaysinline``). numba links separately compiled functions by
   pointer, so without it every call passes its arguments — named tuples of arrays,
   flattened — through the stack. numba's own IR inlining (``inline="always"``) gives the
   same machine code but re-types every inlined body in each caller: it was most of the
   kernel's compile (114 s against 46 s, ``docs/performance.md``).
-* ``KERNEL``: the simulator's entry point, compiled without numba's reference counting
-  (``_nrt=False``). The kernel allocates nothing; with reference counting, every array
-  reached through a named tuple inside a branch costs two atomic operations per evaluation,
-  which numba's pruning does not remove (numba#2345, numba#2350): the kernel ran 20-60
-  times slower. ``_nrt`` is a long-standing but private numba option: where a numba version
-  no longer offers it, the kernel compiles with reference counting (correct, slower).
+* ``KERNEL``: the simulator's entry point (``LAW``'s options).
 * ``KERNEL_STEP`` (``KERNEL_INLINE`` inlined): the kernel's helpers, called only from
   compiled code. They get no Python or C entry point: numba would build one per function,
   unboxing their arguments (the model alone is a named tuple of ~650 machine words), and
   those wrappers took as long to compile as the helpers themselves.
+
+A call from compiled code to one of the package's inlined functions (``forceinline``) is
+typed with its arguments' plain types (``int64``, not ``Literal[int](0)``;
+:func:`_call_template_without_literals`): numba would compile the callee once more for each
+constant argument a call site passes, and the kernel passes many (a line's first slot 0, a
+search direction -1 or +1): 1.3 s of the first ``paper`` went to such copies. Inlined, the
+machine code is the same: LLVM folds the constants after inlining. Functions called out of
+line keep numba's specialisation on constants: nothing would fold them there.
 
 numba caches compiled code per source file and checks it against that file only: a kernel
 cached before a law it inlines was edited (in another file) would load with the old law, and
@@ -34,7 +48,7 @@ import os
 import shutil
 from pathlib import Path
 
-from numba.core import caching, cpu
+from numba.core import caching, cpu, registry, types
 
 #: The package's folder: functions defined below it are cached by PackageCacheLocator.
 PACKAGE_DIR = Path(__file__).resolve().parent
@@ -115,10 +129,28 @@ _NUMBA_LOCATORS = tuple(c for c in caching.CacheImpl._locator_classes
 if PackageCacheLocator.__name__ not in {c.__name__ for c in caching.CacheImpl._locator_classes}:
     caching.CacheImpl._locator_classes.insert(0, PackageCacheLocator)
 
-LAW = {"cache": True, "nogil": True, "error_model": "numpy"}
+
+def _call_template_without_literals(self, args, kws):
+    """numba's ``get_call_template`` (the typing of a call from compiled code), with the
+    arguments' literal types replaced by their plain types for the package's inlined
+    functions."""
+    if (self.targetoptions.get("forceinline")
+            and getattr(self.py_func, "__module__", "").startswith(__package__ + ".")):
+        args = tuple(types.unliteral(a) for a in args)
+        kws = {name: types.unliteral(a) for name, a in kws.items()}
+    return _NUMBA_CALL_TEMPLATE(self, args, kws)
+
+
+_NUMBA_CALL_TEMPLATE = getattr(registry.CPUDispatcher.get_call_template, "numba_original",
+                               registry.CPUDispatcher.get_call_template)
+_call_template_without_literals.numba_original = _NUMBA_CALL_TEMPLATE
+registry.CPUDispatcher.get_call_template = _call_template_without_literals
+
+ALLOCATING = {"cache": True, "nogil": True, "error_model": "numpy"}
+LAW = dict(ALLOCATING)
+if "_nrt" in dir(cpu.CPUTargetOptions):
+    LAW["_nrt"] = False
 INLINE = {**LAW, "forceinline": True}
 KERNEL = dict(LAW)
-if "_nrt" in dir(cpu.CPUTargetOptions):
-    KERNEL["_nrt"] = False
 KERNEL_STEP = {**KERNEL, "no_cpython_wrapper": True, "no_cfunc_wrapper": True}
 KERNEL_INLINE = {**KERNEL_STEP, "forceinline": True}

@@ -33,7 +33,7 @@ from scipy.optimize import brentq
 
 from .. import _checks
 from ..errors import ApproximationWarning, ParameterError
-from .map_law import MapTable, map_points, map_table, map_weights, speed_line_points
+from .map_law import MapTable, map_points, map_table, map_weights, read_only, speed_line_points
 
 __all__ = ["EXTRAPOLATION_MARGIN", "CompressorMap", "SpeedLine"]
 
@@ -280,7 +280,12 @@ class CompressorMap:
 
     @property
     def table(self) -> MapTable:
-        """The map as the compiled law takes it (a :class:`~.map_law.MapTable`)."""
+        """The map as the compiled law takes it (a :class:`~.map_law.MapTable`, read-only)."""
+        return read_only(self._table)
+
+    def law(self) -> MapTable:
+        """The map's :class:`~.map_law.MapTable` for the compiled laws (the types the
+        simulator's copies have: not for editing, the map is frozen)."""
         return self._table
 
     @classmethod

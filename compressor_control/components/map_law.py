@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .._jit import INLINE, LAW
+from .._jit import ALLOCATING, INLINE, LAW
 
 
 class MapTable(NamedTuple):
@@ -117,7 +117,7 @@ def map_point(t, m, speed, c, dc):
     return speed * speed * f, speed * fp, 2.0 * speed * f + speed * speed * df - m * fp
 
 
-@njit(**LAW)
+@njit(**ALLOCATING)
 def map_points(t, m, speed, out):
     """Rows Δp_c, ∂Δp_c/∂ṁ, ∂Δp_c/∂N of ``out`` at paired flows and speeds."""
     c, dc = np.empty(t.speeds.size), np.empty(t.speeds.size)
@@ -155,7 +155,10 @@ def node_slopes(speeds):
 
 
 def map_table(lines) -> MapTable:
-    """The :class:`MapTable` of speed lines (sorted by speed), read-only."""
+    """The :class:`MapTable` of speed lines (sorted by speed). Its arrays are writable, as
+    the simulator's copies of every law are (``simulation.pack.canonical``): the map's laws
+    then compile once for the Python model and the kernel, not once for each (read-only
+    arrays are another numba type, and the kernel ran 1.6x slower with them)."""
     width = max(len(line.stable) for line in lines)
     coeffs = np.zeros((len(lines), width))
     for k, line in enumerate(lines):
@@ -171,6 +174,14 @@ def map_table(lines) -> MapTable:
                      cubic=np.array([bool(line.cubic_stable) for line in lines]),
                      node_slopes=node_slopes([line.speed for line in lines]),
                      inverse_square_speed=1.0 / column("speed") ** 2)
-    for array in table:
-        array.setflags(write=False)
     return table
+
+
+def read_only(table: MapTable) -> MapTable:
+    """``table`` with read-only views of its arrays (what a frozen map shows its users)."""
+    def view(array):
+        seen = array.view()
+        seen.setflags(write=False)
+        return seen
+
+    return table._replace(**{name: view(getattr(table, name)) for name in table._fields})

@@ -316,7 +316,7 @@ class CompressionSystem:
         plenum = self.sound_speed**2 / self.plenum_volume if self.has_plenum else 0.0
         return GreitzerLaw(
             duct=self.duct_area / self.duct_length, plenum=plenum,
-            p_ambient=float(self.p_ambient), compressor=self.compressor.table,
+            p_ambient=float(self.p_ambient), compressor=self.compressor.law(),
             throttle=self.throttle.law(),
             bleed=NO_VALVE if self.bleed_valve is None else self.bleed_valve.law(),
             ccv_gain=0.0 if ccv is None else float(ccv.gain),

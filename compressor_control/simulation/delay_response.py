@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from .. import _checks
-from .._jit import LAW
+from .._jit import ALLOCATING, LAW
 from ..components.delay_systems import as_delay_system
 from ..errors import ParameterError
 from .history import locate
@@ -111,7 +111,7 @@ def _store(H, s, t, x, f, u, u_slope, w, w_slope):
         Sh[s, c] = _affine(C2, f, D21, u_slope, D22, w_slope, c)
 
 
-@njit(**LAW)
+@njit(**ALLOCATING)
 def march(A, B1, B2, C2, D21, D22, tau, t, kink, jump, U, U_mid, slope_left, slope_right,
           x0, z_past, spacing, X, W, Th, Zh, Sh):
     """RK4 over the nodes ``t`` (t[0] = 0, every step <= min(tau)); fills the right-hand

@@ -16,7 +16,7 @@ from numba import njit
 from scipy.optimize import minimize_scalar
 
 from ... import _checks
-from ..._jit import LAW
+from ..._jit import ALLOCATING, LAW
 from ...errors import ConvergenceError, ParameterError
 from ..friction import LinearFriction
 from .friction_fit import friction_factor
@@ -35,7 +35,7 @@ def _delayed(history, k):
     return (-a + 9.0 * b + 9.0 * c - d) / 16.0
 
 
-@njit(**LAW)
+@njit(**ALLOCATING)
 def _march(st, n_delay, h, q_i, p_j, x, c_i, c_j, p_i, q_j):
     """Step the filter states ``x`` over ``q_i.size // 2`` steps; ``q_i`` and ``p_j`` are the
     inputs at every half step; fills the outputs and the waves at every step (``c_i[0]`` and

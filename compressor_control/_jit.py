@@ -11,7 +11,8 @@
   caller's setting, so a law the Python model called first (reference counted) was what
   the kernel then inlined (the kernel ran 2.5x slower when the map's laws were shared so).
   ``_nrt`` is a long-standing but private numba option: where a numba version no longer
-  offers it, the laws compile with reference counting (correct, slower).
+  offers it, the laws compile with reference counting (correct, slower). No C entry point
+  (``no_cfunc_wrapper``): nothing takes the laws' addresses.
 * ``ALLOCATING``: ``LAW`` with reference counting, for the few compiled functions that
   allocate their own arrays (called from Python only).
 * ``INLINE``: a law that reads arrays, inlined into its compiled callers by LLVM
@@ -21,10 +22,12 @@
   same machine code but re-types every inlined body in each caller: it was most of the
   kernel's compile (114 s against 46 s, ``docs/performance.md``).
 * ``KERNEL``: the simulator's entry point (``LAW``'s options).
-* ``KERNEL_STEP`` (``KERNEL_INLINE`` inlined): the kernel's helpers, called only from
-  compiled code. They get no Python or C entry point: numba would build one per function,
-  unboxing their arguments (the model alone is a named tuple of ~650 machine words), and
-  those wrappers took as long to compile as the helpers themselves.
+* ``INNER`` (``INNER_INLINE`` inlined): functions called only from compiled code (the
+  kernel's helpers, the parts of laws). They get no Python entry point: numba would build
+  one per function, unboxing its arguments (the model alone is a named tuple of ~650
+  machine words), and those wrappers took as long to compile as the functions themselves.
+  (Called from Python, such a function crashes the interpreter: one a test or the Python
+  model calls is a ``LAW`` or ``INLINE``.)
 
 A call from compiled code to one of the package's inlined functions (``forceinline``) is
 typed with its arguments' plain types (``int64``, not ``Literal[int](0)``;
@@ -146,11 +149,11 @@ _NUMBA_CALL_TEMPLATE = getattr(registry.CPUDispatcher.get_call_template, "numba_
 _call_template_without_literals.numba_original = _NUMBA_CALL_TEMPLATE
 registry.CPUDispatcher.get_call_template = _call_template_without_literals
 
-ALLOCATING = {"cache": True, "nogil": True, "error_model": "numpy"}
+ALLOCATING = {"cache": True, "nogil": True, "error_model": "numpy", "no_cfunc_wrapper": True}
 LAW = dict(ALLOCATING)
 if "_nrt" in dir(cpu.CPUTargetOptions):
     LAW["_nrt"] = False
 INLINE = {**LAW, "forceinline": True}
 KERNEL = dict(LAW)
-KERNEL_STEP = {**KERNEL, "no_cpython_wrapper": True, "no_cfunc_wrapper": True}
-KERNEL_INLINE = {**KERNEL_STEP, "forceinline": True}
+INNER = {**LAW, "no_cpython_wrapper": True}
+INNER_INLINE = {**INNER, "forceinline": True}

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from .. import _checks
-from .._jit import INLINE, LAW
+from .._jit import INLINE, INNER_INLINE, LAW
 from ..errors import ParameterError
 from ..signals import POSITIONS, VALVE_INPUTS
 
@@ -45,7 +45,7 @@ def actuator_rate(a, command, position):
     return min(max((target - position) / a.time_constant, -a.closing_rate), a.opening_rate)
 
 
-@njit(**INLINE)
+@njit(**INNER_INLINE)
 def actuator_switching(a, command, position):
     """The four functions whose sign changes are the kinks of :func:`actuator_rate`:
     the command leaving the travel at 0 and at 1, and each rate limit taking hold."""

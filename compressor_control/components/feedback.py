@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .._jit import INLINE, LAW
+from .._jit import INLINE, INNER_INLINE, LAW
 from ..signals import SCL_DEVIATION
 
 
@@ -62,7 +62,7 @@ def control_line_law(pressure_rise, flow) -> FeedbackLaw:
                        scl_flow=np.ascontiguousarray(flow, dtype=float))
 
 
-@njit(**INLINE)
+@njit(**INNER_INLINE)
 def control_line_flow(f, pressure_rise):
     """ṁ_SCL in kg/s at the compressor pressure rise ``pressure_rise`` (Pa): linear in the
     table, constant beyond its ends."""
@@ -104,7 +104,7 @@ def feedback_errors(f, signals, pressure_rise, errors):
         errors[j] -= f.setpoint[j]
 
 
-@njit(**INLINE)
+@njit(**INNER_INLINE)
 def sensed(f, k, values, errors):
     """The errors a sampled controller sees at sample k from the measurements ``values``:
     plus its sensor noise, rounded to its resolution, less the set-points."""
@@ -129,7 +129,7 @@ def _output(f, x, first, errors):
     return u
 
 
-@njit(**INLINE)
+@njit(**INNER_INLINE)
 def _state_row(f, x, first, errors, i):
     """Row i of A x + B e (the state's rate, or its next sample)."""
     d = 0.0
@@ -140,7 +140,7 @@ def _state_row(f, x, first, errors, i):
     return d
 
 
-@njit(**INLINE)
+@njit(**INNER_INLINE)
 def _winding_up(f, u, push):
     """Anti-windup: the command is beyond the travel [0, 1] and ``push`` drives it further."""
     return f.anti_windup and ((u > 1.0 and push > 0.0) or (u < 0.0 and push < 0.0))

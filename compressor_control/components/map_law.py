@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .._jit import ALLOCATING, INLINE, LAW
+from .._jit import ALLOCATING, INLINE, INNER_INLINE, LAW
 
 
 class MapTable(NamedTuple):
@@ -32,7 +32,7 @@ class MapTable(NamedTuple):
     inverse_square_speed: np.ndarray  #: 1/N_k² (multiplied, not divided, at every call)
 
 
-@njit(**INLINE)
+@njit(**INNER_INLINE)
 def _polynomial(coeffs, k, x):
     """Row k of ``coeffs`` and its derivative at x (Horner, highest power first)."""
     if coeffs.shape[1] == 4:  # a cubic (every default fit), written out
@@ -45,7 +45,7 @@ def _polynomial(coeffs, k, x):
     return value, slope
 
 
-@njit(**INLINE)
+@njit(**INNER_INLINE)
 def speed_line(t, k, m):
     """(Δp, ∂Δp/∂ṁ) of speed line k of table ``t`` at mass flow ``m``."""
     coeffs, cubic, shutoff = t.coeffs, t.cubic, t.shutoff_pressure
@@ -98,7 +98,7 @@ def map_weights(t, speed, c, dc):
     dc[j + 1] += d01 / h
 
 
-@njit(**INLINE)
+@njit(**INNER_INLINE)
 def map_point(t, m, speed, c, dc):
     """(Δp_c, ∂Δp_c/∂ṁ, ∂Δp_c/∂N) at ``m`` and ``speed`` with the weights of that speed."""
     speeds, scale = t.speeds, t.inverse_square_speed

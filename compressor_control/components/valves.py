@@ -17,7 +17,7 @@ from numba import njit
 from scipy.optimize import brentq
 
 from .. import _checks
-from .._jit import INLINE, LAW
+from .._jit import INLINE, INNER, INNER_INLINE, LAW
 from ..errors import ParameterError
 from .gas import Gas
 from .rig_form import RigForm, RigKey
@@ -49,7 +49,7 @@ class ValveLaw(NamedTuple):
 NO_VALVE = ValveLaw(NO_VALVE_KIND)
 
 
-@njit(**LAW)
+@njit(**INNER)
 def _square_root_flow(v, p_up, p_down, opening):
     dp = p_up - p_down
     root = math.sqrt(abs(dp))
@@ -58,7 +58,7 @@ def _square_root_flow(v, p_up, p_down, opening):
             v.gain * math.copysign(root, dp))
 
 
-@njit(**LAW)
+@njit(**INNER)
 def _trim(v, opening):
     """(Kv(y)/Kv, its derivative in y) of an IEC valve's inherent trim: y (linear) or
     R^(y - 1) (equal percentage)."""
@@ -74,7 +74,7 @@ def _trims(v, openings, out):
         out[i] = _trim(v, openings[i])[0]
 
 
-@njit(**LAW)
+@njit(**INNER)
 def _iec_flow(v, p_up, p_down, opening):
     """IEC 60534-2-1: ṁ = c Kv(y) p_hi g(x), g = Y(x) √x, x = 1 - p_lo/p_hi, c = N6/√(R T)."""
     trim, dtrim = _trim(v, opening)
@@ -114,13 +114,13 @@ def valve_flow(v, p_up, p_down, opening):
     return 0.0, 0.0, 0.0, 0.0
 
 
-@njit(**INLINE)
+@njit(**INNER_INLINE)
 def valve_present(v):
     """Whether ``v`` is the law of an actual valve."""
     return v.kind != NO_VALVE_KIND
 
 
-@njit(**INLINE)
+@njit(**INNER_INLINE)
 def series_loss(gain, m_dot, opening):
     """(Δp, ∂Δp/∂ṁ, ∂Δp/∂opening) of a square-root valve passing ``m_dot`` (kg/s): the loss
     sign(ṁ) (ṁ/(k y))² in Pa, and its inverse flow law."""

@@ -11,7 +11,7 @@ import math
 
 from numba import njit
 
-from .._jit import KERNEL_INLINE
+from .._jit import INNER_INLINE
 from ..components.greitzer import CONVERGED, valve_junction
 from ..components.line.law import arriving, end_rates, end_size, leaving, line_state, with_cutoff
 from ..components.piping import (
@@ -42,7 +42,7 @@ from .structures import (
 )
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def _delayed(grid, last, q, work, line):
     """(c_i, c_j) leaving the ends of ``line`` at step time q (in the stored history); each
     line's last look-up is kept, for the two mid-step stages read the same time."""
@@ -66,7 +66,7 @@ def _delayed(grid, last, q, work, line):
 PSI_I, PSI_J, C_I, C_J, Q_I, Q_J, P_I, P_J, Z0, INV_Z0, RHO, INV_RHO = range(12)
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def first_state(m, p_c, mode):
     """The first line's state: at p_c if it follows the pressure, with the relay's ω_l τ (both
     only for a system of one line)."""
@@ -78,13 +78,13 @@ def first_state(m, p_c, mode):
     return st
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def state_of(m, line, st0):
     """Line ``line``'s state (``st0``: the first line's, from :func:`first_state`)."""
     return st0 if line == 0 else m.chains.states[line]
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def arriving_waves(m, grid, last, u, work, x, st0):
     """ψ at both ends of every line from its states and the waves that left the far ends a
     delay ago (into ``work.ends``); returns a status."""
@@ -107,7 +107,7 @@ def arriving_waves(m, grid, last, u, work, x, st0):
     return OK
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def node_flows(m, work, x, p_1, throttle_opening):
     """Pressures and end flows at every node but the compressor outlet without a volume
     (which the outlet junction solves), into ``work.ends``; returns (the suction pressure at
@@ -153,7 +153,7 @@ def node_flows(m, work, x, p_1, throttle_opening):
     return p_s, p_t, OK
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def chain_rates(m, work, x, dx, m_c, m_b, m_r, st0, row, Y, full):
     """The lines' filter rates, the volumes' pressure rates (``m_c``, ``m_b``, ``m_r``: the
     compressor's, bleed's and recycle flows in kg/s) and, with ``full``, the waves and end

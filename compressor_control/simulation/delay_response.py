@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from .. import _checks
-from .._jit import ALLOCATING, LAW
+from .._jit import ALLOCATING, INNER
 from ..components.delay_systems import as_delay_system
 from ..errors import ParameterError
 from .history import locate
@@ -44,7 +44,7 @@ _SAME_INSTANT = 1e-9
 
 
 # -- the compiled march ---------------------------------------------------------------------
-@njit(**LAW)
+@njit(**INNER)
 def _read(Th, Zh, Sh, last, q, side, spacing, column, cursor, work):
     """z_column and its slope at time q from the history (samples 0..last, values Zh and
     slopes Sh): the step's cubic Hermite interpolant; at a sample within rounding of q, its
@@ -71,7 +71,7 @@ def _read(Th, Zh, Sh, last, q, side, spacing, column, cursor, work):
     return value, work[column], k
 
 
-@njit(**LAW)
+@njit(**INNER)
 def _delayed(Th, Zh, Sh, last, t, tau, side, spacing, cursors, work, w, w_slope):
     """The delayed signals w_c(t) = z_c(t - tau_c) and their slopes."""
     for c in range(tau.size):
@@ -79,7 +79,7 @@ def _delayed(Th, Zh, Sh, last, t, tau, side, spacing, cursors, work, w, w_slope)
                                              cursors[c], work)
 
 
-@njit(**LAW)
+@njit(**INNER)
 def _affine(M1, a, M2, b, M3, c, row):
     """Row ``row`` of M1 a + M2 b + M3 c (loops: the matrices are small)."""
     value = 0.0
@@ -92,7 +92,7 @@ def _affine(M1, a, M2, b, M3, c, row):
     return value
 
 
-@njit(**LAW)
+@njit(**INNER)
 def _rate(A, B1, B2, x, k, a, u, w, stage, out):
     """out = f(x + a k) = A (x + a k) + B1 u + B2 w."""
     for i in range(x.size):
@@ -101,7 +101,7 @@ def _rate(A, B1, B2, x, k, a, u, w, stage, out):
         out[i] = _affine(A, stage, B1, u, B2, w, i)
 
 
-@njit(**LAW)
+@njit(**INNER)
 def _store(H, s, t, x, f, u, u_slope, w, w_slope):
     """History sample s: z = C2 x + D21 u + D22 w and its slope C2 f + D21 u' + D22 w'."""
     Th, Zh, Sh, C2, D21, D22 = H

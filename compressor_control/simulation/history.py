@@ -12,13 +12,13 @@ uniform stretch that is the classical cubic stencil, exact at the samples.
 
 from numba import njit
 
-from .._jit import INLINE, LAW
+from .._jit import INLINE, INNER, INNER_INLINE
 
 #: Nodes closer than this (in steps) are not both used unless they bracket the point read.
 MIN_GAP = 0.1
 
 
-@njit(**INLINE)
+@njit(**INNER_INLINE)
 def locate(T, first, last, q, cursor):
     """Index k in first..last with T[k] <= q < T[k + 1] (the ends where q lies beyond them),
     searched from ``cursor``."""
@@ -30,7 +30,7 @@ def locate(T, first, last, q, cursor):
     return k
 
 
-@njit(**INLINE)
+@njit(**INNER_INLINE)
 def _lagrange(T, nodes, count, q, w):
     for a in range(count):
         wa = 1.0
@@ -42,7 +42,7 @@ def _lagrange(T, nodes, count, q, w):
         w[a] = wa
 
 
-@njit(**INLINE)
+@njit(**INNER_INLINE)
 def _grow(T, K, first, last, end, step, gap):
     """The next node beyond ``end`` in direction ``step`` (±1), or -1 if the side is closed:
     nodes closer than ``gap`` to ``end`` are skipped, a kink is never crossed."""
@@ -82,7 +82,7 @@ def stencil(T, K, first, last, spacing, q, k, nodes, w):
     return _stencil_near_kinks(T, K, first, last, spacing, q, k, nodes, w)
 
 
-@njit(**LAW)
+@njit(**INNER)
 def _stencil_near_kinks(T, K, first, last, spacing, q, k, nodes, w):
     """The stencil beside a kink or on a non-uniform stretch (a function of its own: rare)."""
     # Grow [k, k+1] outwards, a node on the left first, then alternating.
@@ -119,7 +119,7 @@ def _stencil_near_kinks(T, K, first, last, spacing, q, k, nodes, w):
     return count
 
 
-@njit(**INLINE)
+@njit(**INNER_INLINE)
 def interpolate(Y, column, nodes, w, count):
     """Σ w_a Y[nodes[a], column]: a history column read with a :func:`stencil`."""
     value = 0.0

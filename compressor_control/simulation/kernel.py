@@ -24,7 +24,7 @@ import math
 
 from numba import njit
 
-from .._jit import KERNEL, KERNEL_INLINE, KERNEL_STEP
+from .._jit import INNER, INNER_INLINE, KERNEL
 from ..components.actuators import ActuatorLaw, actuator_rate, actuator_switching
 from ..components.feedback import feedback, feedback_errors, measured
 from ..components.greitzer import (
@@ -103,20 +103,20 @@ from .structures import (
 )
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def _row_to(dst, M, r):
     """dst[:] = M[r] without a view (the kernel keeps no references)."""
     for c in range(dst.size):
         dst[c] = M[r, c]
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def _copy(dst, src):
     for c in range(src.size):
         dst[c] = src[c]
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def _read(inputs, a, u, work):
     """Input a at step time u."""
     times, values = inputs.times, inputs.values
@@ -132,14 +132,14 @@ def _read(inputs, a, u, work):
     return value
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def _actuator_law(table, a):
     """The :class:`ActuatorLaw` of slot a."""
     return ActuatorLaw(time_constant=table.time_constant[a], opening_rate=table.opening_rate[a],
                        closing_rate=table.closing_rate[a])
 
 
-@njit(**KERNEL_STEP)
+@njit(**INNER)
 def _actuate(table, a, command, x, dx, events, full):
     """The position rate of slot a's actuator and, with ``full``, its switching functions."""
     law = _actuator_law(table, a)
@@ -151,7 +151,7 @@ def _actuate(table, a, command, x, dx, events, full):
             law, command, x[i])
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def _filter_rates(m, x, dx, work, p_c, p_2, m_t, m_b):
     """The rates of a sampled controller's anti-alias low-pass, one state per measurement:
     dy_f/dt = (y - y_f) / time constant."""
@@ -164,7 +164,7 @@ def _filter_rates(m, x, dx, work, p_c, p_2, m_t, m_b):
         dx[i] = (values[j] - x[i]) / f.filter_time_constant
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def rhs(m, inputs, grid, last, u, regime, p, x, dx, row, work, full):
     """Derivatives ``dx`` at step time u and, with ``full``, the outputs and waves into sample
     row ``row`` of ``grid.Y`` and the event functions into ``work.events`` (only a step's end
@@ -290,7 +290,7 @@ def rhs(m, inputs, grid, last, u, regime, p, x, dx, row, work, full):
     return OK
 
 
-@njit(**KERNEL_STEP)
+@njit(**INNER)
 def _hold_history(grid, last, n_lines):
     """Give the constant history before the first sample that sample's outputs and end
     signals (its waves are set already): the records' stencils near t = 0 reach into it."""
@@ -301,7 +301,7 @@ def _hold_history(grid, last, n_lines):
                 Y[r, c] = Y[last, c]
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def _store(grid, p, u, x, kink):
     """Append a sample (its output row was written by the step's last evaluation)."""
     s = p.ints[LAST] + 1
@@ -316,7 +316,7 @@ def _store(grid, p, u, x, kink):
     return s
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def _emit(grid, p, work, record, through):
     """Write the record's rows up to step time ``through`` from the samples (their kink-aware
     cubic interpolation; ω_l, piecewise constant, is held)."""
@@ -351,7 +351,7 @@ def _emit(grid, p, work, record, through):
     p.ints[NEXT_ROW], p.ints[ROW_CURSOR] = r, k
 
 
-@njit(**KERNEL_STEP)
+@njit(**INNER)
 def _slide(m, grid, p, work):
     """Drop the samples older than the history still read (twice the delay and the
     stencils' reach): move the rest to the window's start."""

@@ -14,7 +14,7 @@ import math
 
 from numba import njit
 
-from .._jit import KERNEL_INLINE, KERNEL_STEP
+from .._jit import INNER, INNER_INLINE
 from . import sampler
 from .structures import (
     CONTROLLER_INSTANT,
@@ -34,7 +34,7 @@ from .structures import (
 )
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def hermite(x0, f0, x1, f1, h, theta, out):
     """Cubic Hermite interpolant of a step (values and derivatives at both ends) at θ."""
     t2, t3 = theta * theta, theta * theta * theta
@@ -44,7 +44,7 @@ def hermite(x0, f0, x1, f1, h, theta, out):
         out[i] = a * x0[i] + b * h * f0[i] + c * x1[i] + d * h * f1[i]
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def hermite_slope(x0, f0, x1, f1, h, theta, out):
     """The time derivative of :func:`hermite`'s interpolant at θ."""
     t2 = theta * theta
@@ -54,7 +54,7 @@ def hermite_slope(x0, f0, x1, f1, h, theta, out):
         out[i] = a * x0[i] + b * f0[i] + c * x1[i] + d * f1[i]
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def watched(m, j):
     """Whether event function j is live: the relay's, or one of a dynamic actuator's."""
     if j == RELAY_EVENT:
@@ -62,7 +62,7 @@ def watched(m, j):
     return m.actuators.state[(j - RELAY_EVENT - 1) // EVENTS_PER_SLOT] >= 0
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def live(m):
     """Whether any event function is watched (the relay, or a dynamic actuator)."""
     if m.relay.enabled:
@@ -73,7 +73,7 @@ def live(m):
     return False
 
 
-@njit(**KERNEL_STEP)
+@njit(**INNER)
 def crossing(m, p, events):
     """The first live event function to change side at a tentative step end (-1: none)."""
     for j in range(N_EVENTS):
@@ -82,7 +82,7 @@ def crossing(m, p, events):
     return -1
 
 
-@njit(**KERNEL_STEP)
+@njit(**INNER)
 def illinois(lo, hi, f_lo, f_hi, side, theta, f, rising):
     """One Illinois (modified regula falsi) update of the bracket [lo, hi] with f(θ); returns
     (lo, hi, f_lo, f_hi, side, next θ). ``rising``: f goes from < 0 to > 0 over the bracket."""
@@ -102,7 +102,7 @@ def illinois(lo, hi, f_lo, f_hi, side, theta, f, rising):
     return lo, hi, f_lo, f_hi, side, nxt
 
 
-@njit(**KERNEL_STEP)
+@njit(**INNER)
 def echo(m, p, u, order):
     """Queue the echoes of a kink of ``order`` at u, a delay later for each line (while they
     matter): a single line without a low-pass carries a jump for ever; otherwise each pass
@@ -116,7 +116,7 @@ def echo(m, p, u, order):
     return OK
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def room(p, n):
     """Whether the echo queue takes ``n`` more echoes (compacted first if need be). The
     kernel asks before every kink it echoes and returns QUEUE_FULL if not, so that the
@@ -132,7 +132,7 @@ def room(p, n):
     return tail - head + n <= p.fifo_time.size
 
 
-@njit(**KERNEL_STEP)
+@njit(**INNER)
 def _queue(p, t, order):
     """Insert an echo at step time t into the queue, kept sorted by time."""
     if order > MAX_KINK_ORDER:
@@ -151,7 +151,7 @@ def _queue(p, t, order):
     return OK
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def next_kink(m, p):
     """(time, order, source) of the next step end that is or may be a kink: a declared
     kink, an echo or a sampled controller's instant (which wins a tie: the others at the
@@ -169,7 +169,7 @@ def next_kink(m, p):
     return t, order, source                               # actuator's rate
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def pop(p, source):
     """Take a declared kink or an echo off its list (a controller's instants are taken by
     sampler.act)."""
@@ -179,7 +179,7 @@ def pop(p, source):
         p.ints[HEAD] += 1
 
 
-@njit(**KERNEL_STEP)
+@njit(**INNER)
 def accept_events(p, events, crossed):
     """Record the event functions at a new sample; ``crossed`` has just changed side."""
     for j in range(events.size):

@@ -38,7 +38,7 @@ from numba import njit
 from scipy.optimize import brentq
 
 from .. import _checks
-from .._jit import INLINE, KERNEL, KERNEL_INLINE
+from .._jit import INLINE, INNER_INLINE, KERNEL
 from ..components.friction import (
     KINDS,
     LinearFriction,
@@ -539,7 +539,7 @@ def march(law, line, state, commands, first, record):
     return CONVERGED, 0.0
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def _system_rates(law, line, state, command, m_c, p_2):
     """The Greitzer block's rates with the line's ends closed by the step's characteristics
     (a :class:`GreitzerRates`; status P2_LOST where p_2 is not positive)."""
@@ -557,7 +557,7 @@ def _system_rates(law, line, state, command, m_c, p_2):
         law.p_ambient)
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def _record(record, n, m_c, p_2, r):
     """The outputs (m_c, p_c, p_2, m_t, m_p, and m_b with a bleed valve) into column n."""
     record[0, n], record[1, n], record[2, n], record[3, n], record[4, n] = (

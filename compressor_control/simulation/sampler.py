@@ -17,7 +17,7 @@ import numbers
 
 from numba import njit
 
-from .._jit import KERNEL_INLINE, KERNEL_STEP
+from .._jit import INNER, INNER_INLINE
 from ..components.feedback import measured, sample, sensed
 from ..errors import ParameterError
 from ..signals import OUT_M_B, OUT_M_T, OUT_P_2, OUT_P_C, SIMULATION_OUTPUTS
@@ -29,20 +29,20 @@ AT_INSTANT = 1e-9
 UNCHANGED, CHANGED, CALLER_SAMPLES = 0, 1, 2
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def is_sampled(m):
     """Whether the system has a sampled controller."""
     return m.feedback.sample_time > 0.0 and m.feedback.start_time < math.inf
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def _sample_instant(m, k):
     """Sample k's time in step units."""
     f = m.feedback
     return (f.start_time + k * f.sample_time) / m.h
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def next_instant(m, p):
     """The next sample or command instant in step units (inf: none)."""
     if not is_sampled(m):
@@ -53,7 +53,7 @@ def next_instant(m, p):
     return t
 
 
-@njit(**KERNEL_INLINE)
+@njit(**INNER_INLINE)
 def _measure(m, grid, row, m_c, work, out):
     """The controller's measurements from the compressor flow ``m_c`` and the outputs in
     sample row ``row``."""
@@ -63,7 +63,7 @@ def _measure(m, grid, row, m_c, work, out):
     measured(m.feedback, signals, Y[row, OUT_P_C] - m.greitzer.p_ambient, out)
 
 
-@njit(**KERNEL_STEP)
+@njit(**INNER)
 def start_filter(m, grid, last, work):
     """Start an anti-alias low-pass's states at the measurements of the first sample (as if
     the sensor had been on for ever); returns whether they changed (then the first sample
@@ -85,7 +85,7 @@ def start_filter(m, grid, last, work):
     return changed
 
 
-@njit(**KERNEL_STEP)
+@njit(**INNER)
 def act(m, p, grid, row, x, work, u):
     """At step time u: take the samples due (the measurements from state ``x`` and the
     outputs in sample row ``row``, evaluated with the command held so far) and apply the

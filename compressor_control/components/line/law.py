@@ -26,7 +26,7 @@ import numpy as np
 from numba import njit
 
 from ... import _checks
-from ..._jit import INLINE, LAW
+from ..._jit import INLINE, INNER_INLINE, LAW
 
 
 class LineLaw(NamedTuple):
@@ -87,7 +87,7 @@ def line_state(law, p, omega_l_tau):
                      friction_ratios=law.friction_ratios)
 
 
-@njit(**INLINE)
+@njit(**INNER_INLINE)
 def with_cutoff(st, omega_l_tau):
     """The line state ``st`` with its low-pass at ω_l = ``omega_l_tau``/τ."""
     return LineState(density=st.density, z0=st.z0, tau=st.tau, resistance=st.resistance,
@@ -168,7 +168,7 @@ def leaving(st, p, q):
     return p + st.z0 * q
 
 
-@njit(**INLINE)
+@njit(**INNER_INLINE)
 def line_ends(st, x, first, c_j_delayed, c_i_delayed, p_j):
     """(ψ_i, q_j) from the filter states ``x[first:first + 2 end_size(st)]``, the delayed
     waves and the pressure ``p_j`` prescribed at j."""
@@ -177,7 +177,7 @@ def line_ends(st, x, first, c_j_delayed, c_i_delayed, p_j):
     return psi_i, end_flow(p_j, psi_j, st.inverse_z0)
 
 
-@njit(**INLINE)
+@njit(**INNER_INLINE)
 def line_rates(st, x, first, c_j_delayed, c_i_delayed, q_i, q_j, dx):
     """Write the derivatives of the filter states ``x[first:first + 2 end_size(st)]`` into
     ``dx``."""

@@ -16,14 +16,14 @@ from numba import njit
 from scipy.optimize import minimize_scalar
 
 from ... import _checks
-from ..._jit import ALLOCATING, LAW
+from ..._jit import ALLOCATING, INNER
 from ...errors import ConvergenceError, ParameterError
 from ..friction import LinearFriction
 from .friction_fit import friction_factor
 from .law import line_body
 
 
-@njit(**LAW)
+@njit(**INNER)
 def _delayed(history, k):
     """The wave at (half-)step ``k`` (in half steps) of ``history`` (full steps; constant
     before 0)."""

@@ -47,6 +47,7 @@ earlier sources are removed when a new one is made.
 
 import functools
 import hashlib
+import inspect
 import os
 import shutil
 from pathlib import Path
@@ -147,7 +148,10 @@ def _call_template_without_literals(self, args, kws):
 _NUMBA_CALL_TEMPLATE = getattr(registry.CPUDispatcher.get_call_template, "numba_original",
                                registry.CPUDispatcher.get_call_template)
 _call_template_without_literals.numba_original = _NUMBA_CALL_TEMPLATE
-registry.CPUDispatcher.get_call_template = _call_template_without_literals
+# Only where numba's method is the one this wraps (numba 0.5x-0.6x); elsewhere the literal
+# copies are compiled, as numba does (a slower first compile, the same results).
+if list(inspect.signature(_NUMBA_CALL_TEMPLATE).parameters) == ["self", "args", "kws"]:
+    registry.CPUDispatcher.get_call_template = _call_template_without_literals
 
 ALLOCATING = {"cache": True, "nogil": True, "error_model": "numpy", "no_cfunc_wrapper": True}
 LAW = dict(ALLOCATING)

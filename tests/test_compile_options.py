@@ -13,7 +13,7 @@ import compressor_control
 from compressor_control import _jit
 from compressor_control.components import map_law
 from compressor_control.rigs import van_helvoirt_2007
-from compressor_control.simulation import pack
+from compressor_control.simulation import history, pack
 
 SPEED = 15723.0
 
@@ -64,3 +64,20 @@ def test_the_python_model_and_the_kernel_give_the_map_laws_one_type_to_compile_f
     assert numba.typeof(rig.law()) == numba.typeof(kernel_side)
     assert numba.typeof(rig.compressor.law()) == numba.typeof(kernel_side.compressor)
     assert not rig.compressor.table.coeffs.flags.writeable  # (what users see stays frozen)
+
+
+def test_an_inlined_law_is_compiled_once_for_constant_and_variable_arguments():
+    """numba compiles a callee once per argument types, and a constant passed from compiled
+    code is its own type (Literal[int](0)): the package's inlined functions are typed
+    without literals, so one copy serves every call site (LLVM folds the constants)."""
+    locate = numba.njit(**{**_jit.INNER_INLINE, "cache": False})(history.locate.py_func)
+
+    @numba.njit
+    def both_calls(times, q):  # the first slot as a constant, then as a variable
+        middle = times.size // 2
+        return (locate(times, 0, times.size - 1, q, 0)
+                + locate(times, middle, times.size - 1, q, middle))
+
+    times = np.linspace(0.0, 1.0, 11)
+    assert both_calls(times, 0.75) == 2 * 7  # the sample at or left of 0.75, twice
+    assert len(locate.overloads) == 1

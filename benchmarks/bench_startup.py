@@ -8,9 +8,17 @@ line-volume-line, a free rotor, a Vardy–Brown friction line, a line ending in 
 and ``examples/anti_surge.toml`` through the CLI. ``--busy N`` runs it all beside N busy
 processes of its own (a plain Python loop each), the machine a user works on.
 
-Run by hand:  python benchmarks/bench_startup.py [--busy 2] [--tree PATH]
-(``--tree``: the source tree to measure, e.g. a worktree of the previous main, put first on
-``PYTHONPATH``; default this checkout.)
+``--against REV`` measures a fresh checkout of the revision REV too (the previous main), the
+two trees taking turns at every row, and prints them side by side with their ratio.
+``--fresh-venv`` gives each tree a new virtual environment with ``pip install -e`` of it,
+as the README's Quick start does (the install's time is printed too; the package registry
+must be reachable); without it both run on this interpreter, the tree first on
+``PYTHONPATH``.
+
+Run by hand:  python benchmarks/bench_startup.py [--busy 2] [--against REV] [--fresh-venv]
+              [--tree PATH]
+(``--tree``: the source tree to measure, default this checkout as it is, uncommitted changes
+included.)
 """
 
 import argparse
@@ -75,27 +83,84 @@ def busy(count):
             loop.kill()
 
 
+ROWS = ("first `compressor-control paper`", "second `compressor-control paper`",
+        *(f"first 30 s run, {name}" for name in CONFIGURATIONS),
+        "examples/anti_surge.toml through the CLI")
+
+
+class Tree:
+    """A source tree to measure: its interpreter, environment and scratch folders."""
+
+    def __init__(self, label, path, python, stack):
+        self.label, self.path, self.python = label, path, python
+        cache = stack.enter_context(tempfile.TemporaryDirectory())
+        self.work = stack.enter_context(tempfile.TemporaryDirectory())
+        self.env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        if python == sys.executable:  # this interpreter: the tree first on the path
+            self.env["PYTHONPATH"] = str(path)
+
+    def commands(self):
+        """Each row's command, in the order of :data:`ROWS`."""
+        cli = [self.python, "-m", "compressor_control.cli"]
+        rig = self.path / "examples" / "anti_surge.toml"
+        return [[*cli, "paper", "--out", "out"], [*cli, "paper", "--out", "out"],
+                *([self.python, "-c", CONFIGURATION, name] for name in CONFIGURATIONS),
+                [*cli, "simulate", str(rig), "--out", "anti"]]
+
+
+def checkout(revision, stack):
+    """A fresh checkout of ``revision`` of this repository (a detached git worktree,
+    removed at the end)."""
+    folder = Path(stack.enter_context(tempfile.TemporaryDirectory())) / "tree"
+    subprocess.run(["git", "-C", str(HERE.parent), "worktree", "add", "--quiet", "--detach",
+                    str(folder), revision], check=True)
+    stack.callback(subprocess.run, ["git", "-C", str(HERE.parent), "worktree", "remove",
+                                    "--force", str(folder)], check=False)
+    return folder
+
+
+def fresh_venv(tree, stack):
+    """A new virtual environment with ``pip install -e tree``: its python, and the
+    install's seconds."""
+    folder = Path(stack.enter_context(tempfile.TemporaryDirectory())) / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(folder)], check=True)
+    python = str(folder / "bin" / "python")
+    start = time.perf_counter()
+    subprocess.run([python, "-m", "pip", "install", "--quiet", "-e", str(tree)], check=True)
+    return python, time.perf_counter() - start
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--busy", type=int, default=0)
     parser.add_argument("--tree", type=Path, default=HERE.parent)
+    parser.add_argument("--against", metavar="REV", default=None)
+    parser.add_argument("--fresh-venv", action="store_true")
     args = parser.parse_args()
-    tree = args.tree.resolve()
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, {platform.platform()}; "
-          f"tree {tree}; beside {args.busy} busy processes")
-    with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as work, \
-            busy(args.busy):
-        env = {**os.environ, "NUMBA_CACHE_DIR": cache, "PYTHONPATH": str(tree)}
-        cli = [sys.executable, "-m", "compressor_control.cli"]
-        for run in ("first", "second"):
-            seconds = timed([*cli, "paper", "--out", "out"], env, work)
-            print(f"  {run} `compressor-control paper`: {seconds:6.1f} s")
-        for name in CONFIGURATIONS:
-            seconds = timed([sys.executable, "-c", CONFIGURATION, name], env, work)
-            print(f"  first 30 s run, {name}: {seconds:6.1f} s")
-        rig = tree / "examples" / "anti_surge.toml"
-        seconds = timed([*cli, "simulate", str(rig), "--out", "anti"], env, work)
-        print(f"  examples/anti_surge.toml through the CLI: {seconds:6.1f} s")
+          f"beside {args.busy} busy processes")
+    with contextlib.ExitStack() as stack:
+        paths = [("this", args.tree.resolve())]
+        if args.against:
+            paths.append((args.against, checkout(args.against, stack)))
+        trees = []
+        for label, path in paths:
+            python = sys.executable
+            if args.fresh_venv:
+                python, seconds = fresh_venv(path, stack)
+                print(f"  {label}: `pip install -e` into a new venv: {seconds:.1f} s")
+            trees.append(Tree(label, path, python, stack))
+            print(f"  {label}: {path}")
+        stack.enter_context(busy(args.busy))
+        width = max(len(name) for name in ROWS)
+        print(f"  {'':{width}s}" + "".join(f"{tree.label[:12]:>13s}" for tree in trees)
+              + ("      ratio" if len(trees) == 2 else ""))
+        commands = [tree.commands() for tree in trees]
+        for row, name in enumerate(ROWS):
+            seconds = [timed(commands[k][row], tree.env, tree.work)
+                       for k, tree in enumerate(trees)]
+            ratio = f"{seconds[0] / seconds[1]:11.2f}" if len(seconds) == 2 else ""
+            print(f"  {name:{width}s}" + "".join(f"{t:11.1f} s" for t in seconds) + ratio)
 
 
 if __name__ == "__main__":

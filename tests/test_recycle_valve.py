@@ -291,7 +291,8 @@ def test_a_recycle_valve_needs_a_suction_volume_and_a_plenum(plain):
             dataclasses.replace(plain, suction_line=chain, recycle_valve=valve)
     with pytest.raises(ParameterError, match="recycle_valve.*plenum"):
         dataclasses.replace(plain, plenum_volume=None, recycle_valve=valve)
-    with pytest.raises(ParameterError, match="recycle_valve.*SquareRootThrottle or an IECValve"):
+    with pytest.raises(ParameterError, match=r"recycle_valve: must be one of the valve laws "
+                                              r"\['IECValve', 'SquareRootThrottle'\], got float"):
         dataclasses.replace(plain, recycle_valve=0.02)
 
 

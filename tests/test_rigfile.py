@@ -29,7 +29,7 @@ from compressor_control.components.line import SwitchedCutoff, TransmissionLine
 from compressor_control.components.piping import Volume
 from compressor_control.components.rig_form import rig_keys
 from compressor_control.components.rotor import Rotor
-from compressor_control.components.valves import RIG_VALVES
+from compressor_control.components.valves import VALVE_LAWS
 from compressor_control.config import (
     ConfigError,
     RunSettings,
@@ -256,7 +256,7 @@ def test_the_friction_keys_are_the_laws_own_rig_forms():
 
 def test_the_valve_sections_are_the_valve_laws_own_rig_forms():
     """Each valve section's keys are its laws' rig forms (the throttle takes every law in
-    RIG_VALVES, the close-coupled valve the square-root law), each default the law's own
+    VALVE_LAWS, the close-coupled valve the square-root law), each default the law's own
     (one place for it: the dataclass), and a saved valve writes its form's keys."""
     import dataclasses as dc
 
@@ -266,7 +266,7 @@ def test_the_valve_sections_are_the_valve_laws_own_rig_forms():
         sec = sections[name]
         assert sec.keys[0].choices == kinds and tuple(sec.variants) == kinds
         keys = {key.name: key for key in sec.keys}
-        for law in (law for law in RIG_VALVES if law.rig_form.kind in kinds):
+        for law in (law for law in VALVE_LAWS if law.rig_form.kind in kinds):
             assert sec.variants[law.rig_form.kind][1:] == tuple(k.name for k in
                                                                  law.rig_form.keys)
             for rig_key in law.rig_form.keys:

@@ -22,7 +22,7 @@ from ..errors import ParameterError
 from .gas import Gas
 from .rig_form import RigForm, RigKey
 
-__all__ = ["RIG_VALVES", "IECValve", "SquareRootThrottle"]
+__all__ = ["VALVE_LAWS", "IECValve", "SquareRootThrottle"]
 
 #: N6 of IEC 60534-2-1 for Kv, kg/h, kPa and kg/m³, converted to kg/s and Pa.
 N6_SI = 3.16 / 3600.0 / math.sqrt(1000.0)
@@ -397,6 +397,7 @@ class IECValve(_Valve):
                       xtol=1e-12 * hi, rtol=1e-14)
 
 
-#: The valve laws a rig file's valve sections may name (``type = ...``), each with its
+#: The valve laws: those every analysis supports (the compiled valve law's kinds) and a rig
+#: file's valve sections may name (``type = ...``), each with its
 #: :class:`~compressor_control.components.rig_form.RigForm`.
-RIG_VALVES = (IECValve, SquareRootThrottle)
+VALVE_LAWS = (IECValve, SquareRootThrottle)

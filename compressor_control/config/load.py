@@ -20,7 +20,7 @@ from ..components.line import SwitchedCutoff, TransmissionLine
 from ..components.piping import Volume
 from ..components.rig_form import from_rig_keys
 from ..components.rotor import Rotor
-from ..components.valves import RIG_VALVES
+from ..components.valves import VALVE_LAWS
 from ..errors import ConfigError
 from ..model.system import OPTIONAL_VALVES, CompressionSystem
 from ..signals import ABSENT_VALVE_COMMANDS, VALVE_INPUTS
@@ -218,7 +218,7 @@ def _compressor(c):
 def _valve(name, t, gas):
     """The valve law ``t["type"]`` names, from its own rig-file form (the file's gas where
     the law has one)."""
-    law = next(law for law in RIG_VALVES if law.rig_form.kind == t["type"])
+    law = next(law for law in VALVE_LAWS if law.rig_form.kind == t["type"])
     given = {"gas": gas} if "gas" in {f.name for f in dataclasses.fields(law)} else {}
     return checked(name, lambda: from_rig_keys(law, t, **given),
                    same(*(key.name for key in law.rig_form.keys)))

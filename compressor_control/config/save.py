@@ -21,7 +21,7 @@ from ..components.friction import RIG_FRICTION_LAWS
 from ..components.line import TransmissionLine
 from ..components.piping import Volume
 from ..components.rig_form import rig_keys
-from ..components.valves import RIG_VALVES
+from ..components.valves import VALVE_LAWS
 from ..errors import ParameterError
 from ..model.system import OPTIONAL_VALVES, CompressionSystem
 from ..signals import ABSENT_VALVE_COMMANDS
@@ -184,9 +184,9 @@ def _neighbours(x, reach=4):
 
 def _valve(name, valve, gas):
     """A valve's section, from its law's own rig-file form."""
-    if type(valve) not in RIG_VALVES:
+    if type(valve) not in VALVE_LAWS:
         raise ParameterError(name, f"a rig file holds the valve laws "
-                             f"{[law.__name__ for law in RIG_VALVES]}, not "
+                             f"{[law.__name__ for law in VALVE_LAWS]}, not "
                              f"{type(valve).__name__}")
     if getattr(valve, "gas", gas) != gas:
         raise ParameterError(name, "its gas differs from the system's: a rig file has one "

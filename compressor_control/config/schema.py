@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 from ..components.friction import RIG_FRICTION_LAWS
 from ..components.rig_form import default_of
-from ..components.valves import RIG_VALVES
+from ..components.valves import VALVE_LAWS
 from ..model.system import OPTIONAL_VALVES
 from ..signals import MEASUREMENTS, VALVE_INPUTS
 
@@ -133,14 +133,14 @@ class Section:
 def _valve(name, doc, *, types=("iec", "square_root")):
     """A valve section: its law's ``type``, then each law's keys from its own rig-file form
     (defaults from the law's class)."""
-    laws = [law for law in RIG_VALVES if law.rig_form.kind in types]
+    laws = [law for law in VALVE_LAWS if law.rig_form.kind in types]
     keys = [Key("type", "choice", "", "the valve law", REQUIRED, choices=types)]
     for law in laws:
         form = law.rig_form
         keys += [Key(key.name, key.check, key.unit, f"{key.doc} ({form.kind})",
                      REQUIRED if key.required else default_of(law, key.name), key.name,
                      choices=key.choices) for key in form.keys]
-    return Section(name, doc, tuple(law.__name__ for law in RIG_VALVES), tuple(keys),
+    return Section(name, doc, tuple(law.__name__ for law in VALVE_LAWS), tuple(keys),
                    required=name == "throttle", derived={"gas": "the [gas] section"},
                    variants={law.rig_form.kind: ("type", *(k.name for k in law.rig_form.keys))
                              for law in laws})

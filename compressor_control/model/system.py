@@ -40,16 +40,13 @@ from ..components.gas import Gas
 from ..components.greitzer import GreitzerLaw
 from ..components.line import TransmissionLine
 from ..components.rotor import NO_ROTOR, Rotor, RotorLaw
-from ..components.valves import NO_VALVE, IECValve, SquareRootThrottle
+from ..components.valves import NO_VALVE, VALVE_LAWS, SquareRootThrottle
 from ..errors import ParameterError
 from ..signals import ABSENT_VALVE_COMMANDS, ROTOR_STATE, VALVE_INPUTS, state_names
 from . import linear, nonlinear, stability
 from .operating_point import OperatingPoint, solve_equilibrium
 
 __all__ = ["CompressionSystem", "OperatingPoint"]
-
-#: Valve types every analysis (the compiled laws) supports.
-VALVE_TYPES = (SquareRootThrottle, IECValve)
 
 #: The field of :class:`CompressionSystem` (and the rig file's section) of each valve input.
 VALVE_FIELDS = {"throttle_opening": "throttle", "bleed_opening": "bleed_valve",
@@ -140,8 +137,9 @@ class CompressionSystem:
             valve = getattr(self, name)
             if valve is None and name != "throttle":
                 continue
-            if not isinstance(valve, VALVE_TYPES):
-                raise ParameterError(name, f"must be a SquareRootThrottle or an IECValve, got "
+            if not isinstance(valve, VALVE_LAWS):
+                raise ParameterError(name, f"must be one of the valve laws "
+                                     f"{[law.__name__ for law in VALVE_LAWS]}, got "
                                      f"{type(valve).__name__}")
         if self.close_coupled_valve is not None and not isinstance(self.close_coupled_valve,
                                                                    SquareRootThrottle):

@@ -126,7 +126,10 @@ def fresh_venv(tree, stack):
     subprocess.run([sys.executable, "-m", "venv", str(folder)], check=True)
     python = str(folder / "bin" / "python")
     start = time.perf_counter()
-    subprocess.run([python, "-m", "pip", "install", "--quiet", "-e", str(tree)], check=True)
+    done = subprocess.run([python, "-m", "pip", "install", "--quiet", "-e", str(tree)],
+                          capture_output=True, text=True)
+    if done.returncode != 0:
+        raise RuntimeError(f"pip install -e {tree} failed:\n{done.stderr[-2000:]}")
     return python, time.perf_counter() - start
 
 

@@ -17,7 +17,6 @@ from compressor_control.components.friction import (
     LinearFriction,
     VardyBrownFriction,
     ZielkeFriction,
-    steady_resistance,
 )
 from compressor_control.moc import Boundary, simulate_line
 from compressor_control.rigs import van_helvoirt_2007
@@ -190,7 +189,7 @@ def test_resistance_defaults_to_the_laws_tangent():
     mean = 5e4 * 1e-3 / (998.0 * 0.1) * WATER_AREA
     secant = float(BlasiusFriction(1e-3).secant(mean, 998.0, WATER_AREA)) * 600.0
     assert vardy.resistance == pytest.approx(1.75 * secant, rel=1e-12)
-    assert steady_resistance(LinearFriction(5.0), length=1, area=1, density=1) == 5.0
+    assert LinearFriction(5.0).steady_resistance(length=1, area=1, density=1) == 5.0
     # A given resistance is kept (as dataclasses.replace of another field keeps it).
     assert dataclasses.replace(vardy, resistance=10.0).resistance == 10.0
     # LinearFriction is the steady model: stored as its resistance.

@@ -31,10 +31,9 @@ BLASIUS_TANGENT = 1.0 + BLASIUS_EXPONENT
 CRITICAL_REYNOLDS = 2300.0
 
 __all__ = ["BLASIUS_COEFFICIENT", "BLASIUS_EXPONENT", "BLASIUS_TANGENT", "CRITICAL_REYNOLDS",
-           "KINDS", "MAX_LOSS", "RIG_FRICTION_LAWS", "BlasiusFriction",
+           "KINDS", "RIG_FRICTION_LAWS", "BlasiusFriction",
            "LinearFriction", "QuadraticFriction", "VardyBrownFriction", "ZielkeFriction",
-           "blasius_resistance", "check_regime", "checked_resistance", "diameter_of",
-           "power_secant", "secant", "secant_power", "steady_resistance"]
+           "blasius_resistance", "diameter_of", "power_secant", "secant", "secant_power"]
 
 
 @njit(**INLINE)
@@ -67,7 +66,39 @@ def _secant(q, form):
     return out
 
 
-class _PowerSecant:
+class _FrictionLaw:
+    """What a friction law tells about itself; a law overrides what differs from these
+    defaults (those of a steady nonlinear law)."""
+
+    def steady_resistance(self, *, length: float, area: float, density: float) -> float:
+        """The small-signal steady resistance R of a line in Pa·s/m³: the tangent ∂Δp/∂Q of
+        the law's steady part (a nonlinear law needs a mean flow for it).
+
+        Parameters
+        ----------
+        length, area, density : float
+            The line's L (m), A (m²) and ρ (kg/m³).
+        """
+        raise ParameterError("friction", f"{type(self).__name__} is nonlinear without a mean "
+                             "flow: give LinearFriction(resistance=its tangent), ZielkeFriction "
+                             "or VardyBrownFriction")
+
+    def check_regime(self, q, *, density: float, area: float, where: str) -> None:
+        """Warn (:class:`~compressor_control.ApproximationWarning`) where a flow leaves the
+        law's regime (a law without one checks nothing).
+
+        Parameters
+        ----------
+        q : array_like
+            Volume flows in m³/s (the largest magnitude is checked).
+        density, area : float
+            ρ in kg/m³ and the cross-section A in m².
+        where : str
+            What ran, for the message.
+        """
+
+
+class _PowerSecant(_FrictionLaw):
     """The secant of a law given by its ``secant_power(density, area)``."""
 
     def secant(self, q, density: float, area: float):
@@ -84,7 +115,7 @@ class _PowerSecant:
 
 
 @dataclass(frozen=True)
-class LinearFriction:
+class LinearFriction(_FrictionLaw):
     """Laminar-like friction j = r Q, with the line's total resistance R = r L.
 
     Parameters
@@ -120,6 +151,16 @@ class LinearFriction:
             The line's length in m.
         """
         return _secant(q, self.secant_power(length))
+
+    def steady_resistance(self, *, length: float, area: float, density: float) -> float:
+        """R itself: the linear law is its own tangent.
+
+        Parameters
+        ----------
+        length, area, density : float
+            The line's L (m), A (m²) and ρ (kg/m³).
+        """
+        return float(self.resistance)
 
 
 @dataclass(frozen=True)
@@ -234,6 +275,39 @@ class ZielkeFriction(_PowerSecant):
         """
         return 32.0 * self.viscosity / (diameter_of(self, area)**2 * area), 0.0
 
+    def steady_resistance(self, *, length: float, area: float, density: float) -> float:
+        """Poiseuille's 32 μ L/(D² A) in Pa·s/m³.
+
+        Parameters
+        ----------
+        length, area, density : float
+            The line's L (m), A (m²) and ρ (kg/m³).
+        """
+        return float(self.secant(0.0, density, area)) * length
+
+    def check_regime(self, q, *, density: float, area: float, where: str) -> None:
+        """Warn (:class:`~compressor_control.ApproximationWarning`) where a flow is turbulent
+        (Re above :data:`CRITICAL_REYNOLDS`), where the laminar law does not hold.
+
+        Parameters
+        ----------
+        q : array_like
+            Volume flows in m³/s (the largest magnitude is checked).
+        density, area : float
+            ρ in kg/m³ and the cross-section A in m².
+        where : str
+            What ran, for the message.
+        """
+        if np.size(q) == 0:
+            return
+        reynolds = density * float(np.max(np.abs(q))) / area * diameter_of(self, area) \
+            / self.viscosity
+        if reynolds > CRITICAL_REYNOLDS:
+            warnings.warn(ApproximationWarning(
+                f"friction: {where} reached Re = {reynolds:.3g}, turbulent, where Zielke's "
+                "laminar friction does not hold (VardyBrownFriction is the turbulent model)"),
+                stacklevel=3)
+
     def recursion(self, step: float, density: float, area: float, cutoff: float = 50.0):
         """The convolution's recursion over time steps of ``step`` s.
 
@@ -334,6 +408,17 @@ class VardyBrownFriction(_PowerSecant):
         """
         return self.reynolds * self.viscosity / (density * diameter_of(self, area)) * area
 
+    def steady_resistance(self, *, length: float, area: float, density: float) -> float:
+        """Blasius' tangent at the mean flow: 1.75 times its secant, in Pa·s/m³.
+
+        Parameters
+        ----------
+        length, area, density : float
+            The line's L (m), A (m²) and ρ (kg/m³).
+        """
+        mean = self.mean_flow(density, area)
+        return BLASIUS_TANGENT * float(self.secant(mean, density, area)) * length
+
     def weighting(self, tau):
         """W(τ) = A* e^(-B* τ)/√τ.
 
@@ -403,24 +488,6 @@ def _recursion(rates, weights, tail, dtau, viscosity, diameter, area):
     return np.exp(-x), weights * -np.expm1(-x) / x, tail, 16.0 * viscosity / (diameter**2 * area)
 
 
-def checked_resistance(resistance, z0: float) -> float:
-    """A line's total resistance, checked: >= 0 and R/Z0 <= :data:`MAX_LOSS`.
-
-    Parameters
-    ----------
-    resistance : float
-        R in Pa·s/m³.
-    z0 : float
-        The line's impedance Z0 in Pa·s/m³.
-    """
-    resistance = _checks.nonnegative("resistance", resistance)
-    if resistance > MAX_LOSS * z0:
-        raise ParameterError("resistance", f"R/Z0 = {resistance / z0:.3g} is over "
-                             f"MAX_LOSS = {MAX_LOSS:g}: no wave crosses such a line "
-                             "(e^(-R/2Z0) < 2e-22); model it as a resistance")
-    return resistance
-
-
 def blasius_resistance(*, density: float, velocity: float, diameter: float,
                        viscosity: float = 1.81e-5) -> float:
     """Blasius' turbulent resistance per unit length for velocity, Eq. 15.
@@ -488,58 +555,6 @@ def secant_power(friction, *, density: float, area: float, length: float):
     if isinstance(friction, LinearFriction):
         return friction.secant_power(length)
     return friction.secant_power(density, area)
-
-
-def steady_resistance(friction, *, length: float, area: float, density: float) -> float:
-    """The small-signal steady resistance R of a line in Pa·s/m³: the tangent ∂Δp/∂Q of the
-    law's steady part (Poiseuille's 32 μ L/(D² A) for Zielke's laminar law; 1.75 times
-    Blasius' secant at the mean flow for Vardy–Brown's).
-
-    Parameters
-    ----------
-    friction : LinearFriction, ZielkeFriction or VardyBrownFriction
-        The law (the nonlinear steady laws need a mean flow).
-    length, area, density : float
-        The line's L (m), A (m²) and ρ (kg/m³).
-    """
-    if isinstance(friction, LinearFriction):
-        return float(friction.resistance)
-    if isinstance(friction, ZielkeFriction):
-        return float(friction.secant(0.0, density, area)) * length
-    if isinstance(friction, VardyBrownFriction):
-        mean = friction.mean_flow(density, area)
-        return BLASIUS_TANGENT * float(friction.secant(mean, density, area)) * length
-    raise ParameterError("friction", f"{type(friction).__name__} is nonlinear without a mean "
-                         "flow: give LinearFriction(resistance=its tangent), ZielkeFriction or "
-                         "VardyBrownFriction")
-
-
-#: The largest R/Z0 of a transmission line: beyond it no wave crosses (e^(-R/2Z0) < 2e-22) and
-#: the lead-lag's ω_n = ω_d e^(R/2Z0) is far beyond any step.
-MAX_LOSS = 100.0
-def check_regime(friction, q, *, density: float, area: float, where: str) -> None:
-    """Warn (:class:`~compressor_control.ApproximationWarning`) where a flow leaves the law's
-    regime: Zielke's laminar friction above Re = 2300.
-
-    Parameters
-    ----------
-    friction : a friction law
-        The law (only ZielkeFriction is checked; Vardy–Brown checks its own Reynolds number).
-    q : array_like
-        Volume flows in m³/s (the largest magnitude is checked).
-    density, area : float
-        ρ in kg/m³ and the cross-section A in m².
-    where : str
-        What ran, for the message.
-    """
-    if not isinstance(friction, ZielkeFriction) or np.size(q) == 0:
-        return
-    reynolds = density * float(np.max(np.abs(q))) / area * diameter_of(friction, area) \
-        / friction.viscosity
-    if reynolds > CRITICAL_REYNOLDS:
-        warnings.warn(ApproximationWarning(
-            f"friction: {where} reached Re = {reynolds:.3g}, turbulent, where Zielke's laminar "
-            "friction does not hold (VardyBrownFriction is the turbulent model)"), stacklevel=3)
 
 
 def diameter_of(friction, area: float) -> float:

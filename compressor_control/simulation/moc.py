@@ -42,7 +42,6 @@ from .._jit import INLINE, INNER_INLINE, KERNEL
 from ..components.friction import (
     KINDS,
     LinearFriction,
-    check_regime,
     power_secant,
     secant,
     secant_power,
@@ -207,7 +206,7 @@ def simulate_line(line: TransmissionLine, t_final: float, *, inlet: Boundary,
         q_peak = max(q_peak, float(np.max(np.abs(q))))
     if not np.all(np.isfinite(out)):
         raise ParameterError("friction", "the solution became non-finite")
-    check_regime(friction, q_peak, density=line.density, area=line.area, where="simulate_line")
+    friction.check_regime(q_peak, density=line.density, area=line.area, where="simulate_line")
     time = dt * np.arange(steps + 1)
     return ct.TimeResponseData(time, out, output_labels=["p_i", "q_i", "p_j", "q_j"],
                                title="compressor_control.moc", sysname="line", issiso=False,

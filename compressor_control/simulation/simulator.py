@@ -31,7 +31,6 @@ import numpy as np
 
 from .. import _checks
 from ..components import piping
-from ..components.friction import check_regime
 from ..errors import ConvergenceError, ParameterError
 from ..signals import (
     COMMANDS,
@@ -287,8 +286,8 @@ def _warn_regime(system, response):
     the compressor flow: in steady flow every line carries it)."""
     for line in (*system.suction, *system.discharge):
         if getattr(line, "friction", None) is not None:
-            check_regime(line.friction, np.asarray(response.outputs[0]) / line.density,
-                         density=line.density, area=line.area, where="simulate")
+            line.friction.check_regime(np.asarray(response.outputs[0]) / line.density,
+                                       density=line.density, area=line.area, where="simulate")
 
 
 def _simulate_moc(run):

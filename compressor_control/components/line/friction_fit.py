@@ -7,7 +7,7 @@ import numpy as np
 from scipy.optimize import nnls
 from scipy.special import jve
 
-from ..friction import LinearFriction, ZielkeFriction, diameter_of, steady_resistance
+from ..friction import LinearFriction, ZielkeFriction, diameter_of
 
 __all__ = ["FIT_BAND", "FIT_RATES", "friction_factor", "unsteady_filters"]
 
@@ -41,7 +41,7 @@ def friction_factor(friction, s, *, length: float, area: float, density: float,
     if isinstance(friction, LinearFriction):
         r = friction.resistance
         return 1.0 + r / (z0 * tau * s), r
-    r = steady_resistance(friction, length=length, area=area, density=density)
+    r = friction.steady_resistance(length=length, area=area, density=density)
     nu, d = friction.viscosity / density, diameter_of(friction, area)
     if isinstance(friction, ZielkeFriction):
         alpha = np.sqrt(-s * d**2 / (4.0 * nu))

@@ -27,6 +27,29 @@ from numba import njit
 
 from ... import _checks
 from ..._jit import INLINE, INNER_INLINE, LAW
+from ...errors import ParameterError
+
+#: The largest R/Z0 of a transmission line: beyond it no wave crosses (e^(-R/2Z0) < 2e-22) and
+#: the lead-lag's ω_n = ω_d e^(R/2Z0) is far beyond any step.
+MAX_LOSS = 100.0
+
+
+def checked_resistance(resistance, z0: float) -> float:
+    """A line's total resistance, checked: >= 0 and R/Z0 <= :data:`MAX_LOSS`.
+
+    Parameters
+    ----------
+    resistance : float
+        R in Pa·s/m³.
+    z0 : float
+        The line's impedance Z0 in Pa·s/m³.
+    """
+    resistance = _checks.nonnegative("resistance", resistance)
+    if resistance > MAX_LOSS * z0:
+        raise ParameterError("resistance", f"R/Z0 = {resistance / z0:.3g} is over "
+                             f"MAX_LOSS = {MAX_LOSS:g}: no wave crosses such a line "
+                             "(e^(-R/2Z0) < 2e-22); model it as a resistance")
+    return resistance
 
 
 class LineLaw(NamedTuple):

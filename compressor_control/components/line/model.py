@@ -20,7 +20,7 @@ Units of R
 R is the *total* line resistance of Eq. 9, in Pa·s/m³ (steady p_i - p_j = R q_i). The paper's
 Table 2 gives Blasius' per-unit-length resistance for velocity, R' = 0.674 kg/(m³ s) (Eq. 15:
 Δp/L = R' u); the total is R = R'·L/A, i.e. 146.8 Pa·s/m³ for L = 15.4 m, A = 0.0707 m².
-Use :meth:`TransmissionLine.from_blasius` for that form; R/Z0 is at most ``MAX_LOSS``.
+Use :meth:`TransmissionLine.from_blasius` for that form; R/Z0 is at most :data:`~.law.MAX_LOSS`.
 """
 
 import dataclasses
@@ -43,16 +43,14 @@ from ..friction import (
     VardyBrownFriction,
     ZielkeFriction,
     blasius_resistance,
-    check_regime,
-    checked_resistance,
     diameter_of,
-    steady_resistance,
 )
 from .friction_fit import unsteady_filters
 from .law import (
     LineLaw,
     LineState,
     arriving,
+    checked_resistance,
     end_rates,
     end_size,
     line_body,
@@ -86,8 +84,8 @@ class TransmissionLine:
         Total steady line resistance R of Eq. 9 in Pa·s/m³, >= 0 (see the module
         notes on units and :meth:`from_blasius`); small signals see the tangent of the
         friction law. Required without ``friction``; with it, default the law's own
-        (:func:`~compressor_control.components.friction.steady_resistance`: Poiseuille's
-        for Zielke, the tangent of Blasius' law at the mean flow for Vardy–Brown).
+        ``steady_resistance``: Poiseuille's for Zielke, the tangent of Blasius' law at the
+        mean flow for Vardy–Brown.
     kappa : float, default 1.25
         Numerical constant κ of H and ω_d (dimensionless).
     omega_l : float, optional
@@ -171,8 +169,8 @@ class TransmissionLine:
         if resistance is None:
             if law is None:
                 raise ParameterError("resistance", "is required without a friction law")
-            resistance = steady_resistance(law, length=self.length, area=self.area,
-                                           density=self.density)
+            resistance = law.steady_resistance(length=self.length, area=self.area,
+                                               density=self.density)
         z0 = self.density * self.speed_of_sound / self.area
         object.__setattr__(self, "resistance", checked_resistance(resistance, z0))
 
@@ -255,8 +253,8 @@ class TransmissionLine:
         if q == 0.0:
             raise ParameterError("q", "must be non-zero: turbulent friction needs a flow")
         if isinstance(self.friction, ZielkeFriction):
-            check_regime(self.friction, q, density=self.density, area=self.area,
-                         where="at_flow")
+            self.friction.check_regime(q, density=self.density, area=self.area,
+                                       where="at_flow")
             return self
         if not isinstance(self.friction, VardyBrownFriction):
             raise ParameterError("friction", "a steady resistance has no flow dependence: "

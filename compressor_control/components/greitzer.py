@@ -150,8 +150,7 @@ def greitzer_rates(g, m_c, p_2, speed, weights, valves, outlet, p_s):
     into which the recycle valve returns its flow from the plenum.
     """
     m_t = valve_flow(g.throttle, p_2, g.p_ambient, valves.throttle)[0]
-    m_r = valve_flow(g.recycle, p_2, p_s, valves.recycle)[0] if valve_present(g.recycle) \
-        else 0.0
+    m_r = valve_flow(g.recycle, p_2, p_s, valves.recycle)[0]  # (0 without a recycle valve)
     if outlet.coupled:
         p_c, m_b, status = outlet_junction(g, outlet.psi, outlet.k, m_c, valves.bleed)
         m_p = outlet.line_inflow

@@ -148,7 +148,7 @@ def _call_template_without_literals(self, args, kws):
 _NUMBA_CALL_TEMPLATE = getattr(registry.CPUDispatcher.get_call_template, "numba_original",
                                registry.CPUDispatcher.get_call_template)
 _call_template_without_literals.numba_original = _NUMBA_CALL_TEMPLATE
-# Only where numba's method is the one this wraps (numba 0.5x-0.6x); elsewhere the literal
+# Only where numba's method is the one this wraps (numba 0.68's); elsewhere the literal
 # copies are compiled, as numba does (a slower first compile, the same results).
 if list(inspect.signature(_NUMBA_CALL_TEMPLATE).parameters) == ["self", "args", "kws"]:
     registry.CPUDispatcher.get_call_template = _call_template_without_literals

@@ -157,8 +157,8 @@ def node_slopes(speeds):
 def map_table(lines) -> MapTable:
     """The :class:`MapTable` of speed lines (sorted by speed). Its arrays are writable, as
     the simulator's copies of every law are (``simulation.pack.canonical``): the map's laws
-    then compile once for the Python model and the kernel, not once for each (read-only
-    arrays are another numba type, and the kernel ran 1.6x slower with them)."""
+    then compile once for the Python model and the kernel (a read-only array is another
+    numba type: with a read-only table they were compiled twice)."""
     width = max(len(line.stable) for line in lines)
     coeffs = np.zeros((len(lines), width))
     for k, line in enumerate(lines):

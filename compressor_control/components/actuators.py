@@ -16,7 +16,7 @@ three.
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import ClassVar, NamedTuple
 
 import control as ct
 import numpy as np
@@ -26,6 +26,7 @@ from .. import _checks
 from .._jit import INLINE, INNER_INLINE, LAW
 from ..errors import ParameterError
 from ..signals import POSITIONS, VALVE_INPUTS
+from .rig_form import RigForm, RigKey
 
 __all__ = ["VALVE_INPUTS", "Actuator"]
 
@@ -78,6 +79,12 @@ class Actuator:
     time_constant: float = 0.0
     opening_rate: float = math.inf
     closing_rate: float = math.inf
+    rig_form: ClassVar[RigForm] = RigForm(kind="actuator", doc="a valve's actuator", keys=(
+        RigKey(name="time_constant", check="nonnegative", unit="s", doc="first-order lag"),
+        RigKey(name="opening_rate", check="positive_or_inf", unit="1/s",
+               doc="largest opening speed"),
+        RigKey(name="closing_rate", check="positive_or_inf", unit="1/s",
+               doc="largest closing speed")))
 
     def __post_init__(self):
         _checks.nonnegative("time_constant", self.time_constant)

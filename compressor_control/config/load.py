@@ -185,8 +185,9 @@ def _system(v):
              "suction_line": _piping(v, "suction_line", gas),
              **{name: _valve(name, v[name], gas) if name in v else None
                 for name in OPTIONAL_VALVES},
-             "actuators": {valve: checked(f"actuators.{valve}", lambda a=a: Actuator(**a),
-                                           same(*a)) for valve, a in actuators.items()},
+             "actuators": {valve: checked(f"actuators.{valve}",
+                                           lambda a=a: from_rig_keys(Actuator, a), same(*a))
+                           for valve, a in actuators.items()},
              "rotor": checked("rotor", lambda: Rotor(**v["rotor"]), same(*v["rotor"]))
              if "rotor" in v else None}
     return checked("rig", lambda: CompressionSystem(

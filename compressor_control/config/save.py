@@ -96,8 +96,7 @@ def _sections(system, run):
                         for f in dataclasses.fields(system.rotor)
                         if getattr(system.rotor, f.name) is not None}
     for valve, actuator in system.actuators.items():
-        out[f"actuators.{valve}"] = {f.name: getattr(actuator, f.name)
-                                     for f in dataclasses.fields(actuator)}
+        out[f"actuators.{valve}"] = rig_keys(actuator)
     options = dict(run.options)
     controller = options.pop("controller", None)
     if controller is not None:

@@ -9,6 +9,7 @@ the file format does not know.
 
 from dataclasses import dataclass, field
 
+from ..components.actuators import Actuator
 from ..components.friction import RIG_FRICTION_LAWS
 from ..components.rig_form import default_of
 from ..components.valves import VALVE_LAWS
@@ -278,12 +279,9 @@ SCHEMA = (
     Section("actuators", "A valve's actuator, as [actuators.throttle_opening], "
             "[actuators.bleed_opening], [actuators.ccv_opening] or [actuators.recycle_opening] "
             "(optional: without one the "
-            "valve follows its command at once).", ("Actuator",), (
-        Key("time_constant", "nonnegative", "s", "first-order lag", 0.0, "time_constant"),
-        Key("opening_rate", "positive_or_inf", "1/s", "largest opening speed", float("inf"),
-            "opening_rate"),
-        Key("closing_rate", "positive_or_inf", "1/s", "largest closing speed", float("inf"),
-            "closing_rate")), per_valve=True),
+            "valve follows its command at once).", ("Actuator",),
+            tuple(Key(key.name, key.check, key.unit, key.doc, default_of(Actuator, key.name),
+                      key.name) for key in Actuator.rig_form.keys), per_valve=True),
     Section("controller", "A feedback controller on one valve, u = bias + K (y - setpoint), "
             "or one computed at its samples: a P law on an estimator's estimate, LQG, offset-"
             "free MPC (optional; simulate runs the closed loop and writes the commands).",

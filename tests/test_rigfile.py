@@ -278,22 +278,26 @@ def test_the_valve_sections_are_the_valve_laws_own_rig_forms():
                                "characteristic": "equal_percentage", "rangeability": 50.0}
 
 
-def test_the_actuator_sections_are_the_actuators_own_rig_form(tmp_path):
-    """[actuators.<input>] has the keys of Actuator's rig form, each default the class's
-    own, and a rig file's actuator comes back as it was written."""
+def test_the_actuator_and_rotor_sections_are_their_classes_own_rig_forms(tmp_path):
+    """[actuators.<input>] and [rotor] have the keys of Actuator's and Rotor's rig forms,
+    each default the class's own, and a rig file's actuator and rotor come back as they
+    were written."""
     import dataclasses as dc
 
-    section = next(sec for sec in SCHEMA if sec.name == "actuators")
-    defaults = {f.name: f.default for f in dc.fields(Actuator)}
-    assert [(k.name, k.kind, k.unit, k.default) for k in section.keys] == [
-        (k.name, k.check, k.unit, defaults[k.name]) for k in Actuator.rig_form.keys]
+    for name, kind in (("actuators", Actuator), ("rotor", Rotor)):
+        section = next(sec for sec in SCHEMA if sec.name == name)
+        defaults = {f.name: f.default for f in dc.fields(kind)}
+        assert [(k.name, k.kind, k.unit, k.default) for k in section.keys] == [
+            (k.name, k.check, k.unit, REQUIRED if k.required else defaults[k.name])
+            for k in kind.rig_form.keys]
     lag = Actuator(time_constant=0.05, opening_rate=4.0, closing_rate=0.5)
+    spool = Rotor(inertia=2.0, slip_factor=0.85)
     system = dataclasses.replace(van_helvoirt_2007(pipeline=True),
                                  bleed_valve=IECValve(kv=300.0),
-                                 actuators={"bleed_opening": lag})
+                                 actuators={"bleed_opening": lag}, rotor=spool)
     run = RunSettings(1.0, 15723.0, 0.3, {"bleed_opening": 0.1})
     back, _ = load_config(save_rig(tmp_path / "rig.toml", system, run))
-    assert back.actuators == {"bleed_opening": lag}
+    assert back.actuators == {"bleed_opening": lag} and back.rotor == spool
 
 
 def test_a_valve_law_outside_the_registry_is_refused_on_save(tmp_path):

@@ -26,7 +26,7 @@ kernel, the python-control block and the linearisation call it.
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -34,6 +34,7 @@ from numba import njit
 from .. import _checks
 from .._jit import INLINE
 from ..errors import ParameterError
+from .rig_form import RigForm, RigKey
 
 __all__ = ["RPM", "Rotor", "RotorLaw", "compressor_torque", "rotor_rate"]
 
@@ -129,6 +130,14 @@ class Rotor:
     tip_radius: float | None = None
     slip_factor: float = 0.9
     reverse_torque_ratio: float = 1.0
+    rig_form: ClassVar[RigForm] = RigForm(kind="rotor", doc="a free spool", keys=(
+        RigKey(name="inertia", check="positive", unit="kg·m²",
+               doc="J, referred to the compressor shaft", required=True),
+        RigKey(name="tip_radius", check="positive", unit="m", doc="impeller tip radius r_2 "
+               "(default: half the compressor's impeller_diameter)"),
+        RigKey(name="slip_factor", check="positive", unit="1", doc="σ in (0, 1]"),
+        RigKey(name="reverse_torque_ratio", check="positive", unit="1",
+               doc="k_r: reverse-flow torque per kg/s over the forward one")))
 
     def __post_init__(self):
         object.__setattr__(self, "inertia", _checks.positive("inertia", self.inertia))

@@ -188,7 +188,8 @@ def _system(v):
              "actuators": {valve: checked(f"actuators.{valve}",
                                            lambda a=a: from_rig_keys(Actuator, a), same(*a))
                            for valve, a in actuators.items()},
-             "rotor": checked("rotor", lambda: Rotor(**v["rotor"]), same(*v["rotor"]))
+             "rotor": checked("rotor", lambda: from_rig_keys(Rotor, v["rotor"]),
+                              same(*v["rotor"]))
              if "rotor" in v else None}
     return checked("rig", lambda: CompressionSystem(
         duct_length=v["duct"]["length"], duct_area=v["duct"]["area"],

@@ -92,9 +92,7 @@ def _sections(system, run):
     if system.suction:
         out["suction_line"] = [_element(e) for e in system.suction]
     if system.rotor is not None:
-        out["rotor"] = {f.name: getattr(system.rotor, f.name)
-                        for f in dataclasses.fields(system.rotor)
-                        if getattr(system.rotor, f.name) is not None}
+        out["rotor"] = rig_keys(system.rotor)
     for valve, actuator in system.actuators.items():
         out[f"actuators.{valve}"] = rig_keys(actuator)
     options = dict(run.options)

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from ..components.actuators import Actuator
 from ..components.friction import RIG_FRICTION_LAWS
 from ..components.rig_form import default_of
+from ..components.rotor import Rotor
 from ..components.valves import VALVE_LAWS
 from ..model.system import OPTIONAL_VALVES
 from ..signals import MEASUREMENTS, VALVE_INPUTS
@@ -129,6 +130,14 @@ class Section:
     def names(self) -> tuple:
         """The names of the section's keys."""
         return tuple(k.name for k in self.keys)
+
+
+def _form_keys(kind):
+    """The keys of a component class that describes itself (``kind.rig_form``), each
+    default the class's own."""
+    return tuple(Key(key.name, key.check, key.unit, key.doc,
+                     REQUIRED if key.required else default_of(kind, key.name), key.name)
+                 for key in kind.rig_form.keys)
 
 
 def _valve(name, doc, *, types=("iec", "square_root")):
@@ -268,20 +277,13 @@ SCHEMA = (
            "[[suction_line]] table per element, as [[pipeline]]."),
     Section("rotor", "A free spool (optional): the speed becomes a state, driven by the "
             "drive torque ([run] drive_torque), loaded by Gravdahl & Egeland's compressor "
-            "torque σ r_2² ω ṁ (k_r times that per kg/s in reverse flow).", ("Rotor",), (
-        Key("inertia", "positive", "kg·m²", "J, referred to the compressor shaft", REQUIRED,
-            "inertia"),
-        Key("tip_radius", "positive", "m", "impeller tip radius r_2 (default: half the "
-            "compressor's impeller_diameter)", None, "tip_radius"),
-        Key("slip_factor", "positive", "1", "σ in (0, 1]", 0.9, "slip_factor"),
-        Key("reverse_torque_ratio", "positive", "1", "k_r: reverse-flow torque per kg/s over "
-            "the forward one", 1.0, "reverse_torque_ratio"))),
+            "torque σ r_2² ω ṁ (k_r times that per kg/s in reverse flow).", ("Rotor",),
+            _form_keys(Rotor)),
     Section("actuators", "A valve's actuator, as [actuators.throttle_opening], "
             "[actuators.bleed_opening], [actuators.ccv_opening] or [actuators.recycle_opening] "
             "(optional: without one the "
-            "valve follows its command at once).", ("Actuator",),
-            tuple(Key(key.name, key.check, key.unit, key.doc, default_of(Actuator, key.name),
-                      key.name) for key in Actuator.rig_form.keys), per_valve=True),
+            "valve follows its command at once).", ("Actuator",), _form_keys(Actuator),
+            per_valve=True),
     Section("controller", "A feedback controller on one valve, u = bias + K (y - setpoint), "
             "or one computed at its samples: a P law on an estimator's estimate, LQG, offset-"
             "free MPC (optional; simulate runs the closed loop and writes the commands).",

@@ -141,7 +141,8 @@ def test_nothing_sets_global_state_at_import(name):
 
 def test_named_tuples_are_built_by_keyword():
     """Meaning travels by name: a NamedTuple of the package is built with
-    keywords (one positional argument at most, a kind), in Python and in compiled code."""
+    keywords (one positional argument at most, a kind, and none unpacked with ``*``), in
+    Python and in compiled code."""
     trees = {name: ast.parse(path.read_text(encoding="utf-8"))
              for name, path in modules().items()}
     classes = {node.name for tree in trees.values() for node in ast.walk(tree)
@@ -150,5 +151,6 @@ def test_named_tuples_are_built_by_keyword():
     positional = [f"{name}:{call.lineno} {call.func.id}" for name, tree in trees.items()
                   for call in ast.walk(tree) if isinstance(call, ast.Call)
                   and isinstance(call.func, ast.Name) and call.func.id in classes
-                  and len(call.args) > 1]
+                  and (len(call.args) > 1
+                       or any(isinstance(arg, ast.Starred) for arg in call.args))]
     assert classes and positional == []

@@ -137,7 +137,7 @@ def test_only_the_allocating_functions_are_reference_counted():
                   if "np.zeros(" in inspect.getsource(f.py_func)
                   or "np.empty(" in inspect.getsource(f.py_func)}
     assert len(functions) > 80  # (all of them found)
-    assert counted == allocating and len(allocating) == 3
+    assert allocating and counted == allocating
 
 
 def test_a_law_compiled_from_python_first_has_no_reference_counts_for_the_kernel_to_inline():

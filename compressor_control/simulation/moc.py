@@ -252,7 +252,10 @@ class Characteristics(NamedTuple):
 
 def characteristics_for(nodes):
     """Empty :class:`Characteristics` of a line of ``nodes`` nodes."""
-    return Characteristics(*(np.empty(n) for n in (nodes - 1,) * 4 + (nodes,) * 2))
+    reaches = nodes - 1
+    return Characteristics(c_plus=np.empty(reaches), b_plus=np.empty(reaches),
+                           c_minus=np.empty(reaches), b_minus=np.empty(reaches),
+                           p=np.empty(nodes), q=np.empty(nodes))
 
 
 @njit(**INLINE)
@@ -296,13 +299,20 @@ def _friction(friction, line):
     return friction
 
 
+def _recursion_of(friction, dt, line):
+    """The unsteady friction's recursion at the step ``dt``: (decay factors, increment
+    weights, tail weight, coefficient); no terms for a steady law."""
+    if not hasattr(friction, "recursion"):  # steady laws
+        return np.empty(0), np.empty(0), 0.0, 0.0
+    return friction.recursion(dt, line.density, line.area)
+
+
 def _unsteady_start(friction, dt, line, nodes):
     """(the recursion's constants or None, its states, the gradient) at the start: the past
     is steady, so the unsteady friction has no memory."""
-    if not hasattr(friction, "recursion"):  # steady laws
-        return None, None, np.zeros(nodes)
-    constants = friction.recursion(dt, line.density, line.area)
-    return constants, np.zeros((constants[0].size, nodes)), np.zeros(nodes)
+    constants = _recursion_of(friction, dt, line)
+    terms = constants[0].size
+    return (constants if terms else None), np.zeros((terms, nodes)), np.zeros(nodes)
 
 
 @njit(**INLINE)
@@ -569,9 +579,7 @@ def _march_line(line, friction, dt, reaches):
     """:class:`MarchLine` of ``line`` with ``friction`` at the step ``dt``."""
     coefficient, exponent = secant_power(friction, density=line.density, area=line.area,
                                          length=line.length)
-    decay, weight, tail, unsteady = np.empty(0), np.empty(0), 0.0, 0.0
-    if hasattr(friction, "recursion"):
-        decay, weight, tail, unsteady = friction.recursion(dt, line.density, line.area)
+    decay, weight, tail, unsteady = _recursion_of(friction, dt, line)
     return pack.canonical(MarchLine(
         density=line.density, z=line.Z0, dx=line.length / reaches, dt=dt, secant=coefficient,
         exponent=exponent, decay=decay, weight=weight, tail=tail, coefficient=unsteady))

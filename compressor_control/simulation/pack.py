@@ -451,5 +451,5 @@ def work(system, feedback=None) -> Work:
 
 def stages(n_states) -> Stages:
     """RK4 stage arrays."""
-    return Stages(*(np.zeros(n_states) for _ in range(10)))
+    return Stages(**{name: np.zeros(n_states) for name in Stages._fields})
 

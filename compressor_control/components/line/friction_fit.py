@@ -38,10 +38,9 @@ def friction_factor(friction, s, *, length: float, area: float, density: float,
         F(s), and the steady resistance R in Pa·s/m³ (the limit of (F - 1) Z0 τ s).
     """
     s = np.asarray(s, dtype=complex)
-    if isinstance(friction, LinearFriction):
-        r = friction.resistance
-        return 1.0 + r / (z0 * tau * s), r
     r = friction.steady_resistance(length=length, area=area, density=density)
+    if isinstance(friction, LinearFriction):
+        return 1.0 + r / (z0 * tau * s), r
     nu, d = friction.viscosity / density, diameter_of(friction, area)
     if isinstance(friction, ZielkeFriction):
         alpha = np.sqrt(-s * d**2 / (4.0 * nu))
